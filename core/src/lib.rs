@@ -1,0 +1,28 @@
+//! # ringnet-core
+//!
+//! A deterministic, fixed-step, fixed-memory discrete element solver for flexible barriers
+//! (ring nets, cables, shackles, brakes, posts), `#![no_std]` and allocation-free so that the
+//! same code runs on a workstation and on a Cortex-M4F.
+//!
+//! ## Determinism contract
+//! * Same model + same parameters + same precision ⇒ the same bits after every step, on every
+//!   run and on every target (x86_64 host, `thumbv7em-none-eabihf`).
+//! * Only IEEE basic operations and `libm` (through [`real::m`]); no `mul_add`, no SIMD
+//!   reductions (glam's `scalar-math`), no hash-map order: every loop runs in index order.
+//! * Work that may run in parallel on the host writes per-item results that are summed in a
+//!   fixed order, so the thread count cannot change a bit.
+//! * [`World::digest`] hashes the bits of the whole state; golden digests are pinned in tests.
+//!
+//! ## Memory
+//! The caller hands in every buffer ([`Buffers`]); a full buffer is an [`Error::CapacityFull`]
+//! value naming the store, never a panic.
+#![no_std]
+#![deny(unsafe_code)]
+#![warn(missing_docs)]
+
+pub mod digest;
+pub mod error;
+pub mod real;
+
+pub use error::{Error, Result, Store};
+pub use real::{Quat, Real, Vec3};

@@ -1,0 +1,1 @@
+//! Runnable examples of ringnet; see `examples/examples/`.

@@ -1,0 +1,1 @@
+//! Hardware-in-the-loop host side (paced streaming of instrument frames to firmware).

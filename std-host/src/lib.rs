@@ -1,0 +1,1 @@
+//! Host side of ringnet: scenario files, model builders, runs, outputs.

@@ -1,0 +1,1 @@
+//! Shared helpers of the workspace integration tests (the tests live in `tests/tests/`).
