@@ -26,3 +26,7 @@ pub mod real;
 
 pub use error::{Error, Result, Store};
 pub use real::{Quat, Real, Vec3};
+
+pub mod demo;
+pub mod sensors;
+pub mod wire;

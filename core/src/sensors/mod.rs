@@ -1,0 +1,1 @@
+//! Instrument models (tension-link transducers, cameras, load cells, laser sensors, trigger).

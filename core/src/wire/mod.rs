@@ -1,0 +1,1 @@
+//! The wire format of instrument streams: postcard frames with COBS framing.
