@@ -1,0 +1,6 @@
+/* QEMU mps2-an386 (ARM MPS2 with AN386 image, Cortex-M4F): ZBT SSRAM1 as code, SSRAM2/3 as data. */
+MEMORY
+{
+  FLASH : ORIGIN = 0x00000000, LENGTH = 4M
+  RAM   : ORIGIN = 0x20000000, LENGTH = 4M
+}
