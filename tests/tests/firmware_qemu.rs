@@ -1,0 +1,191 @@
+//! The firmware reproduces the host's f32 reference digest bit for bit.
+//!
+//! Builds `ringnet-firmware` for `thumbv7em-none-eabihf` (release, in the shared target dir),
+//! runs it on QEMU's `mps2-an386` (Cortex-M4F) with semihosting, decodes its defmt output with
+//! `defmt-print`, and compares the line
+//!
+//! ```text
+//! digest=0x0123456789abcdef steps=1000 precision=f32
+//! ```
+//!
+//! with `ringnet_core_f32::demo::reference_digest(steps)` computed here on the host.
+//!
+//! Needs `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target; `.ci/run`
+//! installs all three. A missing tool is a failure, not a skip.
+
+use std::io::{ErrorKind, Read};
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+
+const TARGET: &str = "thumbv7em-none-eabihf";
+const QEMU: &str = "qemu-system-arm";
+const DEFMT_PRINT: &str = "defmt-print";
+/// Seconds QEMU may run before `timeout` kills it (a release run takes well under a second).
+const QEMU_TIMEOUT_S: &str = "60";
+
+fn workspace_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .expect("tests/ has a parent")
+        .to_path_buf()
+}
+
+/// Panics with install instructions unless `tool --version` can be started.
+fn require_tool(tool: &str) {
+    match Command::new(tool).arg("--version").output() {
+        Ok(_) => {}
+        Err(e) if e.kind() == ErrorKind::NotFound => panic!(
+            "`{tool}` is not on PATH: this test runs the firmware under QEMU and needs \
+             qemu-system-arm and defmt-print. Run `bash .ci/run` once (it installs them: \
+             `apt-get install qemu-system-arm`, `cargo install --locked defmt-print`), \
+             or install them yourself."
+        ),
+        Err(e) => panic!("cannot start `{tool}`: {e}"),
+    }
+}
+
+/// Builds the firmware like `cargo fw` does and returns the ELF's path (from cargo's JSON
+/// messages, so any target-dir setting is honoured).
+fn build_firmware() -> PathBuf {
+    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
+    let output = Command::new(cargo)
+        .current_dir(workspace_root())
+        .args([
+            "build",
+            "-p",
+            "ringnet-firmware",
+            "--release",
+            "--target",
+            TARGET,
+        ])
+        .arg("--message-format=json-render-diagnostics")
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("start cargo to build the firmware");
+    assert!(
+        output.status.success(),
+        "firmware build failed ({}); is the target installed? `rustup target add {TARGET}` \
+         (or run `bash .ci/run`)",
+        output.status
+    );
+    let stdout = String::from_utf8(output.stdout).expect("cargo's JSON is UTF-8");
+    stdout
+        .lines()
+        .filter(|l| l.contains(r#""reason":"compiler-artifact""#))
+        .filter(|l| l.contains(r#""name":"ringnet-firmware""#))
+        .find_map(|l| json_string_field(l, "executable"))
+        .map(PathBuf::from)
+        .expect("cargo reported no ringnet-firmware executable")
+}
+
+/// The value of `"key":"value"` in one line of cargo's JSON (paths need no unescaping on the
+/// hosts this runs on; a backslash is unescaped anyway).
+fn json_string_field(line: &str, key: &str) -> Option<String> {
+    let pat = format!("\"{key}\":\"");
+    let start = line.find(&pat)? + pat.len();
+    let mut value = String::new();
+    let mut chars = line[start..].chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '"' => return Some(value),
+            '\\' => value.push(chars.next()?),
+            c => value.push(c),
+        }
+    }
+    None
+}
+
+/// Runs the ELF under QEMU piped into defmt-print; returns the decoded text.
+fn run_on_qemu(elf: &Path) -> String {
+    let mut qemu = Command::new("timeout")
+        .arg(QEMU_TIMEOUT_S)
+        .arg(QEMU)
+        .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
+        .args(["-semihosting-config", "enable=on,target=native", "-kernel"])
+        .arg(elf)
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start `timeout qemu-system-arm`");
+    let frames = qemu.stdout.take().expect("QEMU's stdout is piped");
+    let mut decoder = Command::new(DEFMT_PRINT)
+        .arg("-e")
+        .arg(elf)
+        .arg("stdin")
+        .stdin(frames)
+        .stdout(Stdio::piped())
+        .spawn()
+        .expect("start defmt-print");
+    let mut text = String::new();
+    decoder
+        .stdout
+        .take()
+        .expect("defmt-print's stdout is piped")
+        .read_to_string(&mut text)
+        .expect("read defmt-print's output");
+    let qemu_status = qemu.wait().expect("wait for QEMU");
+    let decoder_status = decoder.wait().expect("wait for defmt-print");
+    assert!(
+        qemu_status.code() != Some(124),
+        "QEMU ran past {QEMU_TIMEOUT_S} s and was killed; output so far:\n{text}"
+    );
+    assert!(
+        qemu_status.success(),
+        "firmware exited with failure ({qemu_status}); output:\n{text}"
+    );
+    assert!(
+        decoder_status.success(),
+        "defmt-print failed ({decoder_status}); output:\n{text}"
+    );
+    text
+}
+
+/// Parses `digest=0x… steps=N precision=P` out of the firmware's log.
+fn parse_digest_line(text: &str) -> (u64, u32, String) {
+    let line = text
+        .lines()
+        .find(|l| l.contains("digest="))
+        .unwrap_or_else(|| panic!("no `digest=` line in the firmware output:\n{text}"));
+    let field = |key: &str| -> &str {
+        let start = line
+            .find(key)
+            .unwrap_or_else(|| panic!("no `{key}` in line {line:?}"))
+            + key.len();
+        line[start..].split_whitespace().next().unwrap_or("")
+    };
+    let hex = field("digest=");
+    let digest = u64::from_str_radix(hex.trim_start_matches("0x"), 16)
+        .unwrap_or_else(|e| panic!("bad digest {hex:?} in {line:?}: {e}"));
+    let steps = field("steps=")
+        .parse()
+        .unwrap_or_else(|e| panic!("bad steps in {line:?}: {e}"));
+    (digest, steps, field("precision=").to_string())
+}
+
+#[test]
+fn firmware_digest_matches_host_f32_digest() {
+    require_tool(QEMU);
+    require_tool(DEFMT_PRINT);
+    let elf = build_firmware();
+    let text = run_on_qemu(&elf);
+    let (digest, steps, precision) = parse_digest_line(&text);
+
+    assert_eq!(precision, ringnet_core_f32::real::PRECISION);
+    assert!(steps > 0, "the firmware ran no steps");
+    let host = ringnet_core_f32::demo::reference_digest(steps).expect("host reference model");
+    assert_eq!(
+        digest, host,
+        "firmware (Cortex-M4F, QEMU) digest {digest:#018x} != host f32 digest {host:#018x} \
+         after {steps} steps; firmware output:\n{text}"
+    );
+}
+
+#[test]
+fn parses_the_digest_line() {
+    let (d, s, p) = parse_digest_line("junk\ndigest=0x00000000000000ff steps=12 precision=f32\n");
+    assert_eq!((d, s, p.as_str()), (0xff, 12, "f32"));
+    assert_eq!(
+        json_string_field(r#"{"executable":"/a/b\\c","x":1}"#, "executable").as_deref(),
+        Some(r"/a/b\c")
+    );
+}
