@@ -20,12 +20,25 @@
 #![deny(unsafe_code)]
 #![warn(missing_docs)]
 
+pub mod body;
+pub mod bond;
+pub mod broadphase;
+pub mod contact;
 pub mod digest;
 pub mod error;
 pub mod real;
+pub mod storage;
+pub mod wall;
+pub mod world;
 
+pub use body::{flags, Motion, Node};
+pub use bond::{BeamParams, Bond, BondLaw, BrakeParams, ParallelParams};
+pub use contact::{Material, NormalLaw, PairOverride};
 pub use error::{Error, Result, Store};
 pub use real::{Quat, Real, Vec3};
+pub use storage::{Buffers, Capacity, StaticStorage};
+pub use wall::Wall;
+pub use world::{BondSpec, Energy, Params, StepStats, World};
 
 pub mod demo;
 pub mod sensors;

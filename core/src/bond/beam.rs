@@ -1,0 +1,162 @@
+//! The Timoshenko beam bond (Edinburgh Bonded Particle Model, SPEC §3).
+//!
+//! Stiffness of a circular section of radius `r_b`: axial `E·A/L`, torsion `G·J/L` (J = 2I),
+//! bending and shear `12EI/(L³(1+Φ))`, `6EI/(L²(1+Φ))`, `(4+Φ)EI/(L(1+Φ))`,
+//! `(2−Φ)EI/(L(1+Φ))` with `Φ = 12EI/(κ·G·A·L²)`. In the co-rotated frame the transverse end
+//! displacements are zero, so the loads follow from the stretch and the end rotations alone;
+//! every bond's end loads balance exactly (ΣF = 0 and ΣM = 0 about any point), which is the
+//! check that catches the wrong eighth row of the original EBPM matrix (Chen et al. 2022).
+//!
+//! Breakage at either end δ: tension `σ_T ≤ F_x/A + r_b·|M_bend|/I`, shear
+//! `τ ≤ |M_x|·r_b/(2I) + 4·|F_shear|/(3A)`.
+
+use super::corotated::{Deformation, Rates};
+use super::{to_world, BondLoads};
+use crate::real::{m, Real, Vec3, PI};
+
+/// Material and strength of a beam bond.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamParams {
+    /// Young's modulus E_b, Pa.
+    pub young: Real,
+    /// Shear modulus G_b, Pa.
+    pub shear_modulus: Real,
+    /// Bond radius r_b, m.
+    pub radius: Real,
+    /// Timoshenko shear coefficient κ (circle: 6(1+ν)/(7+6ν) ≈ 0.886 for ν = 0.3).
+    pub shear_coefficient: Real,
+    /// Tensile strength σ_T, Pa (`Real::INFINITY`: unbreakable).
+    pub tensile_strength: Real,
+    /// Shear strength τ, Pa.
+    pub shear_strength: Real,
+    /// Damping ratio of the bond's axial mode (stiffness-proportional damping on all modes).
+    pub damping_ratio: Real,
+}
+
+impl BeamParams {
+    /// Steel-like parameters from E, Poisson's ratio and radius; unbreakable, undamped.
+    pub fn elastic(young: Real, poisson: Real, radius: Real) -> Self {
+        BeamParams {
+            young,
+            shear_modulus: young / (2.0 * (1.0 + poisson)),
+            radius,
+            shear_coefficient: 6.0 * (1.0 + poisson) / (7.0 + 6.0 * poisson),
+            tensile_strength: Real::INFINITY,
+            shear_strength: Real::INFINITY,
+            damping_ratio: 0.0,
+        }
+    }
+    /// Section area, m².
+    pub fn area(&self) -> Real {
+        PI * self.radius * self.radius
+    }
+    /// Second moment of area, m⁴.
+    pub fn inertia(&self) -> Real {
+        PI * self.radius * self.radius * self.radius * self.radius / 4.0
+    }
+}
+
+/// A beam bond with its stiffness precomputed for its rest length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BeamBond {
+    /// Parameters.
+    pub params: BeamParams,
+    /// Axial stiffness EA/L, N/m.
+    pub k_axial: Real,
+    /// Torsional stiffness GJ/L, N·m/rad.
+    pub k_twist: Real,
+    /// Shear–rotation coupling 6EI/(L²(1+Φ)), N/rad.
+    pub k_couple: Real,
+    /// Direct bending (4+Φ)EI/(L(1+Φ)), N·m/rad.
+    pub k_direct: Real,
+    /// Carry-over bending (2−Φ)EI/(L(1+Φ)), N·m/rad.
+    pub k_carry: Real,
+    /// Stiffness-proportional damping coefficient β (s).
+    pub beta: Real,
+}
+
+impl BeamBond {
+    /// Precomputes the stiffness for rest length `l0` and reduced mass `m_red` (for damping).
+    pub fn new(params: BeamParams, l0: Real, m_red: Real) -> Self {
+        let a = params.area();
+        let i = params.inertia();
+        let e = params.young;
+        let g = params.shear_modulus;
+        let phi = 12.0 * e * i / (params.shear_coefficient * g * a * l0 * l0);
+        let k_axial = e * a / l0;
+        BeamBond {
+            params,
+            k_axial,
+            k_twist: g * 2.0 * i / l0,
+            k_couple: 6.0 * e * i / (l0 * l0 * (1.0 + phi)),
+            k_direct: (4.0 + phi) * e * i / (l0 * (1.0 + phi)),
+            k_carry: (2.0 - phi) * e * i / (l0 * (1.0 + phi)),
+            beta: 2.0 * params.damping_ratio * m::sqrt(m_red / k_axial),
+        }
+    }
+
+    /// Local end loads `[F_a, M_a, F_b, M_b]` for a stretch `u` and end rotations `ta`, `tb`
+    /// of a bond of current length `length`. The shear force is the end moments' sum over the
+    /// current length (`6EI/(L²(1+Φ))·(θa+θb)` at the rest length), so that the end loads
+    /// balance exactly in every configuration.
+    #[inline]
+    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> [Vec3; 4] {
+        let n = self.k_axial * u;
+        let t = self.k_twist * (tb.x - ta.x);
+        let (kd, ko) = (self.k_direct, self.k_carry);
+        let lever = (kd + ko) / length;
+        let vy = lever * (ta.z + tb.z);
+        let vz = lever * (ta.y + tb.y);
+        [
+            Vec3::new(n, -vy, vz),
+            Vec3::new(t, -(kd * ta.y + ko * tb.y), -(kd * ta.z + ko * tb.z)),
+            Vec3::new(-n, vy, -vz),
+            Vec3::new(-t, -(ko * ta.y + kd * tb.y), -(ko * ta.z + kd * tb.z)),
+        ]
+    }
+
+    /// Loads for a deformation and its rates.
+    #[inline]
+    pub fn loads(&self, def: &Deformation, rates: &Rates) -> BondLoads {
+        let (ta, tb) = (def.theta_a, def.theta_b);
+        let el = self.local(def.stretch, ta, tb, def.length);
+        let mut out = BondLoads::default();
+        // Elastic resultants (breakage and instruments read these).
+        out.axial = el[0].x;
+        out.shear = m::sqrt(el[0].y * el[0].y + el[0].z * el[0].z);
+        out.twist = el[1].x;
+        out.bending_a = m::sqrt(el[1].y * el[1].y + el[1].z * el[1].z);
+        out.bending_b = m::sqrt(el[3].y * el[3].y + el[3].z * el[3].z);
+        let dtw = tb.x - ta.x;
+        let (kd, ko) = (self.k_direct, self.k_carry);
+        let bend = |a: Real, b: Real| kd * (a * a + b * b) + 2.0 * ko * a * b;
+        out.strain_energy = 0.5
+            * (self.k_axial * def.stretch * def.stretch
+                + self.k_twist * dtw * dtw
+                + bend(ta.y, tb.y)
+                + bend(ta.z, tb.z));
+        let mut total = el;
+        if self.beta > 0.0 {
+            let d = self.local(rates.stretch, rates.theta_a, rates.theta_b, def.length);
+            let b = self.beta;
+            for (t, di) in total.iter_mut().zip(d.iter()) {
+                *t += *di * b;
+            }
+            // Power of the damping loads against the deformation rates: β·u̇ᵀKu̇ ≥ 0.
+            out.damping_power = b
+                * (self.k_axial * rates.stretch * rates.stretch
+                    + self.k_twist
+                        * (rates.theta_b.x - rates.theta_a.x)
+                        * (rates.theta_b.x - rates.theta_a.x)
+                    + bend(rates.theta_a.y, rates.theta_b.y)
+                    + bend(rates.theta_a.z, rates.theta_b.z));
+        }
+        to_world(def.frame, total, &mut out);
+        let p = &self.params;
+        let (area, inertia, r) = (p.area(), p.inertia(), p.radius);
+        let sigma = out.axial / area + r * out.bending_a.max(out.bending_b) / inertia;
+        let tau = out.twist.abs() * r / (2.0 * inertia) + 4.0 * out.shear / (3.0 * area);
+        out.breaks = sigma >= p.tensile_strength || tau >= p.shear_strength;
+        out
+    }
+}

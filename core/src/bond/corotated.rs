@@ -1,0 +1,165 @@
+//! The co-rotated frame of a two-node bond and the bond's deformation measured in it.
+//!
+//! Each bond remembers, from the moment it was made, the orientation of each end node relative
+//! to the bond (`ref_a`, `ref_b`). At any later time each node therefore "carries" a frame
+//! `B_a = q_a·ref_a`, `B_b = q_b·ref_b`. The co-rotated frame `B_c` is their mean, turned by the
+//! smallest rotation that lays its x axis on the current chord from node a to node b. In `B_c`:
+//! * the transverse displacement of the ends is zero by construction (x lies on the chord);
+//! * the axial displacement is `|x_b − x_a| − L0`;
+//! * the end rotations are the rotation vectors (quaternion logarithms) of `B_c⁻¹·B_a` and
+//!   `B_c⁻¹·B_b`: x is twist, y and z are bending.
+//!
+//! A rigid motion of the whole bond, however large, moves all three frames alike and leaves
+//! every deformation exactly zero, so the bond force stays zero: stored forces are, in effect,
+//! carried with the bond's frame (SPEC §3 pitfall 2). For an elastic bond this total form is
+//! the incremental co-rotational update summed in closed form, without its drift.
+
+use crate::body::Node;
+use crate::real::{m, Quat, Real, Vec3, EPS};
+
+/// Deformation of a bond in its co-rotated frame.
+#[derive(Clone, Copy, Debug)]
+pub struct Deformation {
+    /// Co-rotated frame (local to world).
+    pub frame: Quat,
+    /// Unit chord from a to b (world), the frame's x axis.
+    pub axis: Vec3,
+    /// Current length, m.
+    pub length: Real,
+    /// Axial stretch `length − L0`, m.
+    pub stretch: Real,
+    /// Rotation of end a relative to the frame, local rotation vector, rad.
+    pub theta_a: Vec3,
+    /// Rotation of end b relative to the frame, local rotation vector, rad.
+    pub theta_b: Vec3,
+}
+
+/// Rates of the deformation (for bond damping).
+#[derive(Clone, Copy, Debug)]
+pub struct Rates {
+    /// d(stretch)/dt, m/s.
+    pub stretch: Real,
+    /// d(theta_a)/dt, local, rad/s.
+    pub theta_a: Vec3,
+    /// d(theta_b)/dt, local, rad/s.
+    pub theta_b: Vec3,
+}
+
+/// Rotation vector of a unit quaternion (its logarithm times two), taking the short way round.
+#[inline]
+pub fn rotation_vector(q: Quat) -> Vec3 {
+    let (v, w) = if q.w < 0.0 {
+        (-q.xyz(), -q.w)
+    } else {
+        (q.xyz(), q.w)
+    };
+    let s2 = v.length_squared();
+    if s2 < EPS * EPS {
+        // 2·atan2(s, w)/s → 2/w as s → 0 (w → 1).
+        v * (2.0 / w)
+    } else {
+        let s = m::sqrt(s2);
+        v * (2.0 * m::atan2(s, w) / s)
+    }
+}
+
+/// The smallest rotation taking unit vector `from` to unit vector `to`.
+///
+/// glam's `Quat::from_rotation_arc` returns the identity below an angle of about
+/// √(4·ε) (7e-4 rad in f32), which would let the co-rotated frame lag the chord; this form,
+/// `normalize(from × to, 1 + from·to)`, keeps full relative precision at small angles.
+#[inline]
+pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
+    let w = 1.0 + from.dot(to);
+    if w < 1e-6 {
+        // Nearly opposite: turn by π about any axis normal to `from`.
+        let axis = from.any_orthonormal_vector();
+        return Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0);
+    }
+    let c = from.cross(to);
+    Quat::from_xyzw(c.x, c.y, c.z, w).normalize()
+}
+
+/// The reference orientations of the ends for a bond made now between `a` and `b`
+/// (returns `(ref_a, ref_b, L0)`), or `None` if the nodes coincide.
+pub fn make_reference(a: &Node, b: &Node) -> Option<(Quat, Quat, Real)> {
+    let d = b.pos - a.pos;
+    let len = d.length();
+    if !(len > 0.0) {
+        return None;
+    }
+    let frame0 = rotation_arc(Vec3::X, d / len);
+    Some((a.rot.inverse() * frame0, b.rot.inverse() * frame0, len))
+}
+
+/// Measures the deformation of the bond `(ref_a, ref_b, l0)` between nodes `a` and `b`.
+#[inline]
+pub fn deformation(a: &Node, b: &Node, ref_a: Quat, ref_b: Quat, l0: Real) -> Deformation {
+    let d = b.pos - a.pos;
+    let length = d.length();
+    let axis = d / length;
+    let fa = a.rot * ref_a;
+    let mut fb = b.rot * ref_b;
+    if fa.dot(fb) < 0.0 {
+        fb = -fb;
+    }
+    let mean = (fa + fb).normalize();
+    let frame = (rotation_arc(mean * Vec3::X, axis) * mean).normalize();
+    let inv = frame.conjugate();
+    Deformation {
+        frame,
+        axis,
+        length,
+        stretch: length - l0,
+        theta_a: rotation_vector(inv * fa),
+        theta_b: rotation_vector(inv * fb),
+    }
+}
+
+/// Deformation rates from the node velocities (first order; used for damping only).
+#[inline]
+pub fn rates(a: &Node, b: &Node, def: &Deformation) -> Rates {
+    let dv = b.vel - a.vel;
+    let e = def.axis;
+    // Spin of the chord (its swing) plus the mean twist of the two ends.
+    let swing = e.cross(dv) / def.length;
+    let twist = e * (0.5 * (a.angvel + b.angvel).dot(e));
+    let frame_spin = swing + twist;
+    let inv = def.frame.conjugate();
+    Rates {
+        stretch: dv.dot(e),
+        theta_a: inv * (a.angvel - frame_spin),
+        theta_b: inv * (b.angvel - frame_spin),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rotation_vector_round_trip() {
+        let v = Vec3::new(0.3, -0.2, 0.9);
+        let q = Quat::from_scaled_axis(v);
+        let back = rotation_vector(q);
+        assert!((back - v).length() < 1e-5);
+        assert!(rotation_vector(Quat::IDENTITY).length() == 0.0);
+        // The short way round: -q is the same rotation.
+        assert!((rotation_vector(-q) - v).length() < 1e-5);
+    }
+
+    #[test]
+    fn rigid_motion_leaves_no_deformation() {
+        let mut a = Node::new(Vec3::new(0.0, 0.0, 0.0), 0.01, 1.0, 1.0);
+        let mut b = Node::new(Vec3::new(0.1, 0.05, 0.0), 0.01, 1.0, 1.0);
+        let (ra, rb, l0) = make_reference(&a, &b).unwrap();
+        let q = Quat::from_scaled_axis(Vec3::new(0.4, 1.2, -0.7));
+        a.rot = q * a.rot;
+        b.rot = q * b.rot;
+        a.pos = q * a.pos + Vec3::new(1.0, 2.0, 3.0);
+        b.pos = q * b.pos + Vec3::new(1.0, 2.0, 3.0);
+        let def = deformation(&a, &b, ra, rb, l0);
+        assert!(def.stretch.abs() < 1e-6);
+        assert!(def.theta_a.length() < 1e-5 && def.theta_b.length() < 1e-5);
+    }
+}

@@ -1,0 +1,153 @@
+//! Bonds: the elastic (and breakable, or plastic) links between two nodes.
+//!
+//! * [`beam`]: the Timoshenko beam bond of the Edinburgh Bonded Particle Model (SPEC §3);
+//! * [`parallel`]: the parallel bond of Potyondy and Cundall;
+//! * [`brake`]: a brake element, axial with piecewise-linear plasticity.
+//!
+//! All three measure their deformation in the co-rotated frame of [`corotated`]. A bond's
+//! update is a pure function of its two nodes ([`Bond::compute`]) that writes the loads on its
+//! ends into the bond; a second pass adds them to the nodes in bond order, so the update can be
+//! split over threads without changing a bit.
+
+pub mod beam;
+pub mod brake;
+pub mod corotated;
+pub mod parallel;
+
+use crate::body::Node;
+use crate::real::{Quat, Real, Vec3};
+
+pub use beam::{BeamBond, BeamParams};
+pub use brake::{BrakeBond, BrakeParams};
+pub use parallel::{ParallelBond, ParallelParams};
+
+/// The law of a bond.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BondLaw {
+    /// Timoshenko beam (EBPM).
+    Beam(BeamBond),
+    /// Potyondy–Cundall parallel bond.
+    Parallel(ParallelBond),
+    /// Brake element.
+    Brake(BrakeBond),
+}
+
+/// Loads a bond applies to its two nodes (world frame) and the local resultants that breakage
+/// criteria and instruments read.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BondLoads {
+    /// Force on node a, N.
+    pub force_a: Vec3,
+    /// Torque on node a, N·m.
+    pub torque_a: Vec3,
+    /// Force on node b, N.
+    pub force_b: Vec3,
+    /// Torque on node b, N·m.
+    pub torque_b: Vec3,
+    /// Elastic axial force, tension positive, N.
+    pub axial: Real,
+    /// Magnitude of the elastic transverse (shear) force, N.
+    pub shear: Real,
+    /// Elastic twisting moment, N·m.
+    pub twist: Real,
+    /// Magnitude of the elastic bending moment at end a, N·m.
+    pub bending_a: Real,
+    /// Magnitude of the elastic bending moment at end b, N·m.
+    pub bending_b: Real,
+    /// Elastic strain energy, J.
+    pub strain_energy: Real,
+    /// Power dissipated by bond damping (≥ 0), W.
+    pub damping_power: Real,
+    /// Energy dissipated by plastic flow in this update (≥ 0), J.
+    pub plastic_work: Real,
+    /// The breakage criterion was met in this update.
+    pub breaks: bool,
+}
+
+/// A bond between nodes `a` and `b`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Bond {
+    /// First node.
+    pub a: u32,
+    /// Second node.
+    pub b: u32,
+    /// Length when made, m.
+    pub rest_length: Real,
+    /// Orientation of the bond frame relative to node a when made.
+    pub ref_a: Quat,
+    /// Orientation of the bond frame relative to node b when made.
+    pub ref_b: Quat,
+    /// The law.
+    pub law: BondLaw,
+    /// Radius of the contact capsule along the bond (wire contact), or 0 for none, m.
+    pub capsule_radius: Real,
+    /// Contact material of the capsule.
+    pub material: u8,
+    /// Broken bonds carry no load and no capsule.
+    pub broken: bool,
+    /// Result of the last update.
+    pub loads: BondLoads,
+}
+
+impl Bond {
+    /// An unused storage slot.
+    pub const EMPTY: Bond = Bond {
+        a: 0,
+        b: 0,
+        rest_length: 0.0,
+        ref_a: Quat::IDENTITY,
+        ref_b: Quat::IDENTITY,
+        law: BondLaw::Brake(BrakeBond::EMPTY),
+        capsule_radius: 0.0,
+        material: 0,
+        broken: false,
+        loads: BondLoads {
+            force_a: Vec3::ZERO,
+            torque_a: Vec3::ZERO,
+            force_b: Vec3::ZERO,
+            torque_b: Vec3::ZERO,
+            axial: 0.0,
+            shear: 0.0,
+            twist: 0.0,
+            bending_a: 0.0,
+            bending_b: 0.0,
+            strain_energy: 0.0,
+            damping_power: 0.0,
+            plastic_work: 0.0,
+            breaks: false,
+        },
+    };
+
+    /// Computes the loads of the bond from its nodes and stores them in `self.loads`
+    /// (state of plastic laws advances here: call once per step).
+    #[inline]
+    pub fn compute(&mut self, a: &Node, b: &Node) {
+        if self.broken {
+            self.loads = BondLoads::default();
+            return;
+        }
+        let def = corotated::deformation(a, b, self.ref_a, self.ref_b, self.rest_length);
+        let rates = corotated::rates(a, b, &def);
+        self.loads = match &mut self.law {
+            BondLaw::Beam(beam) => beam.loads(&def, &rates),
+            BondLaw::Parallel(pb) => pb.loads(&def, &rates),
+            BondLaw::Brake(br) => br.loads(&def, &rates),
+        };
+    }
+
+    /// True if this bond's stiffness, seen from its nodes, is a contact-capsule segment.
+    #[inline]
+    pub fn is_segment(&self) -> bool {
+        !self.broken && self.capsule_radius > 0.0
+    }
+}
+
+/// Turns local end loads (forces and torques on a and b in the co-rotated frame) into world
+/// loads. `local` is `[force_a, torque_a, force_b, torque_b]`.
+#[inline]
+pub(crate) fn to_world(frame: Quat, local: [Vec3; 4], out: &mut BondLoads) {
+    out.force_a = frame * local[0];
+    out.torque_a = frame * local[1];
+    out.force_b = frame * local[2];
+    out.torque_b = frame * local[3];
+}

@@ -1,0 +1,131 @@
+//! The parallel bond of Potyondy and Cundall (2004): a cemented disc of radius
+//! `R = λ·min(R_a, R_b)` with normal and shear stiffness per unit area, acting at the middle
+//! of the bond.
+//!
+//! In the co-rotated frame the relative shear displacement at the bond's middle is due to the
+//! end rotations alone: `u_s = (L/2)·(θ_a + θ_b) × x̂` (up to sign per axis). Loads:
+//! normal `k_n·A·u`, shear `k_s·A·u_s` (applied at the middle), twist `k_s·J·Δθ_x`, bending
+//! `k_n·I·Δθ_yz`. Breakage: `σ_c ≤ F_n/A + |M_b|·R/I` or `τ_c ≤ |F_s|/A + |M_t|·R/J`.
+
+use super::corotated::{Deformation, Rates};
+use super::{to_world, BondLoads};
+use crate::real::{m, Real, Vec3, PI};
+
+/// Parameters of a parallel bond.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParallelParams {
+    /// Normal stiffness per unit area, Pa/m.
+    pub normal_stiffness: Real,
+    /// Shear stiffness per unit area, Pa/m.
+    pub shear_stiffness: Real,
+    /// Radius multiplier λ.
+    pub radius_multiplier: Real,
+    /// Tensile strength σ_c, Pa.
+    pub tensile_strength: Real,
+    /// Shear strength τ_c, Pa.
+    pub shear_strength: Real,
+    /// Damping ratio of the normal mode (stiffness-proportional on all modes).
+    pub damping_ratio: Real,
+}
+
+/// A parallel bond with its section precomputed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ParallelBond {
+    /// Parameters.
+    pub params: ParallelParams,
+    /// Bond radius R, m.
+    pub radius: Real,
+    /// Half the rest length, m (the lever of the shear force is half the current length).
+    pub half_length: Real,
+    /// Stiffness-proportional damping coefficient β, s.
+    pub beta: Real,
+}
+
+impl ParallelBond {
+    /// Precomputes the section for node radii `ra`, `rb`, rest length `l0`, reduced mass `m_red`.
+    pub fn new(params: ParallelParams, ra: Real, rb: Real, l0: Real, m_red: Real) -> Self {
+        let radius = params.radius_multiplier * ra.min(rb);
+        let kn = params.normal_stiffness * PI * radius * radius;
+        ParallelBond {
+            params,
+            radius,
+            half_length: 0.5 * l0,
+            beta: 2.0 * params.damping_ratio * m::sqrt(m_red / kn),
+        }
+    }
+
+    fn section(&self) -> (Real, Real, Real) {
+        let r2 = self.radius * self.radius;
+        let area = PI * r2;
+        let i = PI * r2 * r2 / 4.0;
+        (area, i, 2.0 * i)
+    }
+
+    /// Local loads `[F_a, M_a, F_b, M_b]` and the strain energy for (u, θa, θb).
+    #[inline]
+    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> ([Vec3; 4], Real) {
+        let (area, i, j) = self.section();
+        let kn = self.params.normal_stiffness;
+        let ks = self.params.shear_stiffness;
+        let h = 0.5 * length;
+        let n = kn * area * u;
+        let t = ks * j * (tb.x - ta.x);
+        // Relative shear displacement of b's bond point against a's, at the middle.
+        let us = Vec3::new(0.0, -h * (ta.z + tb.z), h * (ta.y + tb.y));
+        let fs_b = us * (-ks * area);
+        let rel = tb - ta;
+        let mb = Vec3::new(0.0, kn * i * rel.y, kn * i * rel.z);
+        let lever = Vec3::new(h, 0.0, 0.0);
+        let fa = Vec3::new(n, 0.0, 0.0) - fs_b;
+        let fb = Vec3::new(-n, 0.0, 0.0) + fs_b;
+        let ma = Vec3::new(t, 0.0, 0.0) + mb + lever.cross(-fs_b);
+        let mbb = Vec3::new(-t, 0.0, 0.0) - mb + (-lever).cross(fs_b);
+        let energy = 0.5
+            * (kn * area * u * u
+                + ks * j * (tb.x - ta.x) * (tb.x - ta.x)
+                + kn * i * (rel.y * rel.y + rel.z * rel.z)
+                + ks * area * us.length_squared());
+        ([fa, ma, fb, mbb], energy)
+    }
+
+    /// Loads for a deformation and its rates.
+    #[inline]
+    pub fn loads(&self, def: &Deformation, rates: &Rates) -> BondLoads {
+        let (el, energy) = self.local(def.stretch, def.theta_a, def.theta_b, def.length);
+        let mut out = BondLoads {
+            axial: el[0].x,
+            strain_energy: energy,
+            ..BondLoads::default()
+        };
+        let (area, i, j) = self.section();
+        let rel = def.theta_b - def.theta_a;
+        let ks = self.params.shear_stiffness;
+        let kn = self.params.normal_stiffness;
+        let h = 0.5 * def.length;
+        out.shear = ks
+            * area
+            * h
+            * m::sqrt(
+                (def.theta_a.z + def.theta_b.z) * (def.theta_a.z + def.theta_b.z)
+                    + (def.theta_a.y + def.theta_b.y) * (def.theta_a.y + def.theta_b.y),
+            );
+        out.twist = ks * j * rel.x;
+        out.bending_a = kn * i * m::sqrt(rel.y * rel.y + rel.z * rel.z);
+        out.bending_b = out.bending_a;
+        let mut total = el;
+        if self.beta > 0.0 {
+            let (d, rate_energy) =
+                self.local(rates.stretch, rates.theta_a, rates.theta_b, def.length);
+            for (t, di) in total.iter_mut().zip(d.iter()) {
+                *t += *di * self.beta;
+            }
+            out.damping_power = 2.0 * self.beta * rate_energy;
+        }
+        to_world(def.frame, total, &mut out);
+        let p = &self.params;
+        let sigma = out.axial / area + out.bending_a * self.radius / i;
+        let tau = out.shear / area + out.twist.abs() * self.radius / j;
+        out.breaks = sigma >= p.tensile_strength || tau >= p.shear_strength;
+        out
+    }
+}

@@ -1,0 +1,1174 @@
+//! The world: the model in caller storage, and the fixed-step pipeline that advances it.
+//!
+//! [`World::step`] reads in order:
+//! 1. **kick–drift**: half a velocity step from the last forces, then a full position step
+//!    (velocity Verlet; rotations by the exact quaternion exponential);
+//! 2. **neighbour list**: rebuilt by the broad phase when something moved past half the skin;
+//! 3. **forces**: gravity and global damping, bonds (compute, then add in bond order),
+//!    contacts (narrow phase and laws, then add in pair order);
+//! 4. **kick**: the second half velocity step;
+//! 5. **energy**: kinetic, strain, gravitational, dissipated and boundary work.
+
+use crate::body::{flags, Motion, Node};
+use crate::bond::{
+    BeamBond, BeamParams, Bond, BondLaw, BrakeBond, BrakeParams, ParallelBond, ParallelParams,
+};
+use crate::broadphase::{self, BondKey, SweepEntry};
+use crate::contact::geometry::{closest_between_segments, closest_on_segment};
+use crate::contact::law::{resolve, ContactLoads, ContactPoint, History};
+use crate::contact::{ContactPair, Material, PairKind, PairLaw, PairOverride, Shape};
+use crate::digest::Digest;
+use crate::error::{Error, Result, Store};
+use crate::real::{m, Quat, Real, Vec3};
+use crate::storage::Buffers;
+use crate::wall::Wall;
+
+/// Most contact materials a world can hold.
+pub const MAX_MATERIALS: usize = 8;
+/// Most pair overrides a world can hold.
+pub const MAX_OVERRIDES: usize = 16;
+
+/// Run parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Params {
+    /// Time step, s.
+    pub dt: Real,
+    /// Gravity, m/s².
+    pub gravity: Vec3,
+    /// Mass-proportional damping of free nodes' velocities and spins, 1/s (0: none): a force
+    /// `−c·m·v` and a torque `−c·I·ω`.
+    pub global_damping: Real,
+    /// Skin distance of the neighbour list, m.
+    pub skin: Real,
+    /// Highest relative impact speed the contact part of the critical step must cover, m/s.
+    pub max_contact_speed: Real,
+    /// Fraction of the estimated stability limit `2/ω_max` that [`World::critical_dt`] returns.
+    pub dt_safety: Real,
+}
+
+impl Params {
+    /// Defaults: gravity −9.81 m/s² along z, no damping, 2 mm skin, 10 m/s, safety 0.8.
+    pub fn new(dt: Real) -> Self {
+        Params {
+            dt,
+            gravity: Vec3::new(0.0, 0.0, -9.81),
+            global_damping: 0.0,
+            skin: 0.002,
+            max_contact_speed: 10.0,
+            dt_safety: 0.8,
+        }
+    }
+}
+
+/// The parameters of a bond to make.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum BondSpec {
+    /// A Timoshenko beam bond.
+    Beam(BeamParams),
+    /// A parallel bond.
+    Parallel(ParallelParams),
+    /// A brake element.
+    Brake(BrakeParams),
+}
+
+/// Energy bookkeeping, J. [`Energy::balance`] is constant up to the integration error.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Energy {
+    /// Kinetic energy of free nodes (translation and rotation).
+    pub kinetic: Real,
+    /// Elastic energy in bonds.
+    pub bond_strain: Real,
+    /// Elastic energy in contact springs.
+    pub contact_strain: Real,
+    /// Gravitational potential of free nodes (zero at the origin).
+    pub gravitational: Real,
+    /// Dissipated by contact damping, sliding and rolling slip (cumulative).
+    pub dissipated_contact: Real,
+    /// Dissipated by bond damping (cumulative).
+    pub dissipated_bond: Real,
+    /// Dissipated by global damping (cumulative).
+    pub dissipated_global: Real,
+    /// Dissipated by plastic flow of brakes (cumulative).
+    pub dissipated_plastic: Real,
+    /// Work done on the model by prescribed nodes, moving walls and applied loads (cumulative).
+    pub boundary_work: Real,
+}
+
+impl Energy {
+    /// Total dissipated energy.
+    pub fn dissipated(&self) -> Real {
+        self.dissipated_contact
+            + self.dissipated_bond
+            + self.dissipated_global
+            + self.dissipated_plastic
+    }
+    /// Mechanical energy plus everything dissipated minus the boundary work: conserved.
+    pub fn balance(&self) -> Real {
+        self.kinetic
+            + self.bond_strain
+            + self.contact_strain
+            + self.gravitational
+            + self.dissipated()
+            - self.boundary_work
+    }
+}
+
+/// What happened in one step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct StepStats {
+    /// Contacts touching in this step.
+    pub active_contacts: u32,
+    /// Bonds that broke in this step.
+    pub bonds_broken: u32,
+    /// The neighbour list was rebuilt.
+    pub rebuilt: bool,
+}
+
+/// A model and its state, in caller storage.
+pub struct World<'a> {
+    nodes: &'a mut [Node],
+    bonds: &'a mut [Bond],
+    walls: &'a mut [Wall],
+    shapes: &'a mut [Shape],
+    pairs: &'a mut [ContactPair],
+    scratch: &'a mut [ContactPair],
+    sweep: &'a mut [SweepEntry],
+    bond_keys: &'a mut [BondKey],
+    n_nodes: usize,
+    n_bonds: usize,
+    n_walls: usize,
+    n_shapes: usize,
+    n_pairs: usize,
+    materials: heapless::Vec<Material, MAX_MATERIALS>,
+    overrides: heapless::Vec<PairOverride, MAX_OVERRIDES>,
+    laws: [[PairLaw; MAX_MATERIALS]; MAX_MATERIALS],
+    params: Params,
+    time: Real,
+    steps: u64,
+    energy: Energy,
+    stats: StepStats,
+    prepared: bool,
+    rebuild: bool,
+    bonds_broken: u32,
+}
+
+fn full(store: Store, capacity: usize) -> Error {
+    Error::CapacityFull {
+        store,
+        capacity: capacity as u32,
+    }
+}
+
+impl<'a> World<'a> {
+    /// An empty world in the given buffers.
+    pub fn new(buffers: Buffers<'a>, params: Params) -> Result<Self> {
+        if buffers.pairs_scratch.len() < buffers.pairs.len() {
+            return Err(full(Store::ContactPairs, buffers.pairs_scratch.len()));
+        }
+        if buffers.sweep.len() < buffers.shapes.len() {
+            return Err(full(Store::BroadPhase, buffers.sweep.len()));
+        }
+        if buffers.bond_keys.len() < buffers.bonds.len() {
+            return Err(full(Store::Bonds, buffers.bond_keys.len()));
+        }
+        Ok(World {
+            nodes: buffers.nodes,
+            bonds: buffers.bonds,
+            walls: buffers.walls,
+            shapes: buffers.shapes,
+            pairs: buffers.pairs,
+            scratch: buffers.pairs_scratch,
+            sweep: buffers.sweep,
+            bond_keys: buffers.bond_keys,
+            n_nodes: 0,
+            n_bonds: 0,
+            n_walls: 0,
+            n_shapes: 0,
+            n_pairs: 0,
+            materials: heapless::Vec::new(),
+            overrides: heapless::Vec::new(),
+            laws: [[PairLaw::EMPTY; MAX_MATERIALS]; MAX_MATERIALS],
+            params,
+            time: 0.0,
+            steps: 0,
+            energy: Energy::default(),
+            stats: StepStats::default(),
+            prepared: false,
+            rebuild: true,
+            bonds_broken: 0,
+        })
+    }
+
+    // ----- building -----------------------------------------------------------------------
+
+    /// Adds a contact material; returns its index.
+    pub fn add_material(&mut self, material: Material) -> Result<u8> {
+        check_positive("material.young", material.young)?;
+        check_range("material.poisson", material.poisson, -1.0, 0.5)?;
+        check_range("material.friction", material.friction, 0.0, Real::MAX)?;
+        check_range("material.restitution", material.restitution, 1e-6, 1.0)?;
+        check_range("material.rolling", material.rolling, 0.0, Real::MAX)?;
+        let idx = self.materials.len() as u8;
+        self.materials
+            .push(material)
+            .map_err(|_| full(Store::Materials, MAX_MATERIALS))?;
+        self.prepared = false;
+        Ok(idx)
+    }
+
+    /// Sets measured friction, restitution and rolling resistance for a pair of materials.
+    pub fn set_pair(&mut self, over: PairOverride) -> Result<()> {
+        check_range("pair.friction", over.friction, 0.0, Real::MAX)?;
+        check_range("pair.restitution", over.restitution, 1e-6, 1.0)?;
+        self.overrides
+            .push(over)
+            .map_err(|_| full(Store::Materials, MAX_OVERRIDES))?;
+        self.prepared = false;
+        Ok(())
+    }
+
+    /// Adds a node; returns its index.
+    pub fn add_node(&mut self, node: Node) -> Result<u32> {
+        check_positive("node.mass", node.mass)?;
+        check_positive("node.inertia", node.inertia)?;
+        check_range("node.radius", node.radius, 0.0, Real::MAX)?;
+        if !node.pos.is_finite() || !node.vel.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "node.position",
+                value: Real::NAN,
+            });
+        }
+        let slot = self
+            .nodes
+            .get_mut(self.n_nodes)
+            .ok_or(full(Store::Nodes, self.n_nodes))?;
+        *slot = node;
+        self.n_nodes += 1;
+        self.prepared = false;
+        Ok(self.n_nodes as u32 - 1)
+    }
+
+    /// Adds a wall; returns its index.
+    pub fn add_wall(&mut self, wall: Wall) -> Result<u32> {
+        if !wall.normal.is_finite() || !wall.point.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "wall.normal",
+                value: Real::NAN,
+            });
+        }
+        let cap = self.walls.len();
+        let slot = self
+            .walls
+            .get_mut(self.n_walls)
+            .ok_or(full(Store::Walls, cap))?;
+        *slot = wall;
+        self.n_walls += 1;
+        self.prepared = false;
+        Ok(self.n_walls as u32 - 1)
+    }
+
+    /// Bonds nodes `a` and `b` in their current configuration (rest length and end
+    /// orientations are taken now). A `capsule_radius > 0` makes the bond a contact segment
+    /// of that radius and `material`.
+    pub fn add_bond(
+        &mut self,
+        a: u32,
+        b: u32,
+        spec: BondSpec,
+        capsule_radius: Real,
+        material: u8,
+    ) -> Result<u32> {
+        let n = self.n_nodes as u32;
+        for idx in [a, b] {
+            if idx >= n {
+                return Err(Error::InvalidIndex {
+                    what: "node",
+                    index: idx,
+                });
+            }
+        }
+        let (na, nb) = (&self.nodes[a as usize], &self.nodes[b as usize]);
+        let (ref_a, ref_b, l0) =
+            crate::bond::corotated::make_reference(na, nb).ok_or(Error::InvalidParameter {
+                name: "bond.length",
+                value: 0.0,
+            })?;
+        let m_red = reduced_mass(na, nb);
+        let law = match spec {
+            BondSpec::Beam(p) => {
+                check_positive("beam.young", p.young)?;
+                check_positive("beam.shear_modulus", p.shear_modulus)?;
+                check_positive("beam.radius", p.radius)?;
+                check_positive("beam.shear_coefficient", p.shear_coefficient)?;
+                check_range("beam.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
+                BondLaw::Beam(BeamBond::new(p, l0, m_red))
+            }
+            BondSpec::Parallel(p) => {
+                check_positive("parallel.normal_stiffness", p.normal_stiffness)?;
+                check_positive("parallel.shear_stiffness", p.shear_stiffness)?;
+                check_positive("parallel.radius_multiplier", p.radius_multiplier)?;
+                check_positive("parallel.node_radius", na.radius.min(nb.radius))?;
+                BondLaw::Parallel(ParallelBond::new(p, na.radius, nb.radius, l0, m_red))
+            }
+            BondSpec::Brake(p) => {
+                check_positive("brake.k1", p.k1)?;
+                check_range("brake.k2", p.k2, 0.0, p.k1 * (1.0 - 1e-9))?;
+                check_positive("brake.activation_force", p.activation_force)?;
+                BondLaw::Brake(BrakeBond::new(p, m_red))
+            }
+        };
+        check_range("bond.capsule_radius", capsule_radius, 0.0, Real::MAX)?;
+        let cap = self.bonds.len();
+        let slot = self
+            .bonds
+            .get_mut(self.n_bonds)
+            .ok_or(full(Store::Bonds, cap))?;
+        *slot = Bond {
+            a,
+            b,
+            rest_length: l0,
+            ref_a,
+            ref_b,
+            law,
+            capsule_radius,
+            material,
+            broken: false,
+            loads: Default::default(),
+        };
+        self.n_bonds += 1;
+        self.prepared = false;
+        Ok(self.n_bonds as u32 - 1)
+    }
+
+    /// Replaces the run parameters (checked again before the next step).
+    pub fn set_params(&mut self, params: Params) {
+        self.params = params;
+        self.prepared = false;
+    }
+
+    // ----- reading ------------------------------------------------------------------------
+
+    /// Run parameters.
+    pub fn params(&self) -> &Params {
+        &self.params
+    }
+    /// Nodes.
+    pub fn nodes(&self) -> &[Node] {
+        &self.nodes[..self.n_nodes]
+    }
+    /// Nodes, mutable (a moved node is caught by the broad phase's skin check).
+    pub fn nodes_mut(&mut self) -> &mut [Node] {
+        &mut self.nodes[..self.n_nodes]
+    }
+    /// Bonds.
+    pub fn bonds(&self) -> &[Bond] {
+        &self.bonds[..self.n_bonds]
+    }
+    /// Walls.
+    pub fn walls(&self) -> &[Wall] {
+        &self.walls[..self.n_walls]
+    }
+    /// Walls, mutable (e.g. to change a plate's velocity).
+    pub fn walls_mut(&mut self) -> &mut [Wall] {
+        &mut self.walls[..self.n_walls]
+    }
+    /// Contact shapes (valid after [`World::prepare`]).
+    pub fn shapes(&self) -> &[Shape] {
+        &self.shapes[..self.n_shapes]
+    }
+    /// Candidate contact pairs with their last loads.
+    pub fn pairs(&self) -> &[ContactPair] {
+        &self.pairs[..self.n_pairs]
+    }
+    /// The contact materials.
+    pub fn materials(&self) -> &[Material] {
+        &self.materials
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> Real {
+        self.time
+    }
+    /// Steps taken.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+    /// Energy bookkeeping after the last step.
+    pub fn energy(&self) -> Energy {
+        self.energy
+    }
+    /// Statistics of the last step.
+    pub fn stats(&self) -> StepStats {
+        self.stats
+    }
+    /// Bonds broken since the start.
+    pub fn bonds_broken(&self) -> u32 {
+        self.bonds_broken
+    }
+    /// The two end nodes and weight-carrying parameters of a touching shape pair's sides:
+    /// `(node a of i, node b of i, s, node a of j, node b of j, t)`.
+    pub fn pair_nodes(&self, pair: &ContactPair) -> Option<(u32, u32, Real, u32, u32, Real)> {
+        if pair.kind != PairKind::Shapes {
+            return None;
+        }
+        let (si, sj) = (self.shapes[pair.i as usize], self.shapes[pair.j as usize]);
+        Some((si.a, si.b, pair.s, sj.a, sj.b, pair.t))
+    }
+
+    // ----- preparing ----------------------------------------------------------------------
+
+    /// Checks the model, builds the contact shapes and the pair laws, checks the time step
+    /// against the critical one, builds the neighbour list and computes the initial forces.
+    /// Called by the first [`World::step`] if not called before.
+    pub fn prepare(&mut self) -> Result<()> {
+        let p = self.params;
+        check_positive("dt", p.dt)?;
+        check_range("skin", p.skin, 0.0, Real::MAX)?;
+        check_range("global_damping", p.global_damping, 0.0, Real::MAX)?;
+        check_positive("max_contact_speed", p.max_contact_speed)?;
+        check_range("dt_safety", p.dt_safety, 1e-6, 1.0)?;
+        if !p.gravity.is_finite() {
+            return Err(Error::InvalidParameter {
+                name: "gravity",
+                value: Real::NAN,
+            });
+        }
+        let nm = self.materials.len();
+        if nm == 0 {
+            return Err(Error::InvalidIndex {
+                what: "material (none defined)",
+                index: 0,
+            });
+        }
+        for n in self.nodes[..self.n_nodes].iter() {
+            check_material(n.material, nm)?;
+        }
+        for b in self.bonds[..self.n_bonds].iter() {
+            check_material(b.material, nm)?;
+        }
+        for w in self.walls[..self.n_walls].iter() {
+            check_material(w.material, nm)?;
+        }
+        self.build_laws();
+        self.build_shapes()?;
+        self.build_bond_keys();
+        let crit = self.critical_dt();
+        if p.dt > crit {
+            return Err(Error::TimeStepTooLarge {
+                dt: p.dt,
+                critical: crit,
+            });
+        }
+        self.n_pairs = 0;
+        self.rebuild_pairs()?;
+        self.force_pass(0.0);
+        self.account();
+        self.prepared = true;
+        Ok(())
+    }
+
+    fn build_laws(&mut self) {
+        let nm = self.materials.len();
+        for i in 0..nm {
+            for j in 0..nm {
+                let over = self.overrides.iter().rev().find(|o| {
+                    (o.a as usize, o.b as usize) == (i, j) || (o.b as usize, o.a as usize) == (i, j)
+                });
+                self.laws[i][j] = PairLaw::combine(&self.materials[i], &self.materials[j], over);
+            }
+        }
+    }
+
+    fn build_shapes(&mut self) -> Result<()> {
+        let cap = self.shapes.len();
+        let mut k = 0usize;
+        for n in self.nodes[..self.n_nodes].iter_mut() {
+            n.vertex_owner = u32::MAX;
+        }
+        for (i, n) in self.nodes[..self.n_nodes].iter().enumerate() {
+            if n.flags & flags::SPHERE != 0 {
+                let slot = self.shapes.get_mut(k).ok_or(full(Store::Shapes, cap))?;
+                *slot = Shape {
+                    a: i as u32,
+                    b: i as u32,
+                    radius: n.radius,
+                    material: n.material,
+                    bond: u32::MAX,
+                };
+                k += 1;
+            }
+        }
+        for (bi, b) in self.bonds[..self.n_bonds].iter().enumerate() {
+            if b.capsule_radius > 0.0 {
+                let slot = self.shapes.get_mut(k).ok_or(full(Store::Shapes, cap))?;
+                *slot = Shape {
+                    a: b.a,
+                    b: b.b,
+                    radius: b.capsule_radius,
+                    material: b.material,
+                    bond: bi as u32,
+                };
+                for v in [b.a, b.b] {
+                    let node = &mut self.nodes[v as usize];
+                    if node.vertex_owner == u32::MAX {
+                        node.vertex_owner = k as u32;
+                    }
+                }
+                k += 1;
+            }
+        }
+        self.n_shapes = k;
+        Ok(())
+    }
+
+    fn build_bond_keys(&mut self) {
+        for (i, b) in self.bonds[..self.n_bonds].iter().enumerate() {
+            self.bond_keys[i] = BondKey {
+                key: BondKey::of(b.a, b.b),
+                bond: i as u32,
+            };
+        }
+        self.bond_keys[..self.n_bonds]
+            .sort_unstable_by(|x, y| x.key.cmp(&y.key).then(x.bond.cmp(&y.bond)));
+    }
+
+    /// Estimated critical time step, s: `dt_safety · 2/ω_max`, with `ω_max²` bounded by
+    /// Gershgorin's theorem on the mass-normalised bond stiffness of each node plus the
+    /// stiffest contact it can make at `max_contact_speed`. Uses the nodes' force and torque
+    /// fields as scratch (they are recomputed by the next force pass).
+    pub fn critical_dt(&mut self) -> Real {
+        if !self.prepared {
+            self.build_laws();
+            // Vertex owners tell which nodes make wire contact; a full capacity is reported by
+            // `prepare`, here it only leaves the estimate without those nodes' contacts.
+            let _ = self.build_shapes();
+        }
+        for n in self.nodes[..self.n_nodes].iter_mut() {
+            n.force = Vec3::ZERO;
+            n.torque = Vec3::ZERO;
+        }
+        for b in self.bonds[..self.n_bonds].iter() {
+            let (ia, ib) = (b.a as usize, b.b as usize);
+            let (na, nb) = (&self.nodes[ia], &self.nodes[ib]);
+            let (ma, mb, ja, jb) = (
+                na.inv_mass(),
+                nb.inv_mass(),
+                na.inv_inertia(),
+                nb.inv_inertia(),
+            );
+            // (axial k, transverse k, trans–rot coupling, direct rot, carry rot, twist)
+            let (ka, kv, kc, kd, ko, kt) = match b.law {
+                BondLaw::Beam(ref bb) => (
+                    bb.k_axial,
+                    2.0 * bb.k_couple / b.rest_length,
+                    bb.k_couple,
+                    bb.k_direct,
+                    bb.k_carry.abs(),
+                    bb.k_twist,
+                ),
+                BondLaw::Parallel(ref pb) => {
+                    let r2 = pb.radius * pb.radius;
+                    let area = crate::real::PI * r2;
+                    let i = area * r2 / 4.0;
+                    let ks = pb.params.shear_stiffness * area;
+                    let h = pb.half_length;
+                    let kb = pb.params.normal_stiffness * i;
+                    (
+                        pb.params.normal_stiffness * area,
+                        ks,
+                        ks * h,
+                        ks * h * h + kb,
+                        ks * h * h + kb,
+                        pb.params.shear_stiffness * 2.0 * i,
+                    )
+                }
+                BondLaw::Brake(ref br) => (br.params.k1, 0.0, 0.0, 0.0, 0.0, 0.0),
+            };
+            for (me, je, mo, jo, idx) in [(ma, ja, mb, jb, ia), (mb, jb, ma, ja, ib)] {
+                let sq = |x: Real| m::sqrt(x);
+                let axial = ka * (me + sq(me * mo));
+                let trans = kv * (me + sq(me * mo)) + kc * (sq(me * je) + sq(me * jo));
+                let bend = kd * je + ko * sq(je * jo) + kc * (sq(je * me) + sq(je * mo));
+                let twist = kt * (je + sq(je * jo));
+                let node = &mut self.nodes[idx];
+                node.force.x += axial.max(trans);
+                node.torque.x += bend.max(twist);
+            }
+        }
+        let v = self.params.max_contact_speed;
+        let mut lam: Real = 0.0;
+        for i in 0..self.n_nodes {
+            let n = self.nodes[i];
+            if !n.is_free() {
+                continue;
+            }
+            let mut contact: Real = 0.0;
+            if n.flags != 0 || n.vertex_owner != u32::MAX {
+                let r = if n.flags & flags::SPHERE != 0 || n.vertex_owner == u32::MAX {
+                    n.radius
+                } else {
+                    self.shapes[n.vertex_owner as usize].radius
+                };
+                let mat = n.material as usize;
+                for other in 0..self.materials.len() {
+                    let law = &self.laws[mat][other];
+                    if !(law.stiffness > 0.0) {
+                        continue;
+                    }
+                    let m_eff = 0.5 * n.mass;
+                    let k = if law.hertz {
+                        let kk = (4.0 / 3.0) * law.stiffness * m::sqrt(r);
+                        let delta = m::pow(2.5 * 0.5 * m_eff * v * v / kk, 0.4);
+                        2.0 * law.stiffness * m::sqrt(r * delta)
+                    } else {
+                        law.stiffness
+                    };
+                    contact = contact.max(k / m_eff);
+                }
+            }
+            let trans = n.force.x + contact;
+            let rot = n.torque.x;
+            lam = lam.max(trans).max(rot);
+        }
+        if lam <= 0.0 {
+            return Real::INFINITY;
+        }
+        self.params.dt_safety * 2.0 / m::sqrt(lam)
+    }
+
+    // ----- stepping -----------------------------------------------------------------------
+
+    /// Advances the model by one time step.
+    pub fn step(&mut self) -> Result<StepStats> {
+        if !self.prepared {
+            self.prepare()?;
+        }
+        let dt = self.params.dt;
+        self.kick_drift(dt);
+        self.stats = StepStats::default();
+        if self.rebuild || self.moved_past_skin() {
+            self.rebuild_pairs()?;
+            self.stats.rebuilt = true;
+        }
+        self.force_pass(dt);
+        self.kick(dt)?;
+        self.account();
+        self.time += dt;
+        self.steps += 1;
+        Ok(self.stats)
+    }
+
+    /// Runs `n` steps.
+    pub fn run(&mut self, n: u32) -> Result<()> {
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    fn kick_drift(&mut self, dt: Real) {
+        let half = 0.5 * dt;
+        for n in self.nodes[..self.n_nodes].iter_mut() {
+            match n.motion {
+                Motion::Free => {
+                    n.vel += n.force * (half / n.mass);
+                    n.angvel += n.torque * (half / n.inertia);
+                }
+                Motion::Fixed => {
+                    n.vel = Vec3::ZERO;
+                    n.angvel = Vec3::ZERO;
+                    continue;
+                }
+                Motion::Prescribed {
+                    velocity,
+                    angular_velocity,
+                } => {
+                    n.vel = Vec3::from_array(velocity);
+                    n.angvel = Vec3::from_array(angular_velocity);
+                }
+            }
+            n.pos += n.vel * dt;
+            if n.angvel != Vec3::ZERO {
+                n.rot = (Quat::from_scaled_axis(n.angvel * dt) * n.rot).normalize();
+            }
+        }
+        for w in self.walls[..self.n_walls].iter_mut() {
+            w.point += w.velocity * dt;
+        }
+    }
+
+    fn kick(&mut self, dt: Real) -> Result<()> {
+        let half = 0.5 * dt;
+        for (i, n) in self.nodes[..self.n_nodes].iter_mut().enumerate() {
+            if n.is_free() {
+                n.vel += n.force * (half / n.mass);
+                n.angvel += n.torque * (half / n.inertia);
+                if !(n.pos.is_finite() && n.vel.is_finite() && n.angvel.is_finite()) {
+                    return Err(Error::NonFinite { node: i as u32 });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    fn moved_past_skin(&self) -> bool {
+        let mut dn: Real = 0.0;
+        for n in self.nodes[..self.n_nodes].iter() {
+            dn = dn.max((n.pos - n.anchor).length_squared());
+        }
+        let mut dw: Real = 0.0;
+        for w in self.walls[..self.n_walls].iter() {
+            dw = dw.max((w.point - w.anchor).length_squared());
+        }
+        let (dn, dw) = (m::sqrt(dn), m::sqrt(dw));
+        let skin = self.params.skin;
+        2.0 * dn > skin || dn + dw > skin
+    }
+
+    /// Rebuilds the candidate pair list (broad phase), carrying contact history over.
+    fn rebuild_pairs(&mut self) -> Result<()> {
+        let half_skin = 0.5 * self.params.skin;
+        let mut ne = 0usize;
+        for (k, sh) in self.shapes[..self.n_shapes].iter().enumerate() {
+            if sh.is_segment() && self.bonds[sh.bond as usize].broken {
+                continue;
+            }
+            let (pa, pb) = (self.nodes[sh.a as usize].pos, self.nodes[sh.b as usize].pos);
+            let pad = Vec3::splat(sh.radius + half_skin);
+            self.sweep[ne] = SweepEntry {
+                lo: pa.min(pb) - pad,
+                hi: pa.max(pb) + pad,
+                shape: k as u32,
+            };
+            ne += 1;
+        }
+        let axis = broadphase::widest_axis(&self.sweep[..ne]);
+        broadphase::sort_entries(&mut self.sweep[..ne], axis);
+        let cap = self.scratch.len();
+        let mut np = 0usize;
+        for i in 0..ne {
+            let ei = self.sweep[i];
+            for j in (i + 1)..ne {
+                let ej = self.sweep[j];
+                if ej.lo[axis] > ei.hi[axis] {
+                    break;
+                }
+                if !ei.overlaps_across(&ej, axis) {
+                    continue;
+                }
+                let (x, y) = if ei.shape < ej.shape {
+                    (ei.shape, ej.shape)
+                } else {
+                    (ej.shape, ei.shape)
+                };
+                if self.excluded(x, y) {
+                    continue;
+                }
+                let slot = self
+                    .scratch
+                    .get_mut(np)
+                    .ok_or(full(Store::ContactPairs, cap))?;
+                *slot = ContactPair::new(PairKind::Shapes, x, y);
+                np += 1;
+            }
+        }
+        let skin = self.params.skin;
+        for (i, n) in self.nodes[..self.n_nodes].iter().enumerate() {
+            if n.flags & flags::WALLS == 0 || !n.is_free() {
+                continue;
+            }
+            for (w, wall) in self.walls[..self.n_walls].iter().enumerate() {
+                let (_, _, dist) = wall.closest(n.pos);
+                if dist - n.radius < skin {
+                    let slot = self
+                        .scratch
+                        .get_mut(np)
+                        .ok_or(full(Store::ContactPairs, cap))?;
+                    *slot = ContactPair::new(PairKind::NodeWall, i as u32, w as u32);
+                    np += 1;
+                }
+            }
+        }
+        self.scratch[..np].sort_unstable_by_key(|p| p.key());
+        // Carry history over: both lists are sorted by key.
+        let mut o = 0usize;
+        for k in 0..np {
+            let key = self.scratch[k].key();
+            while o < self.n_pairs && self.pairs[o].key() < key {
+                o += 1;
+            }
+            if o < self.n_pairs && self.pairs[o].key() == key {
+                self.scratch[k].history = self.pairs[o].history;
+                self.scratch[k].touching = self.pairs[o].touching;
+            }
+        }
+        core::mem::swap(&mut self.pairs, &mut self.scratch);
+        self.n_pairs = np;
+        for n in self.nodes[..self.n_nodes].iter_mut() {
+            n.anchor = n.pos;
+        }
+        for w in self.walls[..self.n_walls].iter_mut() {
+            w.anchor = w.point;
+        }
+        self.rebuild = false;
+        Ok(())
+    }
+
+    fn excluded(&self, x: u32, y: u32) -> bool {
+        let (sx, sy) = (&self.shapes[x as usize], &self.shapes[y as usize]);
+        if sx.a == sy.a || sx.a == sy.b || sx.b == sy.a || sx.b == sy.b {
+            return true;
+        }
+        let nd = &self.nodes;
+        if !(nd[sx.a as usize].is_free()
+            || nd[sx.b as usize].is_free()
+            || nd[sy.a as usize].is_free()
+            || nd[sy.b as usize].is_free())
+        {
+            return true;
+        }
+        if !sx.is_segment() && !sy.is_segment() {
+            let key = BondKey::of(sx.a, sy.a);
+            if let Ok(k) = self.bond_keys[..self.n_bonds].binary_search_by_key(&key, |b| b.key) {
+                return !self.bonds[self.bond_keys[k].bond as usize].broken;
+            }
+        }
+        false
+    }
+
+    /// Power of prescribed nodes, moving walls and applied loads at the current forces.
+    fn boundary_power(&self) -> Real {
+        let mut p: Real = 0.0;
+        for n in self.nodes[..self.n_nodes].iter() {
+            match n.motion {
+                Motion::Prescribed { .. } => p -= n.force.dot(n.vel) + n.torque.dot(n.angvel),
+                Motion::Free => p += n.applied_force.dot(n.vel) + n.applied_torque.dot(n.angvel),
+                Motion::Fixed => {}
+            }
+        }
+        for w in self.walls[..self.n_walls].iter() {
+            p -= w.force.dot(w.velocity);
+        }
+        p
+    }
+
+    fn force_pass(&mut self, dt: Real) {
+        let mut boundary = self.boundary_power() * 0.5 * dt;
+        let g = self.params.gravity;
+        let c = self.params.global_damping;
+        let mut dis_global: Real = 0.0;
+        for n in self.nodes[..self.n_nodes].iter_mut() {
+            if n.is_free() {
+                n.force = g * n.mass + n.applied_force;
+                n.torque = n.applied_torque;
+                if c > 0.0 {
+                    n.force -= n.vel * (c * n.mass);
+                    n.torque -= n.angvel * (c * n.inertia);
+                    dis_global += 2.0 * c * n.kinetic_energy() * dt;
+                }
+            } else {
+                n.force = Vec3::ZERO;
+                n.torque = Vec3::ZERO;
+            }
+        }
+        for w in self.walls[..self.n_walls].iter_mut() {
+            w.force = Vec3::ZERO;
+        }
+        // Bonds: compute from the nodes, then add in bond order.
+        let nodes = &*self.nodes;
+        for b in self.bonds[..self.n_bonds].iter_mut() {
+            b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
+        }
+        let (mut strain, mut dis_bond, mut plastic) = (0.0, 0.0, 0.0);
+        for b in self.bonds[..self.n_bonds].iter_mut() {
+            if b.broken {
+                continue;
+            }
+            let l = b.loads;
+            {
+                let na = &mut self.nodes[b.a as usize];
+                na.force += l.force_a;
+                na.torque += l.torque_a;
+            }
+            let nb = &mut self.nodes[b.b as usize];
+            nb.force += l.force_b;
+            nb.torque += l.torque_b;
+            strain += l.strain_energy;
+            dis_bond += l.damping_power * dt;
+            plastic += l.plastic_work;
+            if l.breaks {
+                b.broken = true;
+                self.bonds_broken += 1;
+                self.stats.bonds_broken += 1;
+                self.rebuild = true;
+            }
+        }
+        // Contacts: narrow phase and laws per pair, then add in pair order.
+        for k in 0..self.n_pairs {
+            self.narrow_phase(k, dt);
+        }
+        let (mut c_strain, mut c_dis, mut active) = (0.0, 0.0, 0u32);
+        for p in self.pairs[..self.n_pairs].iter() {
+            if !p.touching {
+                continue;
+            }
+            active += 1;
+            let l = &p.loads;
+            c_strain += l.energy;
+            c_dis += l.dissipated;
+            match p.kind {
+                PairKind::Shapes => {
+                    let (si, sj) = (self.shapes[p.i as usize], self.shapes[p.j as usize]);
+                    scatter(self.nodes, si, p.s, l.force, l.torque_1);
+                    scatter(self.nodes, sj, p.t, -l.force, l.torque_2);
+                }
+                PairKind::NodeWall => {
+                    let n = &mut self.nodes[p.i as usize];
+                    n.force += l.force;
+                    n.torque += l.torque_1;
+                    self.walls[p.j as usize].force -= l.force;
+                }
+            }
+        }
+        boundary += self.boundary_power() * 0.5 * dt;
+        self.stats.active_contacts = active;
+        let e = &mut self.energy;
+        e.bond_strain = strain;
+        e.contact_strain = c_strain;
+        e.dissipated_bond += dis_bond;
+        e.dissipated_plastic += plastic;
+        e.dissipated_contact += c_dis;
+        e.dissipated_global += dis_global;
+        e.boundary_work += boundary;
+    }
+
+    /// Narrow phase and contact law of candidate pair `k`; writes its loads.
+    fn narrow_phase(&mut self, k: usize, dt: Real) {
+        let pair = self.pairs[k];
+        let mut out = pair;
+        let point = match pair.kind {
+            PairKind::Shapes => self.shape_contact(&pair, &mut out),
+            PairKind::NodeWall => self.wall_contact(&pair),
+        };
+        match point {
+            Some((cp, mi, mj)) => {
+                let law = &self.laws[mi as usize][mj as usize];
+                out.loads = resolve(law, &cp, &mut out.history, dt);
+                out.touching = true;
+            }
+            None => {
+                out.touching = false;
+                out.history = History::default();
+                out.loads = ContactLoads::default();
+            }
+        }
+        self.pairs[k] = out;
+    }
+
+    fn shape_contact(
+        &self,
+        pair: &ContactPair,
+        out: &mut ContactPair,
+    ) -> Option<(ContactPoint, u8, u8)> {
+        let (i, j) = (pair.i, pair.j);
+        let (si, sj) = (&self.shapes[i as usize], &self.shapes[j as usize]);
+        if (si.is_segment() && self.bonds[si.bond as usize].broken)
+            || (sj.is_segment() && self.bonds[sj.bond as usize].broken)
+        {
+            return None;
+        }
+        let nd = &self.nodes;
+        let (ia0, ia1, ib0, ib1) = (
+            &nd[si.a as usize],
+            &nd[si.b as usize],
+            &nd[sj.a as usize],
+            &nd[sj.b as usize],
+        );
+        let (s, t) = match (si.is_segment(), sj.is_segment()) {
+            (false, false) => (0.0, 0.0),
+            (false, true) => (0.0, closest_on_segment(ia0.pos, ib0.pos, ib1.pos)),
+            (true, false) => (closest_on_segment(ib0.pos, ia0.pos, ia1.pos), 0.0),
+            (true, true) => closest_between_segments(ia0.pos, ia1.pos, ib0.pos, ib1.pos),
+        };
+        if si.is_segment() && !owns_vertex(ia0, ia1, s, i) {
+            return None;
+        }
+        if sj.is_segment() && !owns_vertex(ib0, ib1, t, j) {
+            return None;
+        }
+        let p = ia0.pos + (ia1.pos - ia0.pos) * s;
+        let q = ib0.pos + (ib1.pos - ib0.pos) * t;
+        let d = p - q;
+        let dist = d.length();
+        let overlap = si.radius + sj.radius - dist;
+        if overlap <= 0.0 {
+            return None;
+        }
+        let normal = if dist > 0.0 { d / dist } else { Vec3::Z };
+        let inv_mass = (1.0 - s) * (1.0 - s) * ia0.inv_mass()
+            + s * s * ia1.inv_mass()
+            + (1.0 - t) * (1.0 - t) * ib0.inv_mass()
+            + t * t * ib1.inv_mass();
+        if inv_mass <= 0.0 {
+            return None;
+        }
+        let lever_1 = normal * -(si.radius - 0.5 * overlap);
+        let lever_2 = normal * (sj.radius - 0.5 * overlap);
+        let w1 = ia0.angvel * (1.0 - s) + ia1.angvel * s;
+        let w2 = ib0.angvel * (1.0 - t) + ib1.angvel * t;
+        let v1 = ia0.vel * (1.0 - s) + ia1.vel * s + w1.cross(lever_1);
+        let v2 = ib0.vel * (1.0 - t) + ib1.vel * t + w2.cross(lever_2);
+        out.s = s;
+        out.t = t;
+        Some((
+            ContactPoint {
+                normal,
+                overlap,
+                lever_1,
+                lever_2,
+                rel_velocity: v1 - v2,
+                rel_angvel: w1 - w2,
+                inv_mass,
+                radius: si.radius * sj.radius / (si.radius + sj.radius),
+            },
+            si.material,
+            sj.material,
+        ))
+    }
+
+    fn wall_contact(&self, pair: &ContactPair) -> Option<(ContactPoint, u8, u8)> {
+        let n = &self.nodes[pair.i as usize];
+        let w = &self.walls[pair.j as usize];
+        let (_, normal, dist) = w.closest(n.pos);
+        let overlap = n.radius - dist;
+        if overlap <= 0.0 || !n.is_free() {
+            return None;
+        }
+        let lever_1 = normal * -(n.radius - 0.5 * overlap);
+        Some((
+            ContactPoint {
+                normal,
+                overlap,
+                lever_1,
+                lever_2: Vec3::ZERO,
+                rel_velocity: n.vel + n.angvel.cross(lever_1) - w.velocity,
+                rel_angvel: n.angvel,
+                inv_mass: 1.0 / n.mass,
+                radius: n.radius,
+            },
+            n.material,
+            w.material,
+        ))
+    }
+
+    fn account(&mut self) {
+        let g = self.params.gravity;
+        let (mut ke, mut pe) = (0.0, 0.0);
+        for n in self.nodes[..self.n_nodes].iter() {
+            if n.is_free() {
+                ke += n.kinetic_energy();
+                pe -= n.mass * g.dot(n.pos);
+            }
+        }
+        self.energy.kinetic = ke;
+        self.energy.gravitational = pe;
+    }
+
+    // ----- digest -------------------------------------------------------------------------
+
+    /// 64-bit digest of the bits of the whole state: time, every node's position, velocity,
+    /// orientation and spin, every bond's state, every wall's position, every contact's
+    /// history.
+    pub fn digest(&self) -> u64 {
+        let mut d = Digest::new();
+        d.u64(self.steps);
+        d.real(self.time);
+        for n in self.nodes() {
+            d.vec3(n.pos);
+            d.vec3(n.vel);
+            d.quat(n.rot);
+            d.vec3(n.angvel);
+        }
+        for b in self.bonds() {
+            d.u32(b.broken as u32);
+            if let BondLaw::Brake(br) = b.law {
+                d.real(br.plastic_elongation);
+            }
+        }
+        for w in self.walls() {
+            d.vec3(w.point);
+        }
+        for p in self.pairs() {
+            d.u64(p.key());
+            d.u32(p.touching as u32);
+            d.vec3(p.history.tangential);
+            d.vec3(p.history.rolling);
+        }
+        d.finish()
+    }
+}
+
+/// Adds a contact force (at the shape's axis point with weight `s` on its second node) and a
+/// torque to the shape's nodes.
+#[inline]
+fn scatter(nodes: &mut [Node], sh: Shape, s: Real, force: Vec3, torque: Vec3) {
+    if sh.a == sh.b {
+        let n = &mut nodes[sh.a as usize];
+        n.force += force;
+        n.torque += torque;
+        return;
+    }
+    let na = &mut nodes[sh.a as usize];
+    na.force += force * (1.0 - s);
+    na.torque += torque * (1.0 - s);
+    let nb = &mut nodes[sh.b as usize];
+    nb.force += force * s;
+    nb.torque += torque * s;
+}
+
+/// A contact at an end of segment `shape` counts only if the segment owns that vertex.
+#[inline]
+fn owns_vertex(a: &Node, b: &Node, s: Real, shape: u32) -> bool {
+    if s == 0.0 {
+        a.vertex_owner == shape
+    } else if s == 1.0 {
+        b.vertex_owner == shape
+    } else {
+        true
+    }
+}
+
+fn reduced_mass(a: &Node, b: &Node) -> Real {
+    match (a.is_free(), b.is_free()) {
+        (true, true) => a.mass * b.mass / (a.mass + b.mass),
+        (true, false) => a.mass,
+        (false, true) => b.mass,
+        (false, false) => a.mass.min(b.mass),
+    }
+}
+
+fn check_positive(name: &'static str, value: Real) -> Result<()> {
+    if value > 0.0 && value.is_finite() {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name, value })
+    }
+}
+
+fn check_range(name: &'static str, value: Real, lo: Real, hi: Real) -> Result<()> {
+    if value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::InvalidParameter { name, value })
+    }
+}
+
+fn check_material(index: u8, count: usize) -> Result<()> {
+    if (index as usize) < count {
+        Ok(())
+    } else {
+        Err(Error::InvalidIndex {
+            what: "material",
+            index: index as u32,
+        })
+    }
+}

@@ -1,0 +1,16 @@
+//! Beam bond against closed-form mechanics: cantilever (Timoshenko), axial and torsion bars,
+//! rigid large rotation, end-load balance. Each case runs in f64 and in f32.
+
+mod double {
+    use ringnet_core as rc;
+    const IS_F32: bool = false;
+    include!("support/common.rs");
+    include!("cases/beam.rs");
+}
+
+mod single {
+    use ringnet_core_f32 as rc;
+    const IS_F32: bool = true;
+    include!("support/common.rs");
+    include!("cases/beam.rs");
+}
