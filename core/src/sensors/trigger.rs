@@ -2,16 +2,20 @@
 //! force exceeds 5 N until 1 s after").
 //!
 //! States: [`TriggerState::Armed`] (items go into the ring buffer, nothing is recorded) →
-//! [`TriggerState::Triggered`] (the trigger channel's level crossed the threshold at `t0`: the
-//! buffered items stamped at or after `t0 − pre_us` are emitted oldest first, then every item
-//! as it comes) → [`TriggerState::Done`] (an item stamped at or after `t0 + post_us` has been
-//! seen). The recorded window is `[t0 − pre_us, t0 + post_us)`: in `Done`, an item that
-//! arrives late but is stamped inside the window (a camera frame completes after its exposure)
-//! is still emitted. Items may come from several sensors in one sequence.
+//! [`TriggerState::Triggered`] (the trigger channel's level crossed the threshold with the item
+//! stamped `t0`: the buffered items stamped at or after `t0 − pre_us` are emitted oldest first,
+//! then every item as it comes) → [`TriggerState::Done`] (an item stamped at or after
+//! `t0 + post_us` has been seen). The recorded window is `[t0 − pre_us, t0 + post_us)`, so a
+//! channel at rate `fs` contributes exactly `pre_us · fs` samples before the trigger sample and
+//! `post_us · fs` from it on. In `Done`, an item that arrives late but is stamped inside the
+//! window (a camera frame completes after its exposure) is still emitted. Items may come from
+//! several sensors in one sequence, not necessarily in timestamp order.
 //!
-//! The ring buffer is caller-provided storage (`&mut [T]`), sized for the pre-trigger window of
-//! everything pushed (e.g. 0.5 s × 1000 Hz × 10 transducers = 5000 samples). If it is too small
-//! the oldest items of the window are overwritten and counted ([`Trigger::overwritten`]).
+//! The ring buffer is caller-provided storage (`&mut [T]`) for the pre-trigger window of
+//! everything pushed: `pre_us · fs + 1` items per channel (e.g. 0.5 s at 1000 Hz for 10
+//! transducers: 5010 samples); items older than the window are dropped. If it is too small, the oldest items still inside the window are
+//! overwritten: they are counted ([`Trigger::overwritten`]) and
+//! [`Trigger::pre_trigger_complete`] turns false.
 
 use crate::error::{Error, Result, Store};
 use crate::real::Real;
@@ -136,6 +140,7 @@ pub struct Trigger<'a, T> {
     newest_us: u64,
     state: TriggerState,
     overwritten: u32,
+    last_overwritten_us: Option<u64>,
 }
 
 impl<'a, T: Stamped + Clone> Trigger<'a, T> {
@@ -156,6 +161,7 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
             newest_us: 0,
             state: TriggerState::Armed,
             overwritten: 0,
+            last_overwritten_us: None,
         })
     }
 
@@ -174,10 +180,9 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
             TriggerState::Armed => {
                 if level.is_some_and(|l| self.cfg.fires(l)) {
                     self.state = TriggerState::Triggered { at_us: ts };
-                    let start = ts.saturating_sub(self.cfg.pre_us);
                     for i in 0..self.len {
                         let it = &self.buf[(self.head + i) % self.buf.len()];
-                        if it.timestamp_us() >= start {
+                        if it.timestamp_us().saturating_add(self.cfg.pre_us) >= ts {
                             emit(it.clone());
                         }
                     }
@@ -189,13 +194,15 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
                     });
                 }
                 self.newest_us = self.newest_us.max(ts);
-                let horizon = self.newest_us.saturating_sub(self.cfg.pre_us);
-                while self.len > 0 && self.buf[self.head].timestamp_us() < horizon {
+                // Items stamped before `newest − pre` cannot be in the window of a later trigger.
+                let pre = self.cfg.pre_us;
+                while self.len > 0 && self.buf[self.head].timestamp_us().saturating_add(pre) < self.newest_us {
                     self.head = (self.head + 1) % self.buf.len();
                     self.len -= 1;
                 }
                 let cap = self.buf.len();
                 if self.len == cap {
+                    self.last_overwritten_us = Some(self.buf[self.head].timestamp_us());
                     self.head = (self.head + 1) % cap;
                     self.len -= 1;
                     self.overwritten += 1;
@@ -227,9 +234,19 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
     pub fn state(&self) -> TriggerState {
         self.state
     }
-    /// Pre-trigger items lost because the storage was smaller than the pre-trigger window.
+    /// Items overwritten while armed because the storage was full before they left the
+    /// pre-trigger horizon (non-zero: the storage is smaller than the window needs).
     pub fn overwritten(&self) -> u32 {
         self.overwritten
+    }
+    /// Whether the recorded pre-trigger part is complete: no item of `[t0 − pre_us, t0)` was
+    /// overwritten (while armed: of the last `pre_us`).
+    pub fn pre_trigger_complete(&self) -> bool {
+        let t0 = match self.state {
+            TriggerState::Armed => self.newest_us,
+            TriggerState::Triggered { at_us } | TriggerState::Done { at_us } => at_us,
+        };
+        self.last_overwritten_us.is_none_or(|t| t.saturating_add(self.cfg.pre_us) < t0)
     }
     /// Items in the pre-trigger buffer now.
     pub fn buffered(&self) -> usize {
