@@ -1,0 +1,117 @@
+//! What an experiment run hands to the output writers: tables, a summary, plot
+//! specifications and geometry frames. Experiments fill it; `output` writes it.
+
+use serde_json::{Map, Value};
+
+/// A table of numbers written as `<name>.csv` (first column is usually `time_s`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Table {
+    /// File stem, e.g. `timeseries` or `force_displacement`.
+    pub name: String,
+    /// Column names with units, e.g. `time_s`, `force_n`.
+    pub columns: Vec<String>,
+    /// Rows, each as long as `columns`.
+    pub rows: Vec<Vec<f64>>,
+}
+
+impl Table {
+    /// An empty table with the given columns.
+    pub fn new(name: &str, columns: &[&str]) -> Self {
+        Table {
+            name: name.to_string(),
+            columns: columns.iter().map(|c| c.to_string()).collect(),
+            rows: Vec::new(),
+        }
+    }
+    /// Appends a row (must match the column count).
+    pub fn push(&mut self, row: Vec<f64>) {
+        debug_assert_eq!(row.len(), self.columns.len());
+        self.rows.push(row);
+    }
+    /// Index of a column.
+    pub fn column(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+}
+
+/// One curve of a plot: `y` column against `x` column of table `table`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Curve {
+    /// Table name.
+    pub table: String,
+    /// X column.
+    pub x: String,
+    /// Y column.
+    pub y: String,
+    /// Legend label.
+    pub label: String,
+}
+
+/// A PNG line plot to draw from tables.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PlotSpec {
+    /// File name, e.g. `transducer_forces.png`.
+    pub file: String,
+    /// Title.
+    pub title: String,
+    /// X axis label with unit.
+    pub x_label: String,
+    /// Y axis label with unit.
+    pub y_label: String,
+    /// Curves.
+    pub curves: Vec<Curve>,
+}
+
+/// One polyline body (net, rope, boulder) at one instant, for ParaView.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PolyBody {
+    /// Body name (file stem part), e.g. `net`.
+    pub name: String,
+    /// Points, m.
+    pub points: Vec<[f64; 3]>,
+    /// Line cells as point-index pairs (bonds); empty for a point cloud.
+    pub lines: Vec<[u32; 2]>,
+    /// Per-point scalar arrays, e.g. `radius_m`, `speed_mps`.
+    pub point_data: Vec<(String, Vec<f64>)>,
+    /// Per-line scalar arrays, e.g. `axial_force_n`.
+    pub cell_data: Vec<(String, Vec<f64>)>,
+}
+
+/// The bodies at one output instant.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Frame {
+    /// Simulated time, s.
+    pub time_s: f64,
+    /// Bodies.
+    pub bodies: Vec<PolyBody>,
+}
+
+/// Everything a run produced.
+#[derive(Clone, Debug, Default)]
+pub struct RunOutput {
+    /// CSV tables.
+    pub tables: Vec<Table>,
+    /// `summary.json` fields (the writer adds `complete`, `wall_s` and the scenario echo).
+    pub summary: Map<String, Value>,
+    /// Plots to draw.
+    pub plots: Vec<PlotSpec>,
+    /// ParaView frames.
+    pub frames: Vec<Frame>,
+    /// The run was stopped early (Ctrl-C): outputs are marked incomplete.
+    pub interrupted: bool,
+}
+
+/// How a run reports progress and learns it should stop.
+pub struct Control<'a> {
+    /// Called now and then with (simulated time, planned end time), s.
+    pub progress: &'a mut dyn FnMut(f64, f64),
+    /// Set when the user asked to stop (Ctrl-C); the run returns what it has.
+    pub cancel: &'a std::sync::atomic::AtomicBool,
+}
+
+impl Control<'_> {
+    /// True if the run should stop now.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.load(std::sync::atomic::Ordering::Relaxed)
+    }
+}
