@@ -196,7 +196,9 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
                 self.newest_us = self.newest_us.max(ts);
                 // Items stamped before `newest − pre` cannot be in the window of a later trigger.
                 let pre = self.cfg.pre_us;
-                while self.len > 0 && self.buf[self.head].timestamp_us().saturating_add(pre) < self.newest_us {
+                while self.len > 0
+                    && self.buf[self.head].timestamp_us().saturating_add(pre) < self.newest_us
+                {
                     self.head = (self.head + 1) % self.buf.len();
                     self.len -= 1;
                 }
@@ -246,7 +248,8 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
             TriggerState::Armed => self.newest_us,
             TriggerState::Triggered { at_us } | TriggerState::Done { at_us } => at_us,
         };
-        self.last_overwritten_us.is_none_or(|t| t.saturating_add(self.cfg.pre_us) < t0)
+        self.last_overwritten_us
+            .is_none_or(|t| t.saturating_add(self.cfg.pre_us) < t0)
     }
     /// Items in the pre-trigger buffer now.
     pub fn buffered(&self) -> usize {

@@ -22,6 +22,10 @@ pub const UNIT_LEN: usize = 8;
 pub type Name = heapless::String<NAME_LEN>;
 /// Bounded unit string.
 pub type Unit = heapless::String<UNIT_LEN>;
+/// The target observations of a [`CameraFrame`].
+pub type Targets = heapless::Vec<TargetObs, MAX_TARGETS>;
+/// The per-sensor counts of an [`EndOfStream`].
+pub type Counts = heapless::Vec<SensorCount, MAX_SENSORS>;
 
 /// Flag bits of a [`Sample`].
 pub mod sample_flags {
@@ -196,7 +200,7 @@ pub struct CameraFrame {
     /// Start of the exposure in µs of simulated time.
     pub t_us: u64,
     /// One observation per target, in the camera's target order.
-    pub targets: heapless::Vec<TargetObs, MAX_TARGETS>,
+    pub targets: Targets,
 }
 
 /// The data logger's trigger fired.
@@ -224,7 +228,7 @@ pub struct SensorCount {
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
 pub struct EndOfStream {
     /// Samples or frames sent per sensor.
-    pub counts: heapless::Vec<SensorCount, MAX_SENSORS>,
+    pub counts: Counts,
     /// Digest of the final simulation state.
     pub state_digest: u64,
 }
