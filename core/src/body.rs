@@ -15,6 +15,8 @@ pub enum Motion {
     Free,
     /// Never moves.
     Fixed,
+    /// Position fixed, rotation free (a hinge or a ring on a pin).
+    Pinned,
     /// Moves at a prescribed constant velocity and spin (a clamp or a plate in a quasi-static test).
     Prescribed {
         /// Velocity in m/s.
@@ -71,6 +73,9 @@ pub struct Node {
     pub applied_torque: Vec3,
     /// Position at the last neighbour-list build (the broad phase's skin check), m.
     pub anchor: Vec3,
+    /// Gershgorin bounds of (translational, rotational) ω² from bonds, 1/s²; scratch of
+    /// [`crate::World::critical_dt`].
+    pub(crate) stiffness: [Real; 2],
 }
 
 impl Node {
@@ -93,6 +98,7 @@ impl Node {
         applied_force: Vec3::ZERO,
         applied_torque: Vec3::ZERO,
         anchor: Vec3::ZERO,
+        stiffness: [0.0; 2],
     };
 
     /// A free node at rest.
@@ -155,10 +161,15 @@ impl Node {
             0.0
         }
     }
-    /// 1/I for free nodes, 0 otherwise.
+    /// True if the node's rotation is integrated from its torques (free or pinned).
+    #[inline]
+    pub fn rotates(&self) -> bool {
+        matches!(self.motion, Motion::Free | Motion::Pinned)
+    }
+    /// 1/I for free and pinned nodes, 0 otherwise.
     #[inline]
     pub fn inv_inertia(&self) -> Real {
-        if self.is_free() {
+        if self.rotates() {
             1.0 / self.inertia
         } else {
             0.0

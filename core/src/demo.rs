@@ -1,8 +1,9 @@
 //! A small reference model that runs on every target, used to compare digests across them
 //! (host f32 against the Cortex-M4F firmware under QEMU) and as a golden-digest regression.
 //!
-//! A closed ring of 12 beam-bonded wire nodes (capsule contact along its segments) falls onto
-//! a Hertzian plane with friction while a steel ball falls onto it: beam bonds, the co-rotated
+//! A closed ring of 12 beam-bonded wire nodes (capsule contact along its segments) lands on
+//! a Hertzian plane with friction while a steel ball lands on the wire, all within the first
+//! thousand steps: beam bonds, the co-rotated
 //! frame, sphere–segment, sphere–plane and node–plane contacts, friction history, damping and
 //! the broad phase all take part.
 
@@ -34,16 +35,17 @@ pub fn build(world: &mut World<'_>) -> Result<()> {
     let first = world.nodes().len() as u32;
     for k in 0..n {
         let phi = 2.0 * PI * k as Real / n as Real;
-        // Tilted ring so that it lands on one side first.
+        // Tilted ring, falling at 1 m/s, 0.2 mm above the plane at its low side.
         let p = Vec3::new(
             radius * m::cos(phi),
             radius * m::sin(phi),
-            0.05 + 0.3 * radius * (1.0 + m::cos(phi)),
+            0.0042 + 0.3 * radius * (1.0 + m::cos(phi)),
         );
         world.add_node(
             Node::new(p, 0.004, mass, inertia)
                 .with_flags(flags::WALLS)
-                .with_material(steel),
+                .with_material(steel)
+                .with_velocity(Vec3::new(0.0, 0.0, -1.0)),
         )?;
     }
     let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
@@ -57,9 +59,31 @@ pub fn build(world: &mut World<'_>) -> Result<()> {
             steel,
         )?;
     }
+    // A steel ball 1 mm above the wire near φ = −90°, falling at 2 m/s: its height is found
+    // by bisection on the clearance to the ring's segments.
+    let (ball_r, cap_r): (Real, Real) = (0.03, 0.004);
+    let clearance = |z: Real, nodes: &[Node]| {
+        let c = Vec3::new(0.01, -radius, z);
+        let mut d = Real::INFINITY;
+        for k in 0..RING_NODES {
+            let (a, b) = (nodes[k].pos, nodes[(k + 1) % RING_NODES].pos);
+            let s = crate::contact::geometry::closest_on_segment(c, a, b);
+            d = d.min((c - (a + (b - a) * s)).length());
+        }
+        d - ball_r - cap_r
+    };
+    let (mut lo, mut hi): (Real, Real) = (0.0, 0.3);
+    for _ in 0..40 {
+        let mid = 0.5 * (lo + hi);
+        if clearance(mid, &world.nodes()[first as usize..]) < 0.001 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
     world.add_node(
-        Node::sphere(Vec3::new(0.02, -0.1, 0.2), 0.03, 7850.0)
-            .with_velocity(Vec3::new(0.0, 0.0, -1.0))
+        Node::sphere(Vec3::new(0.01, -radius, hi), ball_r, 7850.0)
+            .with_velocity(Vec3::new(0.0, 0.0, -2.0))
             .with_material(steel),
     )?;
     Ok(())

@@ -533,8 +533,7 @@ impl<'a> World<'a> {
 
     /// Estimated critical time step, s: `dt_safety · 2/ω_max`, with `ω_max²` bounded by
     /// Gershgorin's theorem on the mass-normalised bond stiffness of each node plus the
-    /// stiffest contact it can make at `max_contact_speed`. Uses the nodes' force and torque
-    /// fields as scratch (they are recomputed by the next force pass).
+    /// stiffest contact it can make at `max_contact_speed`.
     pub fn critical_dt(&mut self) -> Real {
         if !self.prepared {
             self.build_laws();
@@ -543,8 +542,7 @@ impl<'a> World<'a> {
             let _ = self.build_shapes();
         }
         for n in self.nodes[..self.n_nodes].iter_mut() {
-            n.force = Vec3::ZERO;
-            n.torque = Vec3::ZERO;
+            n.stiffness = [0.0; 2];
         }
         for b in self.bonds[..self.n_bonds].iter() {
             let (ia, ib) = (b.a as usize, b.b as usize);
@@ -590,15 +588,15 @@ impl<'a> World<'a> {
                 let bend = kd * je + ko * sq(je * jo) + kc * (sq(je * me) + sq(je * mo));
                 let twist = kt * (je + sq(je * jo));
                 let node = &mut self.nodes[idx];
-                node.force.x += axial.max(trans);
-                node.torque.x += bend.max(twist);
+                node.stiffness[0] += axial.max(trans);
+                node.stiffness[1] += bend.max(twist);
             }
         }
         let v = self.params.max_contact_speed;
         let mut lam: Real = 0.0;
         for i in 0..self.n_nodes {
             let n = self.nodes[i];
-            if !n.is_free() {
+            if !n.rotates() {
                 continue;
             }
             let mut contact: Real = 0.0;
@@ -625,8 +623,12 @@ impl<'a> World<'a> {
                     contact = contact.max(k / m_eff);
                 }
             }
-            let trans = n.force.x + contact;
-            let rot = n.torque.x;
+            let trans = if n.is_free() {
+                n.stiffness[0] + contact
+            } else {
+                0.0
+            };
+            let rot = n.stiffness[1];
             lam = lam.max(trans).max(rot);
         }
         if lam <= 0.0 {
@@ -678,6 +680,10 @@ impl<'a> World<'a> {
                     n.angvel = Vec3::ZERO;
                     continue;
                 }
+                Motion::Pinned => {
+                    n.vel = Vec3::ZERO;
+                    n.angvel += n.torque * (half / n.inertia);
+                }
                 Motion::Prescribed {
                     velocity,
                     angular_velocity,
@@ -701,6 +707,8 @@ impl<'a> World<'a> {
         for (i, n) in self.nodes[..self.n_nodes].iter_mut().enumerate() {
             if n.is_free() {
                 n.vel += n.force * (half / n.mass);
+            }
+            if n.rotates() {
                 n.angvel += n.torque * (half / n.inertia);
                 if !(n.pos.is_finite() && n.vel.is_finite() && n.angvel.is_finite()) {
                     return Err(Error::NonFinite { node: i as u32 });
@@ -842,6 +850,7 @@ impl<'a> World<'a> {
             match n.motion {
                 Motion::Prescribed { .. } => p -= n.force.dot(n.vel) + n.torque.dot(n.angvel),
                 Motion::Free => p += n.applied_force.dot(n.vel) + n.applied_torque.dot(n.angvel),
+                Motion::Pinned => p += n.applied_torque.dot(n.angvel),
                 Motion::Fixed => {}
             }
         }
@@ -864,6 +873,13 @@ impl<'a> World<'a> {
                     n.force -= n.vel * (c * n.mass);
                     n.torque -= n.angvel * (c * n.inertia);
                     dis_global += 2.0 * c * n.kinetic_energy() * dt;
+                }
+            } else if let Motion::Pinned = n.motion {
+                n.force = Vec3::ZERO;
+                n.torque = n.applied_torque;
+                if c > 0.0 {
+                    n.torque -= n.angvel * (c * n.inertia);
+                    dis_global += c * n.inertia * n.angvel.length_squared() * dt;
                 }
             } else {
                 n.force = Vec3::ZERO;
@@ -908,13 +924,13 @@ impl<'a> World<'a> {
         }
         let (mut c_strain, mut c_dis, mut active) = (0.0, 0.0, 0u32);
         for p in self.pairs[..self.n_pairs].iter() {
+            c_dis += p.loads.dissipated;
             if !p.touching {
                 continue;
             }
             active += 1;
             let l = &p.loads;
             c_strain += l.energy;
-            c_dis += l.dissipated;
             match p.kind {
                 PairKind::Shapes => {
                     let (si, sj) = (self.shapes[p.i as usize], self.shapes[p.j as usize]);
@@ -956,9 +972,13 @@ impl<'a> World<'a> {
                 out.touching = true;
             }
             None => {
+                // Separation: whatever the springs still held is lost with the history.
+                out.loads = ContactLoads {
+                    dissipated: pair.history.energy,
+                    ..ContactLoads::default()
+                };
                 out.touching = false;
                 out.history = History::default();
-                out.loads = ContactLoads::default();
             }
         }
         self.pairs[k] = out;
@@ -1067,6 +1087,8 @@ impl<'a> World<'a> {
             if n.is_free() {
                 ke += n.kinetic_energy();
                 pe -= n.mass * g.dot(n.pos);
+            } else if let Motion::Pinned = n.motion {
+                ke += 0.5 * n.inertia * n.angvel.length_squared();
             }
         }
         self.energy.kinetic = ke;

@@ -3,14 +3,15 @@
 //! Stiffness of a circular section of radius `r_b`: axial `E·A/L`, torsion `G·J/L` (J = 2I),
 //! bending and shear `12EI/(L³(1+Φ))`, `6EI/(L²(1+Φ))`, `(4+Φ)EI/(L(1+Φ))`,
 //! `(2−Φ)EI/(L(1+Φ))` with `Φ = 12EI/(κ·G·A·L²)`. In the co-rotated frame the transverse end
-//! displacements are zero, so the loads follow from the stretch and the end rotations alone;
-//! every bond's end loads balance exactly (ΣF = 0 and ΣM = 0 about any point), which is the
-//! check that catches the wrong eighth row of the original EBPM matrix (Chen et al. 2022).
+//! displacements are zero, so the energy is a function of the stretch and the end rotations
+//! alone; the loads are its gradient ([`super::corotated::end_loads`]) and every bond's end
+//! loads balance exactly (ΣF = 0 and ΣM = 0 about any point), which is the check that
+//! catches the wrong eighth row of the original EBPM matrix (Chen et al. 2022).
 //!
 //! Breakage at either end δ: tension `σ_T ≤ F_x/A + r_b·|M_bend|/I`, shear
 //! `τ ≤ |M_x|·r_b/(2I) + 4·|F_shear|/(3A)`.
 
-use super::corotated::{Deformation, Rates};
+use super::corotated::{end_loads, Deformation, Rates};
 use super::{to_world, BondLoads};
 use crate::real::{m, Real, Vec3, PI};
 
@@ -95,24 +96,25 @@ impl BeamBond {
         }
     }
 
-    /// Local end loads `[F_a, M_a, F_b, M_b]` for a stretch `u` and end rotations `ta`, `tb`
-    /// of a bond of current length `length`. The shear force is the end moments' sum over the
-    /// current length (`6EI/(L²(1+Φ))·(θa+θb)` at the rest length), so that the end loads
-    /// balance exactly in every configuration.
+    /// Axial force and the energy gradients `(n, ∂E/∂θ_a, ∂E/∂θ_b)` for a stretch `u` and
+    /// end rotations `ta`, `tb` (the 12×12 Timoshenko matrix with zero transverse end
+    /// displacements, which the co-rotated frame guarantees).
     #[inline]
-    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> [Vec3; 4] {
-        let n = self.k_axial * u;
+    fn gradients(&self, u: Real, ta: Vec3, tb: Vec3) -> (Real, Vec3, Vec3) {
         let t = self.k_twist * (tb.x - ta.x);
         let (kd, ko) = (self.k_direct, self.k_carry);
-        let lever = (kd + ko) / length;
-        let vy = lever * (ta.z + tb.z);
-        let vz = lever * (ta.y + tb.y);
-        [
-            Vec3::new(n, -vy, vz),
-            Vec3::new(t, -(kd * ta.y + ko * tb.y), -(kd * ta.z + ko * tb.z)),
-            Vec3::new(-n, vy, -vz),
-            Vec3::new(-t, -(ko * ta.y + kd * tb.y), -(ko * ta.z + kd * tb.z)),
-        ]
+        (
+            self.k_axial * u,
+            Vec3::new(-t, kd * ta.y + ko * tb.y, kd * ta.z + ko * tb.z),
+            Vec3::new(t, ko * ta.y + kd * tb.y, ko * ta.z + kd * tb.z),
+        )
+    }
+
+    /// Local end loads for (u, θa, θb) at the current length.
+    #[inline]
+    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> [Vec3; 4] {
+        let (n, ga, gb) = self.gradients(u, ta, tb);
+        end_loads(n, ta, ga, tb, gb, length)
     }
 
     /// Loads for a deformation and its rates.
@@ -137,19 +139,15 @@ impl BeamBond {
                 + bend(ta.z, tb.z));
         let mut total = el;
         if self.beta > 0.0 {
-            let d = self.local(rates.stretch, rates.theta_a, rates.theta_b, def.length);
+            // Damping: β·K applied to the deformation rates, mapped to moments at the current
+            // end rotations.
+            let (n, ga, gb) = self.gradients(rates.stretch, rates.theta_a, rates.theta_b);
+            let d = end_loads(n, ta, ga, tb, gb, def.length);
             let b = self.beta;
             for (t, di) in total.iter_mut().zip(d.iter()) {
                 *t += *di * b;
             }
-            // Power of the damping loads against the deformation rates: β·u̇ᵀKu̇ ≥ 0.
-            out.damping_power = b
-                * (self.k_axial * rates.stretch * rates.stretch
-                    + self.k_twist
-                        * (rates.theta_b.x - rates.theta_a.x)
-                        * (rates.theta_b.x - rates.theta_a.x)
-                    + bend(rates.theta_a.y, rates.theta_b.y)
-                    + bend(rates.theta_a.z, rates.theta_b.z));
+            out.damping_power = super::damping_power(def.frame, d.map(|x| x * b), rates);
         }
         to_world(def.frame, total, &mut out);
         let p = &self.params;

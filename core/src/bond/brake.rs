@@ -78,7 +78,16 @@ impl BrakeBond {
         out.axial = n;
         out.strain_energy = 0.5 * p.k1 * elastic * elastic;
         let damp = self.damping * rates.stretch;
-        out.damping_power = damp * rates.stretch;
+        out.damping_power = super::damping_power(
+            def.frame,
+            [
+                Vec3::new(damp, 0.0, 0.0),
+                Vec3::ZERO,
+                Vec3::new(-damp, 0.0, 0.0),
+                Vec3::ZERO,
+            ],
+            rates,
+        );
         let f = n + damp;
         to_world(
             def.frame,

@@ -43,6 +43,8 @@ pub struct Rates {
     pub theta_a: Vec3,
     /// d(theta_b)/dt, local, rad/s.
     pub theta_b: Vec3,
+    /// World velocities of the ends `[v_a, ω_a, v_b, ω_b]` (for the power of damping loads).
+    pub ends: [Vec3; 4],
 }
 
 /// Rotation vector of a unit quaternion (its logarithm times two), taking the short way round.
@@ -130,6 +132,7 @@ pub fn rates(a: &Node, b: &Node, def: &Deformation) -> Rates {
         stretch: dv.dot(e),
         theta_a: inv * (a.angvel - frame_spin),
         theta_b: inv * (b.angvel - frame_spin),
+        ends: [a.vel, a.angvel, b.vel, b.angvel],
     }
 }
 
@@ -162,4 +165,55 @@ mod tests {
         assert!(def.stretch.abs() < 1e-6);
         assert!(def.theta_a.length() < 1e-5 && def.theta_b.length() < 1e-5);
     }
+}
+
+/// `J_l⁻ᵀ(θ)·g`: maps the derivative of an energy with respect to a rotation vector `θ`
+/// (logarithmic coordinates) to the physical moment conjugate to an infinitesimal rotation of
+/// the node, `g + ½·θ×g + c(θ)·θ×(θ×g)` with `c = 1/θ² − (1+cos θ)/(2θ·sin θ)`.
+/// Without it the bond's loads are not the gradient of its energy once end rotations reach
+/// a few degrees, and the model gains or loses energy.
+#[inline]
+pub fn moment_from_gradient(theta: Vec3, g: Vec3) -> Vec3 {
+    let t2 = theta.length_squared();
+    let c = if t2 < 0.25 {
+        // Series of c(θ) to θ⁴ (error < 1e-8 for θ < 0.5).
+        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+    } else {
+        let t = m::sqrt(t2);
+        1.0 / t2 - (1.0 + m::cos(t)) / (2.0 * t * m::sin(t))
+    };
+    let tg = theta.cross(g);
+    g + tg * 0.5 + theta.cross(tg) * c
+}
+
+/// Local end loads `[F_a, M_a, F_b, M_b]` of a bond whose energy has axial derivative `n`
+/// (tension positive) and rotational gradients `g_a`, `g_b` (∂E/∂θ_a, ∂E/∂θ_b), at current
+/// length `length`.
+///
+/// The gradients become physical moments through [`moment_from_gradient`]; the frame's twist
+/// follows the mean twist of the ends, so the twisting moments are balanced by removing half
+/// their sum from each; the transverse forces follow from the moments over the current
+/// chord, `F_b = (m_a + m_b) × x̂ / L`. The loads therefore balance exactly (ΣF = 0, ΣM = 0)
+/// and are the gradient of the energy to second order in the end rotations.
+#[inline]
+pub fn end_loads(
+    n: Real,
+    theta_a: Vec3,
+    g_a: Vec3,
+    theta_b: Vec3,
+    g_b: Vec3,
+    length: Real,
+) -> [Vec3; 4] {
+    let mut ma = moment_from_gradient(theta_a, g_a);
+    let mut mb = moment_from_gradient(theta_b, g_b);
+    let excess = 0.5 * (ma.x + mb.x);
+    ma.x -= excess;
+    mb.x -= excess;
+    let fb = (ma + mb).cross(Vec3::X) / length;
+    [
+        Vec3::new(n, 0.0, 0.0) - fb,
+        -ma,
+        Vec3::new(-n, 0.0, 0.0) + fb,
+        -mb,
+    ]
 }

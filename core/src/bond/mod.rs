@@ -142,6 +142,18 @@ impl Bond {
     }
 }
 
+/// Power dissipated by damping loads given in the co-rotated frame: minus the power they
+/// deliver to the end nodes' actual motion (≥ 0 for a dissipative law, up to the first-order
+/// rates).
+#[inline]
+pub(crate) fn damping_power(frame: Quat, local: [Vec3; 4], rates: &corotated::Rates) -> Real {
+    let mut p = 0.0;
+    for (l, v) in local.iter().zip(rates.ends.iter()) {
+        p -= (frame * *l).dot(*v);
+    }
+    p
+}
+
 /// Turns local end loads (forces and torques on a and b in the co-rotated frame) into world
 /// loads. `local` is `[force_a, torque_a, force_b, torque_b]`.
 #[inline]

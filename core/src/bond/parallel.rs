@@ -3,11 +3,11 @@
 //! of the bond.
 //!
 //! In the co-rotated frame the relative shear displacement at the bond's middle is due to the
-//! end rotations alone: `u_s = (L/2)·(θ_a + θ_b) × x̂` (up to sign per axis). Loads:
-//! normal `k_n·A·u`, shear `k_s·A·u_s` (applied at the middle), twist `k_s·J·Δθ_x`, bending
-//! `k_n·I·Δθ_yz`. Breakage: `σ_c ≤ F_n/A + |M_b|·R/I` or `τ_c ≤ |F_s|/A + |M_t|·R/J`.
+//! end rotations alone: `u_s = (L0/2)·(θ_a + θ_b) × x̂`. Energy: normal `½k_n·A·u²`, shear
+//! `½k_s·A·|u_s|²`, twist `½k_s·J·Δθ_x²`, bending `½k_n·I·|Δθ_yz|²`; the loads are its
+//! gradient ([`super::corotated::end_loads`]). Breakage: `σ_c ≤ F_n/A + |M_b|·R/I` or `τ_c ≤ |F_s|/A + |M_t|·R/J`.
 
-use super::corotated::{Deformation, Rates};
+use super::corotated::{end_loads, Deformation, Rates};
 use super::{to_world, BondLoads};
 use crate::real::{m, Real, Vec3, PI};
 
@@ -35,7 +35,7 @@ pub struct ParallelBond {
     pub params: ParallelParams,
     /// Bond radius R, m.
     pub radius: Real,
-    /// Half the rest length, m (the lever of the shear force is half the current length).
+    /// Half the rest length (the lever of the shear spring), m.
     pub half_length: Real,
     /// Stiffness-proportional damping coefficient β, s.
     pub beta: Real,
@@ -61,31 +61,40 @@ impl ParallelBond {
         (area, i, 2.0 * i)
     }
 
-    /// Local loads `[F_a, M_a, F_b, M_b]` and the strain energy for (u, θa, θb).
+    /// Axial force, energy gradients `(n, ∂E/∂θ_a, ∂E/∂θ_b)` and the strain energy for
+    /// (u, θa, θb). The shear spring sits at the middle of the rest length: its relative
+    /// displacement is `h·(θa + θb) × x̂` with `h = L0/2`.
     #[inline]
-    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> ([Vec3; 4], Real) {
+    fn gradients(&self, u: Real, ta: Vec3, tb: Vec3) -> (Real, Vec3, Vec3, Real) {
         let (area, i, j) = self.section();
         let kn = self.params.normal_stiffness;
         let ks = self.params.shear_stiffness;
-        let h = 0.5 * length;
-        let n = kn * area * u;
-        let t = ks * j * (tb.x - ta.x);
-        // Relative shear displacement of b's bond point against a's, at the middle.
-        let us = Vec3::new(0.0, -h * (ta.z + tb.z), h * (ta.y + tb.y));
-        let fs_b = us * (-ks * area);
+        let h = self.half_length;
         let rel = tb - ta;
-        let mb = Vec3::new(0.0, kn * i * rel.y, kn * i * rel.z);
-        let lever = Vec3::new(h, 0.0, 0.0);
-        let fa = Vec3::new(n, 0.0, 0.0) - fs_b;
-        let fb = Vec3::new(-n, 0.0, 0.0) + fs_b;
-        let ma = Vec3::new(t, 0.0, 0.0) + mb + lever.cross(-fs_b);
-        let mbb = Vec3::new(-t, 0.0, 0.0) - mb + (-lever).cross(fs_b);
+        let sum = ta + tb;
+        let shear = ks * area * h * h;
+        let ga = Vec3::new(
+            -ks * j * rel.x,
+            -kn * i * rel.y + shear * sum.y,
+            -kn * i * rel.z + shear * sum.z,
+        );
+        let gb = Vec3::new(
+            ks * j * rel.x,
+            kn * i * rel.y + shear * sum.y,
+            kn * i * rel.z + shear * sum.z,
+        );
         let energy = 0.5
             * (kn * area * u * u
-                + ks * j * (tb.x - ta.x) * (tb.x - ta.x)
+                + ks * j * rel.x * rel.x
                 + kn * i * (rel.y * rel.y + rel.z * rel.z)
-                + ks * area * us.length_squared());
-        ([fa, ma, fb, mbb], energy)
+                + shear * (sum.y * sum.y + sum.z * sum.z));
+        (kn * area * u, ga, gb, energy)
+    }
+
+    #[inline]
+    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> ([Vec3; 4], Real) {
+        let (n, ga, gb, energy) = self.gradients(u, ta, tb);
+        (end_loads(n, ta, ga, tb, gb, length), energy)
     }
 
     /// Loads for a deformation and its rates.
@@ -101,7 +110,7 @@ impl ParallelBond {
         let rel = def.theta_b - def.theta_a;
         let ks = self.params.shear_stiffness;
         let kn = self.params.normal_stiffness;
-        let h = 0.5 * def.length;
+        let h = self.half_length;
         out.shear = ks
             * area
             * h

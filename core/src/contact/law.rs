@@ -32,6 +32,12 @@ pub struct History {
     pub tangential: Vec3,
     /// Rolling spring rotation, rad.
     pub rolling: Vec3,
+    /// Elastic energy stored in the contact at the end of the last step, J.
+    pub energy: Real,
+    /// Force on body 1 in the last step (for the trapezoidal work of this step), N.
+    pub force: Vec3,
+    /// Rolling torque on body 1 in the last step, N·m.
+    pub rolling_torque: Vec3,
 }
 
 /// Result of one contact evaluation.
@@ -47,7 +53,8 @@ pub struct ContactLoads {
     pub normal_force: Real,
     /// Elastic energy stored in the contact springs, J.
     pub energy: Real,
-    /// Energy dissipated in this step (damping, sliding, rolling slip), J.
+    /// Energy dissipated in this step (damping, sliding, rolling slip), J: the work the contact
+    /// took from the bodies minus the change of its stored energy.
     pub dissipated: Real,
 }
 
@@ -90,7 +97,6 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
     let vn = cp.rel_velocity.dot(n);
     let c_n = law.alpha * m::sqrt(m_eff * k_tan);
     let f_n = (f_el - c_n * vn).max(0.0);
-    let mut dissipated = -(f_n - f_el) * vn * dt;
 
     // Tangential spring with Coulomb limit.
     let vt = cp.rel_velocity - n * vn;
@@ -98,7 +104,6 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
     let c_t = law.alpha * m::sqrt(m_eff * k_t);
     let mut f_t = -(xi * k_t) - vt * c_t;
     let limit = law.friction * f_n;
-    let trial_energy = 0.5 * k_t * xi.length_squared();
     let ft2 = f_t.length_squared();
     if ft2 > limit * limit {
         if limit > 0.0 {
@@ -108,9 +113,6 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
             f_t = Vec3::ZERO;
             xi = Vec3::ZERO;
         }
-        dissipated += trial_energy - 0.5 * k_t * xi.length_squared();
-    } else {
-        dissipated += c_t * vt.length_squared() * dt;
     }
     let e_t = 0.5 * k_t * xi.length_squared();
     hist.tangential = xi;
@@ -127,7 +129,6 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
         let lim = law.rolling * cp.radius * f_n;
         let mr2 = m_r.length_squared();
         if mr2 > lim * lim {
-            let before = 0.5 * k_r * th.length_squared();
             if lim > 0.0 {
                 m_r *= lim / m::sqrt(mr2);
                 th = -m_r / k_r;
@@ -135,19 +136,30 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
                 m_r = Vec3::ZERO;
                 th = Vec3::ZERO;
             }
-            dissipated += before - 0.5 * k_r * th.length_squared();
         }
         e_r = 0.5 * k_r * th.length_squared();
         hist.rolling = th;
     }
 
     let force = n * f_n + f_t;
+    // Dissipation by work: what the contact's forces take from the bodies' motion in this step
+    // minus what its springs stored (damping, sliding, rolling slip, and the Mindlin
+    // stiffness change all land here, so the energy balance closes by construction). The
+    // work uses the mean of last step's and this step's loads, as velocity Verlet's kinetic
+    // energy change does; with this step's loads alone the balance would drift at O(dt).
+    let energy = e_n + e_t + e_r;
+    let power = (force + hist.force).dot(cp.rel_velocity) * 0.5
+        + (m_r + hist.rolling_torque).dot(cp.rel_angvel) * 0.5;
+    let dissipated = -power * dt - (energy - hist.energy);
+    hist.energy = energy;
+    hist.force = force;
+    hist.rolling_torque = m_r;
     ContactLoads {
         force,
         torque_1: cp.lever_1.cross(f_t) + m_r,
         torque_2: cp.lever_2.cross(-f_t) - m_r,
         normal_force: f_n,
-        energy: e_n + e_t + e_r,
+        energy,
         dissipated,
     }
 }

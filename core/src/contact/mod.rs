@@ -90,6 +90,9 @@ impl ContactPair {
         history: History {
             tangential: Vec3::ZERO,
             rolling: Vec3::ZERO,
+            energy: 0.0,
+            force: Vec3::ZERO,
+            rolling_torque: Vec3::ZERO,
         },
         touching: false,
         s: 0.0,

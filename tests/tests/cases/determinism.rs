@@ -1,0 +1,47 @@
+// Determinism and energy closure of the reference model. Included once per precision.
+
+/// The same model run twice gives the same bits.
+#[test]
+fn same_model_same_digest() {
+    let a = rc::demo::reference_digest(3000).unwrap();
+    let b = rc::demo::reference_digest(3000).unwrap();
+    assert_eq!(a, b);
+    // And the digest does see the state: one step more changes it.
+    assert_ne!(a, rc::demo::reference_digest(3001).unwrap());
+}
+
+/// Golden digest of the reference model after 3000 steps.
+///
+/// A mismatch means the solver's arithmetic changed: the order of a sum, a formula, a
+/// constant, the libm version, or the compiler contracting floating-point operations. If the
+/// change was intended (a physics fix or a deliberate reordering), update the constant in
+/// the same commit and say why in its message; the firmware test will follow automatically
+/// (it compares against the host, not against this constant). If it was not intended, it is
+/// a determinism bug.
+#[test]
+fn golden_digest() {
+    let got = rc::demo::reference_digest(3000).unwrap();
+    assert_eq!(got, GOLDEN, "golden digest changed: {got:#018x} (see the comment above)");
+}
+
+/// The energy balance of the reference model closes: kinetic + strain + gravitational +
+/// dissipated (contact damping, friction, bond damping) stays equal to its start value. With
+/// velocity Verlet and trapezoidal work the balance error shrinks with dt (measured here:
+/// 1.4e-3, 4.7e-4, 1.8e-4 J at dt = 2, 1, 0.5 µs, against ~1.1 J dissipated); the bound is
+/// 1 % of the energy dissipated (f64, ~8× margin) and 3 % (f32).
+#[test]
+fn energy_balance_closes() {
+    let mut storage = rc::demo::DemoStorage::new();
+    let mut w = World::new(storage.buffers(), Params::new(rc::demo::DT)).unwrap();
+    rc::demo::build(&mut w).unwrap();
+    w.prepare().unwrap();
+    let e0 = w.energy().balance() as f64;
+    let mut worst: f64 = 0.0;
+    for _ in 0..40 {
+        w.run(1000).unwrap();
+        worst = worst.max((w.energy().balance() as f64 - e0).abs());
+    }
+    let dissipated = w.energy().dissipated() as f64;
+    assert!(dissipated > 0.01, "the run must dissipate something to be a test: {dissipated}");
+    assert!(worst < tol(0.01, 0.03) * dissipated, "balance error {worst:e} J against {dissipated:e} J dissipated");
+}

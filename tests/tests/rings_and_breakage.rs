@@ -1,0 +1,16 @@
+//! Interlocked rings pulled through each other stay linked (segment contacts hold) for 12 and
+//! 36 nodes per ring; bonds break at their strength criteria. f64 and f32.
+
+mod double {
+    use ringnet_core as rc;
+    const IS_F32: bool = false;
+    include!("support/common.rs");
+    include!("cases/rings.rs");
+}
+
+mod single {
+    use ringnet_core_f32 as rc;
+    const IS_F32: bool = true;
+    include!("support/common.rs");
+    include!("cases/rings.rs");
+}
