@@ -1,0 +1,125 @@
+//! [`PlotSpec`] → PNG line plots with plotters, built without fontconfig/freetype: the text
+//! is drawn with an embedded DejaVu Sans (see `assets/DejaVuSans-LICENSE.txt`). A plot is
+//! drawn to a temporary file and renamed only on success (the bitmap backend writes its file
+//! even when drawing fails).
+
+use super::atomic;
+use crate::record::{PlotSpec, Table};
+use anyhow::anyhow;
+use plotters::prelude::*;
+use plotters::style::{register_font, FontStyle};
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+/// Plot size in pixels.
+pub const SIZE: (u32, u32) = (1024, 640);
+
+fn ensure_font() {
+    REGISTER.call_once(|| {
+        // The embedded font is a valid TTF; if it were not, text would be missing and
+        // drawing would report the error.
+        let _ = register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// The finite (x, y) points of one curve, or an error naming what is missing.
+fn curve_points(
+    tables: &[Table],
+    table: &str,
+    x: &str,
+    y: &str,
+) -> anyhow::Result<Vec<(f64, f64)>> {
+    let t = tables
+        .iter()
+        .find(|t| t.name == table)
+        .ok_or_else(|| anyhow!("no table named {table:?}"))?;
+    let xi = t
+        .column(x)
+        .ok_or_else(|| anyhow!("table {table:?} has no column {x:?}"))?;
+    let yi = t
+        .column(y)
+        .ok_or_else(|| anyhow!("table {table:?} has no column {y:?}"))?;
+    Ok(t.rows
+        .iter()
+        .filter_map(|r| Some((*r.get(xi)?, *r.get(yi)?)))
+        .filter(|(a, b)| a.is_finite() && b.is_finite())
+        .collect())
+}
+
+fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
+    if !(lo.is_finite() && hi.is_finite()) || lo > hi {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= f64::EPSILON * hi.abs().max(lo.abs()).max(1e-300) {
+        let d = if lo == 0.0 { 0.5 } else { lo.abs() * 0.05 };
+        return (lo - d, hi + d);
+    }
+    let pad = (hi - lo) * 0.03;
+    (lo - pad, hi + pad)
+}
+
+/// Draws `spec` from `tables` into the PNG file `path`.
+pub fn write_plot(path: &Path, spec: &PlotSpec, tables: &[Table]) -> anyhow::Result<()> {
+    ensure_font();
+    let mut curves = Vec::with_capacity(spec.curves.len());
+    for c in &spec.curves {
+        let pts = curve_points(tables, &c.table, &c.x, &c.y)
+            .map_err(|e| anyhow!("plot {}: curve {:?}: {e}", spec.file, c.label))?;
+        curves.push((c.label.clone(), pts));
+    }
+    let all = curves.iter().flat_map(|(_, p)| p.iter());
+    let (mut x0, mut x1, mut y0, mut y1) =
+        (f64::INFINITY, -f64::INFINITY, f64::INFINITY, -f64::INFINITY);
+    for &(x, y) in all {
+        x0 = x0.min(x);
+        x1 = x1.max(x);
+        y0 = y0.min(y);
+        y1 = y1.max(y);
+    }
+    let (x0, x1) = padded_range(x0, x1);
+    let (y0, y1) = padded_range(y0, y1);
+
+    atomic::write_via_temp(path, |tmp| {
+        let e = |what: &str, err: String| anyhow!("plot {}: {what}: {err}", spec.file);
+        let root = BitMapBackend::new(tmp, SIZE).into_drawing_area();
+        root.fill(&WHITE).map_err(|x| e("fill", x.to_string()))?;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&spec.title, ("sans-serif", 24))
+            .margin(16)
+            .x_label_area_size(48)
+            .y_label_area_size(80)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|x| e("axes", x.to_string()))?;
+        chart
+            .configure_mesh()
+            .x_desc(spec.x_label.as_str())
+            .y_desc(spec.y_label.as_str())
+            .label_style(("sans-serif", 14))
+            .draw()
+            .map_err(|x| e("mesh", x.to_string()))?;
+        for (i, (label, pts)) in curves.iter().enumerate() {
+            let color = Palette99::pick(i).to_rgba();
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), color.stroke_width(2)))
+                .map_err(|x| e("curve", x.to_string()))?
+                .label(label.as_str())
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                });
+        }
+        if curves.len() > 1 || curves.iter().any(|(l, _)| !l.is_empty()) {
+            chart
+                .configure_series_labels()
+                .label_font(("sans-serif", 14))
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK)
+                .draw()
+                .map_err(|x| e("legend", x.to_string()))?;
+        }
+        root.present().map_err(|x| e("write", x.to_string()))?;
+        Ok(())
+    })
+}
