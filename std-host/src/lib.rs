@@ -4,5 +4,10 @@
 //! core world → stepping → `record::RunOutput`) → `output` (CSV, JSON, PNG, ParaView, streams).
 
 pub mod experiments;
+pub mod output;
 pub mod record;
+pub mod run;
+pub mod scenario;
 pub mod storage;
+pub mod streams;
+pub mod sweep;

@@ -1,1 +1,245 @@
-fn main() {}
+//! The `ringnet` command: run a scenario, check scenario files, run a parameter sweep, decode
+//! an instrument stream.
+//!
+//! Exit status: 0 done; 1 failed; 2 invalid input (a scenario or sweep file, or the command
+//! line); 130 interrupted by Ctrl-C (the outputs are written and marked incomplete).
+
+use clap::{ArgAction, Parser, Subcommand};
+use ringnet::scenario::ScenarioError;
+use ringnet::{run, scenario, streams, sweep};
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+#[derive(Parser)]
+#[command(
+    name = "ringnet",
+    version,
+    about = "DEM runner for rockfall ring-net barriers"
+)]
+struct Cli {
+    /// More log output (-v debug, -vv trace).
+    #[arg(short, long, action = ArgAction::Count, global = true)]
+    verbose: u8,
+    /// Less log output (-q warnings and errors only, -qq errors only); hides progress.
+    #[arg(short, long, action = ArgAction::Count, global = true, conflicts_with = "verbose")]
+    quiet: u8,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run a scenario and write its outputs.
+    Run {
+        /// Scenario file (TOML).
+        scenario: PathBuf,
+        /// Output folder (created; refused if it exists and is not empty, unless --force).
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Write into an existing, non-empty output folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Check scenario files without running them.
+    Check {
+        /// Scenario files (TOML).
+        #[arg(required = true)]
+        scenarios: Vec<PathBuf>,
+    },
+    /// Run every combination of a sweep file's parameters.
+    Sweep {
+        /// Sweep file (TOML).
+        sweep: PathBuf,
+        /// Output folder (one sub-folder per run, plus sweep.csv and plots).
+        #[arg(short, long)]
+        out: PathBuf,
+        /// Worker threads (default: one per core).
+        #[arg(long, value_name = "N")]
+        threads: Option<usize>,
+        /// Write into an existing, non-empty output folder.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Decode a binary instrument stream into one CSV file per sensor.
+    Decode {
+        /// Stream file.
+        stream: PathBuf,
+        /// Folder for the CSV files.
+        #[arg(long, value_name = "DIR")]
+        csv: PathBuf,
+    },
+}
+
+/// Set by Ctrl-C; runs return what they have.
+static CANCEL: AtomicBool = AtomicBool::new(false);
+
+fn install_ctrlc() {
+    let result = ctrlc::set_handler(|| {
+        if CANCEL.swap(true, Ordering::Relaxed) {
+            // A second Ctrl-C: stop now.
+            eprintln!("interrupted twice: exiting without writing outputs");
+            std::process::exit(130);
+        }
+        eprintln!("interrupted: stopping the run and writing what it has (Ctrl-C again to quit)");
+    });
+    if let Err(e) = result {
+        log::warn!("cannot install the Ctrl-C handler: {e}");
+    }
+}
+
+fn init_logging(verbose: u8, quiet: u8) {
+    let level = match (verbose, quiet) {
+        (0, 0) => log::LevelFilter::Info,
+        (1, _) => log::LevelFilter::Debug,
+        (v, _) if v >= 2 => log::LevelFilter::Trace,
+        (_, 1) => log::LevelFilter::Warn,
+        _ => log::LevelFilter::Error,
+    };
+    let mut b = env_logger::Builder::new();
+    b.filter_level(level).format_target(false);
+    if let Ok(spec) = std::env::var("RUST_LOG") {
+        b.parse_filters(&spec);
+    }
+    b.init();
+}
+
+/// Prints an error and gives its exit status.
+fn fail(e: &anyhow::Error) -> ExitCode {
+    if let Some(se) = e.downcast_ref::<ScenarioError>() {
+        eprintln!("{se}");
+        let n = se.diagnostics.len();
+        eprintln!("error: {n} problem{} found", if n == 1 { "" } else { "s" });
+        ExitCode::from(2)
+    } else {
+        eprintln!("error: {e:#}");
+        ExitCode::from(1)
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    init_logging(cli.verbose, cli.quiet);
+    let progress = cli.quiet == 0;
+    match cli.command {
+        Command::Run {
+            scenario,
+            out,
+            force,
+        } => {
+            install_ctrlc();
+            let opts = run::RunOptions {
+                out_dir: out,
+                force,
+                progress,
+            };
+            match run::run_file(&scenario, &opts, &CANCEL) {
+                Ok(r) => {
+                    println!(
+                        "{} files written to {} ({:.2} s wall){}",
+                        r.files.len(),
+                        r.out_dir.display(),
+                        r.wall_s,
+                        if r.complete {
+                            ""
+                        } else {
+                            ", INCOMPLETE (interrupted)"
+                        }
+                    );
+                    if r.complete {
+                        ExitCode::SUCCESS
+                    } else {
+                        ExitCode::from(130)
+                    }
+                }
+                Err(e) => fail(&e),
+            }
+        }
+        Command::Check { scenarios } => {
+            let mut bad = 0;
+            for path in &scenarios {
+                match scenario::load(path) {
+                    Ok(sc) => println!(
+                        "{}: ok: scenario {:?}, up to {} s",
+                        path.display(),
+                        sc.meta.name,
+                        sc.run.duration_s
+                    ),
+                    Err(e) => {
+                        eprintln!("{e}");
+                        bad += 1;
+                    }
+                }
+            }
+            if bad == 0 {
+                ExitCode::SUCCESS
+            } else {
+                eprintln!(
+                    "error: {bad} of {} scenario files have problems",
+                    scenarios.len()
+                );
+                ExitCode::from(2)
+            }
+        }
+        Command::Sweep {
+            sweep: file,
+            out,
+            threads,
+            force,
+        } => {
+            let plan = match sweep::plan(&file) {
+                Ok(p) => p,
+                Err(e) => return fail(&e),
+            };
+            install_ctrlc();
+            let opts = sweep::SweepOptions {
+                out_dir: out,
+                threads: threads.unwrap_or(0),
+                force,
+                progress,
+            };
+            match sweep::execute(&plan, &opts, &CANCEL, &sweep::experiment_runner) {
+                Ok(r) => {
+                    let failed = r
+                        .results
+                        .iter()
+                        .filter(|x| matches!(x.status, sweep::RunStatus::Failed(_)))
+                        .count();
+                    let complete = r
+                        .results
+                        .iter()
+                        .filter(|x| x.status == sweep::RunStatus::Complete)
+                        .count();
+                    println!(
+                        "{complete} of {} runs complete, {failed} failed; results in {}",
+                        r.results.len(),
+                        r.out_dir.join("sweep.csv").display()
+                    );
+                    if CANCEL.load(Ordering::Relaxed) {
+                        ExitCode::from(130)
+                    } else if failed > 0 {
+                        ExitCode::from(1)
+                    } else {
+                        ExitCode::SUCCESS
+                    }
+                }
+                Err(e) => fail(&e),
+            }
+        }
+        Command::Decode { stream, csv } => match streams::decode_to_csv(&stream, &csv) {
+            Ok(report) => {
+                println!("{report}");
+                if report.is_complete() {
+                    ExitCode::SUCCESS
+                } else {
+                    eprintln!("error: the stream is incomplete or damaged (see above)");
+                    ExitCode::from(1)
+                }
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                ExitCode::from(1)
+            }
+        },
+    }
+}
