@@ -291,7 +291,7 @@ fn path_at_offset(src: &str, offset: usize) -> String {
             break;
         }
     }
-    match on_line {
+    match on_line.filter(|p| !p.is_empty()) {
         Some(p) => p,
         None if !header.is_empty() => header,
         None => "(document)".into(),

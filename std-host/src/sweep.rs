@@ -74,7 +74,9 @@ pub struct Parameter {
 /// Most runs one sweep may have.
 pub const MAX_RUNS: usize = 100_000;
 
-/// `count` values evenly spaced from `start` to `stop`, both included (the ends exactly).
+/// `count` values evenly spaced from `start` to `stop`, both ends exactly as given, the
+/// values between rounded to 15 significant digits (so 0.4 … 0.7 in 4 gives 0.5 and 0.6,
+/// not 0.49999999999999994).
 pub fn linspace(start: f64, stop: f64, count: u32) -> Vec<f64> {
     match count {
         0 => Vec::new(),
@@ -83,8 +85,14 @@ pub fn linspace(start: f64, stop: f64, count: u32) -> Vec<f64> {
             let m = f64::from(n - 1);
             (0..n)
                 .map(|i| {
-                    let i = f64::from(i);
-                    (start * (m - i) + stop * i) / m
+                    if i == 0 {
+                        start
+                    } else if i == n - 1 {
+                        stop
+                    } else {
+                        let x = start + (stop - start) * (f64::from(i) / m);
+                        format!("{x:.14e}").parse().unwrap_or(x)
+                    }
                 })
                 .collect()
         }
