@@ -1,0 +1,138 @@
+//! The `ringnet` command as a user calls it: exit status and messages.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn ringnet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ringnet"))
+        .args(args)
+        .env_remove("RUST_LOG")
+        .output()
+        .unwrap()
+}
+
+fn tests_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests")
+}
+
+fn arg(p: &Path) -> &str {
+    p.to_str().unwrap()
+}
+
+#[test]
+fn check_accepts_a_valid_scenario() {
+    let o = ringnet(&["check", arg(&tests_dir().join("scenarios/valid.toml"))]);
+    assert!(o.status.success(), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stdout).contains("ok"));
+}
+
+#[test]
+fn check_reports_file_line_and_key_with_status_2() {
+    let f = tests_dir().join("broken/nan.toml");
+    let o = ringnet(&["check", arg(&f)]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("nan.toml:8:1: run.duration_s: not a finite number"),
+        "{err}"
+    );
+}
+
+#[test]
+fn run_refuses_an_invalid_scenario_and_writes_nothing() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = ringnet(&[
+        "run",
+        arg(&tests_dir().join("broken/wrong_type.toml")),
+        "--out",
+        arg(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(!out.exists());
+}
+
+#[test]
+fn run_refuses_a_non_empty_output_folder_without_force() {
+    let tmp = tempfile::tempdir().unwrap();
+    std::fs::write(tmp.path().join("keep.txt"), "mine").unwrap();
+    let o = ringnet(&[
+        "-q",
+        "run",
+        arg(&tests_dir().join("scenarios/valid.toml")),
+        "--out",
+        arg(tmp.path()),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--force"));
+    assert_eq!(
+        std::fs::read_to_string(tmp.path().join("keep.txt")).unwrap(),
+        "mine"
+    );
+}
+
+#[test]
+fn run_either_writes_a_summary_or_fails_leaving_no_folder() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = ringnet(&[
+        "-q",
+        "run",
+        arg(&tests_dir().join("scenarios/valid.toml")),
+        "--out",
+        arg(&out),
+    ]);
+    if o.status.success() {
+        assert!(out.join("summary.json").exists());
+        assert!(out.join("scenario.toml").exists());
+    } else {
+        // Until the experiments are wired, the run fails with a clear message.
+        assert_eq!(o.status.code(), Some(1), "{o:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).starts_with("error: scenario \"valid\""),
+            "{o:?}"
+        );
+        assert!(!out.exists());
+    }
+}
+
+#[test]
+fn sweep_reports_a_bad_parameter_at_its_line() {
+    let tmp = tempfile::tempdir().unwrap();
+    let base = tests_dir().join("scenarios/valid.toml");
+    std::fs::copy(&base, tmp.path().join("valid.toml")).unwrap();
+    let sweep = tmp.path().join("s.toml");
+    std::fs::write(
+        &sweep,
+        "base = \"valid.toml\"\n\n[[parameter]]\nkey = \"run.nope\"\nvalues = [1]\n",
+    )
+    .unwrap();
+    let o = ringnet(&["sweep", arg(&sweep), "--out", arg(&tmp.path().join("out"))]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("s.toml:3:") && err.contains("run.nope") && err.contains("unknown field"),
+        "{err}"
+    );
+    assert!(!tmp.path().join("out").exists());
+}
+
+#[test]
+fn decode_of_a_missing_stream_fails_cleanly() {
+    let tmp = tempfile::tempdir().unwrap();
+    let o = ringnet(&[
+        "decode",
+        arg(&tmp.path().join("none.bin")),
+        "--csv",
+        arg(&tmp.path().join("csv")),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{o:?}");
+    assert!(String::from_utf8_lossy(&o.stderr).starts_with("error:"));
+}
+
+#[test]
+fn usage_errors_exit_with_status_2() {
+    assert_eq!(ringnet(&["run"]).status.code(), Some(2));
+    assert_eq!(ringnet(&["frobnicate"]).status.code(), Some(2));
+    assert!(ringnet(&["--help"]).status.success());
+}

@@ -1,0 +1,309 @@
+//! Scenario file errors: every broken file in `tests/broken/` gives an error (never a panic)
+//! that names the file, the line and the key path; randomly damaged copies of a valid
+//! scenario never panic.
+
+use ringnet::scenario::{self, ScenarioError};
+use std::path::{Path, PathBuf};
+
+fn dir(sub: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests")
+        .join(sub)
+}
+
+fn load_err(name: &str) -> ScenarioError {
+    let path = dir("broken").join(name);
+    match scenario::load(&path) {
+        Ok(_) => panic!("{name} was accepted"),
+        Err(e) => e,
+    }
+}
+
+/// (file, key path the first error must name, its line, words its message must contain).
+const CASES: &[(&str, &str, usize, &[&str])] = &[
+    (
+        "unknown_key_run.toml",
+        "run.duraton_s",
+        9,
+        &["unknown field", "duration_s"],
+    ),
+    (
+        "unknown_key_model.toml",
+        "model.plate_sped_mps",
+        15,
+        &["unknown field", "plate_speed_mps"],
+    ),
+    (
+        "unknown_section.toml",
+        "outputs",
+        20,
+        &["unknown field", "output"],
+    ),
+    (
+        "output_unknown_key.toml",
+        "output.pdf",
+        22,
+        &["unknown field", "plots"],
+    ),
+    (
+        "wrong_type.toml",
+        "run.duration_s",
+        8,
+        &["invalid type", "\"ten\"", "f64"],
+    ),
+    (
+        "wrong_type_model.toml",
+        "model.plate_speed_mps",
+        14,
+        &["invalid type", "\"fast\""],
+    ),
+    (
+        "output_wrong_type.toml",
+        "output.plots",
+        21,
+        &["invalid type", "boolean"],
+    ),
+    ("nan.toml", "run.duration_s", 8, &["finite", "got nan"]),
+    ("inf.toml", "run.dt_s", 7, &["finite", "got inf"]),
+    (
+        "negative_size.toml",
+        "instruments.transducer.cable_length_m",
+        19,
+        &["negative", "got -2.5", "allowed"],
+    ),
+    (
+        "negative_duration.toml",
+        "run.duration_s",
+        8,
+        &["got -0.01", "allowed"],
+    ),
+    ("zero_dt.toml", "run.dt_s", 7, &["got 0.0", "allowed"]),
+    (
+        "interval_too_long.toml",
+        "run.output_interval_s",
+        9,
+        &["longer than duration_s", "got 0.5"],
+    ),
+    (
+        "dt_safety_range.toml",
+        "run.dt_safety",
+        9,
+        &["got 1.5", "0 < dt_safety ≤ 1"],
+    ),
+    (
+        "huge_number.toml",
+        "run.duration_s",
+        8,
+        &["got 1e300", "allowed"],
+    ),
+    ("tiny_dt.toml", "run.dt_s", 7, &["got 1e-300", "step count"]),
+    (
+        "huge_integer.toml",
+        "model.kind",
+        13,
+        &["12345678901234567890123"],
+    ),
+    (
+        "unknown_kind.toml",
+        "model.kind",
+        13,
+        &["unknown variant", "rockfal", "ring_tensile"],
+    ),
+    (
+        "duplicate_key.toml",
+        "run.duration_s",
+        9,
+        &["duplicate key"],
+    ),
+    ("missing_key.toml", "run.duration_s", 6, &["missing field"]),
+    ("missing_section.toml", "run", 1, &["missing field `run`"]),
+    ("empty.toml", "scenario", 1, &["missing field `scenario`"]),
+    ("truncated.toml", "run", 1, &["missing field `run`"]),
+    (
+        "unterminated_string.toml",
+        "scenario.name",
+        3,
+        &["TOML syntax"],
+    ),
+    ("bad_header.toml", "model", 12, &["TOML syntax"]),
+    ("garbage_bytes.toml", "scenario", 3, &["not UTF-8"]),
+    ("garbage_random.toml", "(document)", 1, &["not UTF-8"]),
+];
+
+#[test]
+fn each_broken_file_names_its_key_and_line() {
+    for &(file, key, line, words) in CASES {
+        let e = load_err(file);
+        let d = &e.diagnostics[0];
+        let text = e.to_string();
+        assert_eq!(d.path, key, "{file}: {text}");
+        assert_eq!(d.line, line, "{file}: {text}");
+        assert!(d.file.ends_with(file), "{file}: {text}");
+        let head = format!("{}:{}:{}: {}: ", d.file, d.line, d.column, d.path);
+        assert!(text.starts_with(&head), "{file}: {text}");
+        for w in words {
+            assert!(text.contains(w), "{file}: {w:?} missing from: {text}");
+        }
+    }
+}
+
+#[test]
+fn every_file_in_the_corpus_is_rejected_and_listed() {
+    let mut names: Vec<String> = std::fs::read_dir(dir("broken"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    for n in &names {
+        let e = load_err(n);
+        assert!(!e.diagnostics.is_empty());
+        assert!(
+            CASES.iter().any(|c| c.0 == n),
+            "{n} is in tests/broken but not in CASES"
+        );
+    }
+}
+
+#[test]
+fn the_valid_scenario_parses_with_defaults() {
+    let sc = scenario::load(&dir("scenarios").join("valid.toml")).unwrap();
+    assert_eq!(sc.meta.name, "valid");
+    assert_eq!(sc.run.duration_s, 0.01);
+    assert_eq!(sc.run.dt_safety, 0.8);
+    assert!(sc.output.plots && sc.output.csv && sc.output.streams && !sc.output.paraview);
+    assert!(sc.instruments.unwrap().contains_key("transducer"));
+}
+
+#[test]
+fn several_value_problems_are_all_reported_in_file_order() {
+    let src = "[scenario]\nname = \"x\"\n[run]\nduration_s = -1.0\noutput_interval_s = nan\n\
+               dt_safety = 2.0\n[model]\nkind = \"ring_tensile\"\n";
+    let e = scenario::parse_str(src, "multi.toml").unwrap_err();
+    let paths: Vec<_> = e
+        .diagnostics
+        .iter()
+        .map(|d| (d.path.as_str(), d.line))
+        .collect();
+    assert_eq!(
+        paths,
+        [
+            ("run.duration_s", 4),
+            ("run.output_interval_s", 5),
+            ("run.dt_safety", 6)
+        ],
+        "{e}"
+    );
+}
+
+#[test]
+fn a_default_that_conflicts_is_reported_at_its_table() {
+    // output_interval_s defaults to 1e-3 s, longer than this duration.
+    let src =
+        "[scenario]\nname = \"x\"\n[run]\nduration_s = 1e-4\n[model]\nkind = \"ring_tensile\"\n";
+    let e = scenario::parse_str(src, "d.toml").unwrap_err();
+    let d = &e.diagnostics[0];
+    assert_eq!(
+        (d.path.as_str(), d.line),
+        ("run.output_interval_s", 3),
+        "{e}"
+    );
+    assert!(d.message.contains("(default)"), "{e}");
+}
+
+/// A small counter-based generator (splitmix64), so the damage is the same on every run.
+struct Rng(u64);
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+#[test]
+fn randomly_damaged_scenarios_never_panic() {
+    let valid = std::fs::read(dir("scenarios").join("valid.toml")).unwrap();
+    const SPICE: &[&[u8]] = &[
+        b"nan",
+        b"-inf",
+        b"1e999",
+        b"-1",
+        b"[",
+        b"]",
+        b"=",
+        b"\"",
+        b"'''",
+        b"\n[model]\n",
+        b"[[run]]",
+        b"0x7fffffffffffffff",
+        b"99999999999999999999",
+        b"{",
+        b"}",
+        b".",
+        b"\xff",
+        b"kind = \"ring_tensile\"",
+        b"duration_s = 0",
+        b"\\u0000",
+        b"1979-05-27T07:32:00Z",
+    ];
+    let mut rng = Rng(0x5eed_2026);
+    let mut rejected = 0;
+    for _ in 0..4000 {
+        let mut b = valid.clone();
+        for _ in 0..1 + rng.below(4) {
+            let len = b.len();
+            match rng.below(6) {
+                0 => {
+                    let i = rng.below(len);
+                    if let Some(x) = b.get_mut(i) {
+                        *x ^= 1 << rng.below(8);
+                    }
+                }
+                1 => b.truncate(rng.below(len + 1)),
+                2 => {
+                    let i = rng.below(len + 1);
+                    let s = SPICE[rng.below(SPICE.len())];
+                    b.splice(i..i, s.iter().copied());
+                }
+                3 => {
+                    let i = rng.below(len + 1);
+                    let j = (i + rng.below(16)).min(len);
+                    b.drain(i..j);
+                }
+                4 => {
+                    let i = rng.below(len);
+                    let v = rng.next() as u8;
+                    if let Some(x) = b.get_mut(i) {
+                        *x = v;
+                    }
+                }
+                _ => {
+                    // Duplicate a slice (duplicate keys and tables).
+                    let i = rng.below(len).min(len);
+                    let j = (i + rng.below(40)).min(len);
+                    let piece = b[i..j].to_vec();
+                    let k = rng.below(len + 1);
+                    b.splice(k..k, piece);
+                }
+            }
+        }
+        if let Err(e) = scenario::parse_bytes(&b, "fuzz.toml") {
+            rejected += 1;
+            let d = &e.diagnostics[0];
+            assert!(d.line >= 1 && d.column >= 1);
+            assert!(!d.path.is_empty() && !d.message.is_empty(), "{d:?}");
+            let _ = e.to_string();
+        }
+    }
+    // Most damage must be caught (a flipped bit in a comment is harmless).
+    assert!(
+        rejected > 2000,
+        "only {rejected} of 4000 damaged files rejected"
+    );
+}
