@@ -35,7 +35,7 @@ enum Command {
         /// Scenario file (TOML).
         scenario: PathBuf,
         /// Output folder (created; refused if it exists and is not empty, unless --force).
-        #[arg(short, long)]
+        #[arg(short, long, value_name = "DIR")]
         out: PathBuf,
         /// Write into an existing, non-empty output folder.
         #[arg(long)]
@@ -52,7 +52,7 @@ enum Command {
         /// Sweep file (TOML).
         sweep: PathBuf,
         /// Output folder (one sub-folder per run, plus sweep.csv and plots).
-        #[arg(short, long)]
+        #[arg(short, long, value_name = "DIR")]
         out: PathBuf,
         /// Worker threads (default: one per core).
         #[arg(long, value_name = "N")]
