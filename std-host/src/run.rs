@@ -74,6 +74,10 @@ pub struct Progress {
     plain: bool,
 }
 
+/// The run progress bar: elapsed time, bar, percentage, simulated time and real-time factor, ETA.
+pub const BAR_TEMPLATE: &str =
+    "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% {msg} ETA {eta}";
+
 /// Bar resolution (positions per run).
 const STEPS: u64 = 10_000;
 
@@ -92,10 +96,8 @@ impl Progress {
         let bar = ProgressBar::new(STEPS);
         let plain = bar.is_hidden();
         if !plain {
-            let style = ProgressStyle::with_template(
-                "{spinner} [{elapsed_precise}] {wide_bar} {percent:>3}% {msg} ETA {eta}",
-            )
-            .unwrap_or_else(|_| ProgressStyle::default_bar());
+            let style = ProgressStyle::with_template(BAR_TEMPLATE)
+                .unwrap_or_else(|_| ProgressStyle::default_bar());
             bar.set_style(style);
         }
         Progress {
@@ -225,4 +227,14 @@ pub fn run_scenario(
         wall_s,
         summary,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn progress_templates_are_valid() {
+        for t in [super::BAR_TEMPLATE, crate::sweep::BAR_TEMPLATE] {
+            assert!(indicatif::ProgressStyle::with_template(t).is_ok(), "{t}");
+        }
+    }
 }

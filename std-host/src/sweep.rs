@@ -463,6 +463,9 @@ pub struct SweepOptions {
     pub progress: bool,
 }
 
+/// The sweep progress bar: elapsed time, bar, runs done of all, ETA.
+pub const BAR_TEMPLATE: &str = "[{elapsed_precise}] {wide_bar} {pos}/{len} runs, ETA {eta}";
+
 /// How one run ended.
 #[derive(Clone, Debug, PartialEq)]
 pub enum RunStatus {
@@ -598,9 +601,7 @@ pub fn execute(
         ProgressBar::hidden()
     };
     let plain = opts.progress && bar.is_hidden();
-    if let Ok(style) =
-        ProgressStyle::with_template("[{elapsed_precise}] {wide_bar} {pos}/{len} runs, ETA {eta}")
-    {
+    if let Ok(style) = ProgressStyle::with_template(BAR_TEMPLATE) {
         bar.set_style(style);
     }
     let done = std::sync::atomic::AtomicUsize::new(0);
