@@ -190,8 +190,9 @@ fn bad_sweeps_are_reported_at_the_sweep_file_line() {
 /// transducer list, so the sweep machinery can be tested before the real experiments run.
 fn fake(sc: &Scenario, _ctl: &mut Control<'_>) -> anyhow::Result<RunOutput> {
     let d = sc.run.duration_s;
-    let ringnet::experiments::ModelSection::RingTensile(m) = &sc.model;
-    let v = m.plate_speed_mps;
+    // Read through serde so the test does not depend on the set of model kinds.
+    let model = serde_json::to_value(&sc.model)?;
+    let v = model["plate_speed_mps"].as_f64().unwrap_or(0.0);
     let mut t = Table::new("timeseries", &["time_s", "force_n"]);
     for i in 0..10 {
         t.push(vec![i as f64 * d / 10.0, (i as f64 * v).sin()]);
