@@ -26,6 +26,7 @@ pub mod broadphase;
 pub mod contact;
 pub mod digest;
 pub mod error;
+pub mod model;
 pub mod real;
 pub mod storage;
 pub mod wall;

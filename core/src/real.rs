@@ -13,6 +13,8 @@ mod types {
     pub type Vec3 = glam::DVec3;
     /// Unit quaternion of [`Real`].
     pub type Quat = glam::DQuat;
+    /// 3×3 matrix of [`Real`].
+    pub type Mat3 = glam::DMat3;
     /// Name of the precision, as printed in digests and reports.
     pub const PRECISION: &str = "f64";
 }
@@ -25,6 +27,8 @@ mod types {
     pub type Vec3 = glam::Vec3;
     /// Unit quaternion of [`Real`].
     pub type Quat = glam::Quat;
+    /// 3×3 matrix of [`Real`].
+    pub type Mat3 = glam::Mat3;
     /// Name of the precision, as printed in digests and reports.
     pub const PRECISION: &str = "f32";
 }
@@ -47,13 +51,13 @@ pub mod m {
 
     #[cfg(not(feature = "f32"))]
     mod imp {
-        pub use libm::{acos, asin, atan2, cos, exp, log, pow, sin, sqrt};
+        pub use libm::{acos, asin, atan2, ceil, cos, exp, log, pow, sin, sqrt};
     }
     #[cfg(feature = "f32")]
     mod imp {
         pub use libm::{
-            acosf as acos, asinf as asin, atan2f as atan2, cosf as cos, expf as exp, logf as log,
-            powf as pow, sinf as sin, sqrtf as sqrt,
+            acosf as acos, asinf as asin, atan2f as atan2, ceilf as ceil, cosf as cos, expf as exp,
+            logf as log, powf as pow, sinf as sin, sqrtf as sqrt,
         };
     }
 
@@ -96,6 +100,11 @@ pub mod m {
     #[inline]
     pub fn ln(x: Real) -> Real {
         imp::log(x)
+    }
+    /// Ceiling of a non-negative value.
+    #[inline]
+    pub fn ceil_pos(x: Real) -> Real {
+        imp::ceil(x)
     }
     /// Power `x^y`.
     #[inline]

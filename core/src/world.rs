@@ -10,6 +10,7 @@
 //! 5. **energy**: kinetic, strain, gravitational, dissipated and boundary work.
 
 use crate::body::{flags, Motion, Node};
+use crate::bond::corotated::quat_from_rotation_vector;
 use crate::bond::{
     BeamBond, BeamParams, Bond, BondLaw, BrakeBond, BrakeParams, ParallelBond, ParallelParams,
 };
@@ -19,7 +20,7 @@ use crate::contact::law::{resolve, ContactLoads, ContactPoint, History};
 use crate::contact::{ContactPair, Material, PairKind, PairLaw, PairOverride, Shape};
 use crate::digest::Digest;
 use crate::error::{Error, Result, Store};
-use crate::real::{m, Quat, Real, Vec3};
+use crate::real::{m, Real, Vec3};
 use crate::storage::Buffers;
 use crate::wall::Wall;
 
@@ -150,6 +151,7 @@ pub struct World<'a> {
     prepared: bool,
     rebuild: bool,
     bonds_broken: u32,
+    laws_key: usize,
 }
 
 fn full(store: Store, capacity: usize) -> Error {
@@ -196,6 +198,7 @@ impl<'a> World<'a> {
             prepared: false,
             rebuild: true,
             bonds_broken: 0,
+            laws_key: 0,
         })
     }
 
@@ -301,6 +304,7 @@ impl<'a> World<'a> {
                 check_positive("beam.radius", p.radius)?;
                 check_positive("beam.shear_coefficient", p.shear_coefficient)?;
                 check_range("beam.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
+                check_range("beam.bending_scale", p.bending_scale, 1e-9, 1.0)?;
                 BondLaw::Beam(BeamBond::new(p, l0, m_red))
             }
             BondSpec::Parallel(p) => {
@@ -467,6 +471,13 @@ impl<'a> World<'a> {
     }
 
     fn build_laws(&mut self) {
+        // The restitution solve is costly (~1 ms a pair): only redo it when materials or
+        // overrides were added.
+        let key = self.materials.len() * 1000 + self.overrides.len() + 1;
+        if self.laws_key == key {
+            return;
+        }
+        self.laws_key = key;
         let nm = self.materials.len();
         for i in 0..nm {
             for j in 0..nm {
@@ -694,7 +705,7 @@ impl<'a> World<'a> {
             }
             n.pos += n.vel * dt;
             if n.angvel != Vec3::ZERO {
-                n.rot = (Quat::from_scaled_axis(n.angvel * dt) * n.rot).normalize();
+                n.rot = (quat_from_rotation_vector(n.angvel * dt) * n.rot).normalize();
             }
         }
         for w in self.walls[..self.n_walls].iter_mut() {

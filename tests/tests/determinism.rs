@@ -4,7 +4,7 @@
 mod double {
     use ringnet_core as rc;
     const IS_F32: bool = false;
-    const GOLDEN: u64 = 0x6e52_2e13_849a_dec8;
+    const GOLDEN: u64 = 0x9776_b47b_fecc_47b5;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }
@@ -12,7 +12,7 @@ mod double {
 mod single {
     use ringnet_core_f32 as rc;
     const IS_F32: bool = true;
-    const GOLDEN: u64 = 0x4c4d_b126_525a_bd35;
+    const GOLDEN: u64 = 0xba10_2cd1_65a9_b90a;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }

@@ -12,7 +12,7 @@
 //! `τ ≤ |M_x|·r_b/(2I) + 4·|F_shear|/(3A)`.
 
 use super::corotated::{end_loads, Deformation, Rates};
-use super::{to_world, BondLoads};
+use super::{BondLoads, LocalLoads};
 use crate::real::{m, Real, Vec3, PI};
 
 /// Material and strength of a beam bond.
@@ -32,6 +32,14 @@ pub struct BeamParams {
     pub shear_strength: Real,
     /// Damping ratio of the bond's axial mode (stiffness-proportional damping on all modes).
     pub damping_ratio: Real,
+    /// Factor on the second moment of area for bending and torsion stiffness (1 for a solid
+    /// bar; a wire rope's strands slide on each other, so it bends far more easily). The
+    /// strength criteria use the full section.
+    pub bending_scale: Real,
+    /// Breakage by the axial force alone (`F_x/A ≥ σ_T`): a wire rope's breaking strength is
+    /// an axial force; its wires bend individually and the beam's bending stress does not
+    /// apply to them.
+    pub axial_failure_only: bool,
 }
 
 impl BeamParams {
@@ -45,6 +53,8 @@ impl BeamParams {
             tensile_strength: Real::INFINITY,
             shear_strength: Real::INFINITY,
             damping_ratio: 0.0,
+            bending_scale: 1.0,
+            axial_failure_only: false,
         }
     }
     /// Section area, m².
@@ -80,7 +90,7 @@ impl BeamBond {
     /// Precomputes the stiffness for rest length `l0` and reduced mass `m_red` (for damping).
     pub fn new(params: BeamParams, l0: Real, m_red: Real) -> Self {
         let a = params.area();
-        let i = params.inertia();
+        let i = params.inertia() * params.bending_scale;
         let e = params.young;
         let g = params.shear_modulus;
         let phi = 12.0 * e * i / (params.shear_coefficient * g * a * l0 * l0);
@@ -117,18 +127,19 @@ impl BeamBond {
         end_loads(n, ta, ga, tb, gb, length)
     }
 
-    /// Loads for a deformation and its rates.
+    /// Loads for a deformation and its rates (local frame).
     #[inline]
-    pub fn loads(&self, def: &Deformation, rates: &Rates) -> BondLoads {
+    pub(crate) fn loads(&self, def: &Deformation, rates: &Rates) -> LocalLoads {
         let (ta, tb) = (def.theta_a, def.theta_b);
         let el = self.local(def.stretch, ta, tb, def.length);
-        let mut out = BondLoads::default();
-        // Elastic resultants (breakage and instruments read these).
-        out.axial = el[0].x;
-        out.shear = m::sqrt(el[0].y * el[0].y + el[0].z * el[0].z);
-        out.twist = el[1].x;
-        out.bending_a = m::sqrt(el[1].y * el[1].y + el[1].z * el[1].z);
-        out.bending_b = m::sqrt(el[3].y * el[3].y + el[3].z * el[3].z);
+        let mut out = BondLoads {
+            axial: el[0].x,
+            shear: m::sqrt(el[0].y * el[0].y + el[0].z * el[0].z),
+            twist: el[1].x,
+            bending_a: m::sqrt(el[1].y * el[1].y + el[1].z * el[1].z),
+            bending_b: m::sqrt(el[3].y * el[3].y + el[3].z * el[3].z),
+            ..BondLoads::default()
+        };
         let dtw = tb.x - ta.x;
         let (kd, ko) = (self.k_direct, self.k_carry);
         let bend = |a: Real, b: Real| kd * (a * a + b * b) + 2.0 * ko * a * b;
@@ -137,24 +148,28 @@ impl BeamBond {
                 + self.k_twist * dtw * dtw
                 + bend(ta.y, tb.y)
                 + bend(ta.z, tb.z));
-        let mut total = el;
+        let mut damping = [Vec3::ZERO; 4];
         if self.beta > 0.0 {
             // Damping: β·K applied to the deformation rates, mapped to moments at the current
             // end rotations.
-            let (n, ga, gb) = self.gradients(rates.stretch, rates.theta_a, rates.theta_b);
-            let d = end_loads(n, ta, ga, tb, gb, def.length);
             let b = self.beta;
-            for (t, di) in total.iter_mut().zip(d.iter()) {
-                *t += *di * b;
-            }
-            out.damping_power = super::damping_power(def.frame, d.map(|x| x * b), rates);
+            let (n, ga, gb) =
+                self.gradients(b * rates.stretch, rates.theta_a * b, rates.theta_b * b);
+            damping = end_loads(n, ta, ga, tb, gb, def.length);
         }
-        to_world(def.frame, total, &mut out);
         let p = &self.params;
         let (area, inertia, r) = (p.area(), p.inertia(), p.radius);
-        let sigma = out.axial / area + r * out.bending_a.max(out.bending_b) / inertia;
-        let tau = out.twist.abs() * r / (2.0 * inertia) + 4.0 * out.shear / (3.0 * area);
-        out.breaks = sigma >= p.tensile_strength || tau >= p.shear_strength;
-        out
+        out.breaks = if p.axial_failure_only {
+            out.axial / area >= p.tensile_strength
+        } else {
+            let sigma = out.axial / area + r * out.bending_a.max(out.bending_b) / inertia;
+            let tau = out.twist.abs() * r / (2.0 * inertia) + 4.0 * out.shear / (3.0 * area);
+            sigma >= p.tensile_strength || tau >= p.shear_strength
+        };
+        LocalLoads {
+            elastic: el,
+            damping,
+            out,
+        }
     }
 }

@@ -9,7 +9,7 @@
 //! `Δu_p = (F_trial − F_y)/(k1 + H)`, which gives slope `k2` against total elongation.
 
 use super::corotated::{Deformation, Rates};
-use super::{to_world, BondLoads};
+use super::{BondLoads, LocalLoads};
 use crate::real::{m, Real, Vec3};
 
 /// Parameters of a brake element.
@@ -60,7 +60,7 @@ impl BrakeBond {
 
     /// Loads for a deformation; advances the plastic state (call once per step).
     #[inline]
-    pub fn loads(&mut self, def: &Deformation, rates: &Rates) -> BondLoads {
+    pub(crate) fn loads(&mut self, def: &Deformation, rates: &Rates) -> LocalLoads {
         let p = self.params;
         let hardening = p.k1 * p.k2 / (p.k1 - p.k2);
         let trial = p.k1 * (def.stretch - self.plastic_elongation);
@@ -78,27 +78,18 @@ impl BrakeBond {
         out.axial = n;
         out.strain_energy = 0.5 * p.k1 * elastic * elastic;
         let damp = self.damping * rates.stretch;
-        out.damping_power = super::damping_power(
-            def.frame,
-            [
-                Vec3::new(damp, 0.0, 0.0),
-                Vec3::ZERO,
-                Vec3::new(-damp, 0.0, 0.0),
-                Vec3::ZERO,
-            ],
-            rates,
-        );
-        let f = n + damp;
-        to_world(
-            def.frame,
+        let axial = |f: Real| {
             [
                 Vec3::new(f, 0.0, 0.0),
                 Vec3::ZERO,
                 Vec3::new(-f, 0.0, 0.0),
                 Vec3::ZERO,
-            ],
-            &mut out,
-        );
-        out
+            ]
+        };
+        LocalLoads {
+            elastic: axial(n),
+            damping: axial(damp),
+            out,
+        }
     }
 }

@@ -15,13 +15,15 @@
 //! the incremental co-rotational update summed in closed form, without its drift.
 
 use crate::body::Node;
-use crate::real::{m, Quat, Real, Vec3, EPS};
+use crate::real::{m, Mat3, Quat, Real, Vec3};
 
 /// Deformation of a bond in its co-rotated frame.
 #[derive(Clone, Copy, Debug)]
 pub struct Deformation {
     /// Co-rotated frame (local to world).
     pub frame: Quat,
+    /// The same frame as a rotation matrix (local to world).
+    pub rot: Mat3,
     /// Unit chord from a to b (world), the frame's x axis.
     pub axis: Vec3,
     /// Current length, m.
@@ -34,7 +36,7 @@ pub struct Deformation {
     pub theta_b: Vec3,
 }
 
-/// Rates of the deformation (for bond damping).
+/// Rates of the deformation (for bond damping), and the end velocities in the local frame.
 #[derive(Clone, Copy, Debug)]
 pub struct Rates {
     /// d(stretch)/dt, m/s.
@@ -43,11 +45,21 @@ pub struct Rates {
     pub theta_a: Vec3,
     /// d(theta_b)/dt, local, rad/s.
     pub theta_b: Vec3,
-    /// World velocities of the ends `[v_a, ω_a, v_b, ω_b]` (for the power of damping loads).
-    pub ends: [Vec3; 4],
+    /// Velocity of b relative to a, local, m/s.
+    pub dv: Vec3,
+    /// Angular velocity of a, local, rad/s.
+    pub wa: Vec3,
+    /// Angular velocity of b, local, rad/s.
+    pub wb: Vec3,
 }
 
 /// Rotation vector of a unit quaternion (its logarithm times two), taking the short way round.
+///
+/// `θ = 2·atan2(s, w)·v/s` with `s = |v|`. For `s/w < 1/4` (angles below 28°, which is
+/// where bond end rotations live) `atan(t)/t` is summed as its Taylor series to t²⁶
+/// (to t¹⁶ below 5.7°; truncation below 1e-17 either way), a fixed sequence of IEEE
+/// operations that is exact to rounding and several times cheaper than `atan2`; larger
+/// angles use libm's `atan2`.
 #[inline]
 pub fn rotation_vector(q: Quat) -> Vec3 {
     let (v, w) = if q.w < 0.0 {
@@ -56,13 +68,61 @@ pub fn rotation_vector(q: Quat) -> Vec3 {
         (q.xyz(), q.w)
     };
     let s2 = v.length_squared();
-    if s2 < EPS * EPS {
-        // 2·atan2(s, w)/s → 2/w as s → 0 (w → 1).
-        v * (2.0 / w)
+    if s2 < 0.0625 * w * w {
+        let iw = 1.0 / w;
+        let t2 = s2 * iw * iw;
+        // atan(t)/t = Σ (−1)^k t^{2k}/(2k+1), k = 0..13, by Horner in t².
+        const C: [Real; 13] = [
+            1.0 / 25.0,
+            1.0 / 23.0,
+            1.0 / 21.0,
+            1.0 / 19.0,
+            1.0 / 17.0,
+            1.0 / 15.0,
+            1.0 / 13.0,
+            1.0 / 11.0,
+            1.0 / 9.0,
+            1.0 / 7.0,
+            1.0 / 5.0,
+            1.0 / 3.0,
+            1.0,
+        ];
+        // Below 5.7° (t² < 0.01) the terms past t¹⁴ are under 1e-17: start there.
+        let (mut acc, start): (Real, usize) = if t2 < 0.01 {
+            (1.0 / 17.0, 5)
+        } else {
+            (1.0 / 27.0, 0)
+        };
+        for c in &C[start..] {
+            acc = *c - t2 * acc;
+        }
+        v * (2.0 * acc * iw)
     } else {
         let s = m::sqrt(s2);
         v * (2.0 * m::atan2(s, w) / s)
     }
+}
+
+/// The unit quaternion of a rotation vector `r` (`exp(r/2)`): for |r| < 0.2 rad by the
+/// Taylor series of cos and sin (truncation below 1e-17), otherwise with libm's sin and cos.
+#[inline]
+pub fn quat_from_rotation_vector(r: Vec3) -> Quat {
+    let a2 = 0.25 * r.length_squared();
+    let (c, s_over) = if a2 < 0.01 {
+        // x = |r|/2 ≤ 0.1: cos x and sin(x)/x to x¹⁰.
+        let c = 1.0
+            - a2 / 2.0
+                * (1.0 - a2 / 12.0 * (1.0 - a2 / 30.0 * (1.0 - a2 / 56.0 * (1.0 - a2 / 90.0))));
+        let s = 1.0
+            - a2 / 6.0
+                * (1.0 - a2 / 20.0 * (1.0 - a2 / 42.0 * (1.0 - a2 / 72.0 * (1.0 - a2 / 110.0))));
+        (c, s)
+    } else {
+        let a = m::sqrt(a2);
+        (m::cos(a), m::sin(a) / a)
+    };
+    let h = r * (0.5 * s_over);
+    Quat::from_xyzw(h.x, h.y, h.z, c)
 }
 
 /// The smallest rotation taking unit vector `from` to unit vector `to`.
@@ -106,10 +166,19 @@ pub fn deformation(a: &Node, b: &Node, ref_a: Quat, ref_b: Quat, l0: Real) -> De
         fb = -fb;
     }
     let mean = (fa + fb).normalize();
-    let frame = (rotation_arc(mean * Vec3::X, axis) * mean).normalize();
+    // x axis of the mean frame: first column of its rotation matrix.
+    let (x, y, z, w) = (mean.x, mean.y, mean.z, mean.w);
+    let mean_x = Vec3::new(
+        1.0 - 2.0 * (y * y + z * z),
+        2.0 * (x * y + w * z),
+        2.0 * (x * z - w * y),
+    );
+    // A product of unit quaternions is unit to rounding: no normalisation needed.
+    let frame = rotation_arc(mean_x, axis) * mean;
     let inv = frame.conjugate();
     Deformation {
         frame,
+        rot: Mat3::from_quat(frame),
         axis,
         length,
         stretch: length - l0,
@@ -118,21 +187,22 @@ pub fn deformation(a: &Node, b: &Node, ref_a: Quat, ref_b: Quat, l0: Real) -> De
     }
 }
 
-/// Deformation rates from the node velocities (first order; used for damping only).
+/// Deformation rates from the node velocities (first order; used for damping only), in the
+/// local frame.
 #[inline]
 pub fn rates(a: &Node, b: &Node, def: &Deformation) -> Rates {
-    let dv = b.vel - a.vel;
-    let e = def.axis;
-    // Spin of the chord (its swing) plus the mean twist of the two ends.
-    let swing = e.cross(dv) / def.length;
-    let twist = e * (0.5 * (a.angvel + b.angvel).dot(e));
-    let frame_spin = swing + twist;
-    let inv = def.frame.conjugate();
+    let rt = def.rot.transpose();
+    let dv = rt * (b.vel - a.vel);
+    let (wa, wb) = (rt * a.angvel, rt * b.angvel);
+    // Spin of the frame: the chord's swing x̂ × Δv / L plus the mean twist of the ends.
+    let spin = Vec3::new(0.5 * (wa.x + wb.x), -dv.z / def.length, dv.y / def.length);
     Rates {
-        stretch: dv.dot(e),
-        theta_a: inv * (a.angvel - frame_spin),
-        theta_b: inv * (b.angvel - frame_spin),
-        ends: [a.vel, a.angvel, b.vel, b.angvel],
+        stretch: dv.x,
+        theta_a: wa - spin,
+        theta_b: wb - spin,
+        dv,
+        wa,
+        wb,
     }
 }
 
@@ -216,4 +286,22 @@ pub fn end_loads(
         Vec3::new(-n, 0.0, 0.0) + fb,
         -mb,
     ]
+}
+
+#[cfg(test)]
+mod series_tests {
+    use super::*;
+
+    #[test]
+    fn series_match_libm() {
+        for k in 0..200 {
+            let a = k as Real * 0.005;
+            let axis = Vec3::new(0.3, -0.8, 0.5).normalize();
+            let q = quat_from_rotation_vector(axis * a);
+            let want = Quat::from_axis_angle(axis, a);
+            assert!((q.dot(want) - 1.0).abs() < 1e-6, "exp at {a}");
+            let r = rotation_vector(want);
+            assert!((r - axis * a).length() < 1e-5 * (1.0 + a), "log at {a}");
+        }
+    }
 }

@@ -128,11 +128,12 @@ impl Bond {
         }
         let def = corotated::deformation(a, b, self.ref_a, self.ref_b, self.rest_length);
         let rates = corotated::rates(a, b, &def);
-        self.loads = match &mut self.law {
+        let local = match &mut self.law {
             BondLaw::Beam(beam) => beam.loads(&def, &rates),
             BondLaw::Parallel(pb) => pb.loads(&def, &rates),
             BondLaw::Brake(br) => br.loads(&def, &rates),
         };
+        self.loads = local.finish(&def, &rates);
     }
 
     /// True if this bond's stiffness, seen from its nodes, is a contact-capsule segment.
@@ -142,24 +143,32 @@ impl Bond {
     }
 }
 
-/// Power dissipated by damping loads given in the co-rotated frame: minus the power they
-/// deliver to the end nodes' actual motion (≥ 0 for a dissipative law, up to the first-order
-/// rates).
-#[inline]
-pub(crate) fn damping_power(frame: Quat, local: [Vec3; 4], rates: &corotated::Rates) -> Real {
-    let mut p = 0.0;
-    for (l, v) in local.iter().zip(rates.ends.iter()) {
-        p -= (frame * *l).dot(*v);
-    }
-    p
+/// What a law computes, in the co-rotated frame: end loads `[F_a, M_a, F_b, M_b]` of its
+/// elastic part and of its damping part (with `F_a = −F_b` in both), and the resultants.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct LocalLoads {
+    pub elastic: [Vec3; 4],
+    pub damping: [Vec3; 4],
+    pub out: BondLoads,
 }
 
-/// Turns local end loads (forces and torques on a and b in the co-rotated frame) into world
-/// loads. `local` is `[force_a, torque_a, force_b, torque_b]`.
-#[inline]
-pub(crate) fn to_world(frame: Quat, local: [Vec3; 4], out: &mut BondLoads) {
-    out.force_a = frame * local[0];
-    out.torque_a = frame * local[1];
-    out.force_b = frame * local[2];
-    out.torque_b = frame * local[3];
+impl LocalLoads {
+    /// Finishes the loads: damping power from the local velocities, then the world loads
+    /// (three rotations: `F_a = −F_b` is exact in floating point).
+    #[inline]
+    pub(crate) fn finish(
+        self,
+        def: &corotated::Deformation,
+        rates: &corotated::Rates,
+    ) -> BondLoads {
+        let (e, d) = (self.elastic, self.damping);
+        let mut out = self.out;
+        out.damping_power = -(d[2].dot(rates.dv) + d[1].dot(rates.wa) + d[3].dot(rates.wb));
+        let fb = def.rot * (e[2] + d[2]);
+        out.force_b = fb;
+        out.force_a = -fb;
+        out.torque_a = def.rot * (e[1] + d[1]);
+        out.torque_b = def.rot * (e[3] + d[3]);
+        out
+    }
 }

@@ -8,7 +8,7 @@
 //! gradient ([`super::corotated::end_loads`]). Breakage: `σ_c ≤ F_n/A + |M_b|·R/I` or `τ_c ≤ |F_s|/A + |M_t|·R/J`.
 
 use super::corotated::{end_loads, Deformation, Rates};
-use super::{to_world, BondLoads};
+use super::{BondLoads, LocalLoads};
 use crate::real::{m, Real, Vec3, PI};
 
 /// Parameters of a parallel bond.
@@ -97,44 +97,40 @@ impl ParallelBond {
         (end_loads(n, ta, ga, tb, gb, length), energy)
     }
 
-    /// Loads for a deformation and its rates.
+    /// Loads for a deformation and its rates (local frame).
     #[inline]
-    pub fn loads(&self, def: &Deformation, rates: &Rates) -> BondLoads {
+    pub(crate) fn loads(&self, def: &Deformation, rates: &Rates) -> LocalLoads {
         let (el, energy) = self.local(def.stretch, def.theta_a, def.theta_b, def.length);
-        let mut out = BondLoads {
-            axial: el[0].x,
-            strain_energy: energy,
-            ..BondLoads::default()
-        };
         let (area, i, j) = self.section();
         let rel = def.theta_b - def.theta_a;
+        let sum = def.theta_a + def.theta_b;
         let ks = self.params.shear_stiffness;
         let kn = self.params.normal_stiffness;
         let h = self.half_length;
-        out.shear = ks
-            * area
-            * h
-            * m::sqrt(
-                (def.theta_a.z + def.theta_b.z) * (def.theta_a.z + def.theta_b.z)
-                    + (def.theta_a.y + def.theta_b.y) * (def.theta_a.y + def.theta_b.y),
-            );
-        out.twist = ks * j * rel.x;
-        out.bending_a = kn * i * m::sqrt(rel.y * rel.y + rel.z * rel.z);
+        let mut out = BondLoads {
+            axial: el[0].x,
+            strain_energy: energy,
+            shear: ks * area * h * m::sqrt(sum.y * sum.y + sum.z * sum.z),
+            twist: ks * j * rel.x,
+            bending_a: kn * i * m::sqrt(rel.y * rel.y + rel.z * rel.z),
+            ..BondLoads::default()
+        };
         out.bending_b = out.bending_a;
-        let mut total = el;
+        let mut damping = [Vec3::ZERO; 4];
         if self.beta > 0.0 {
-            let (d, rate_energy) =
-                self.local(rates.stretch, rates.theta_a, rates.theta_b, def.length);
-            for (t, di) in total.iter_mut().zip(d.iter()) {
-                *t += *di * self.beta;
-            }
-            out.damping_power = 2.0 * self.beta * rate_energy;
+            let b = self.beta;
+            let (n, ga, gb, _) =
+                self.gradients(b * rates.stretch, rates.theta_a * b, rates.theta_b * b);
+            damping = end_loads(n, def.theta_a, ga, def.theta_b, gb, def.length);
         }
-        to_world(def.frame, total, &mut out);
         let p = &self.params;
         let sigma = out.axial / area + out.bending_a * self.radius / i;
         let tau = out.shear / area + out.twist.abs() * self.radius / j;
         out.breaks = sigma >= p.tensile_strength || tau >= p.shear_strength;
-        out
+        LocalLoads {
+            elastic: el,
+            damping,
+            out,
+        }
     }
 }

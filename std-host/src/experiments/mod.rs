@@ -1,7 +1,13 @@
 //! The experiments a scenario can describe, one module each: each turns its model section
 //! into a core world, runs it under the run settings and returns a [`RunOutput`].
 
+pub mod rockfall;
+pub mod tensile;
+
 use crate::record::{Control, RunOutput};
+use ringnet_core::model::flume::RockfallParams;
+use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
+use ringnet_core::{Params, World};
 use serde::{Deserialize, Serialize};
 
 /// Run settings common to every experiment (`[run]` in a scenario file).
@@ -11,7 +17,8 @@ pub struct RunSettings {
     /// Time step in s, or absent for automatic (`dt_safety` × the critical step).
     #[serde(default)]
     pub dt_s: Option<f64>,
-    /// Fraction of the critical step used when `dt_s` is absent.
+    /// Fraction of the stability limit used for the automatic step (and the largest allowed
+    /// fraction for a given `dt_s`).
     #[serde(default = "default_dt_safety")]
     pub dt_safety: f64,
     /// Longest simulated time, s (experiments may stop earlier on their own stop condition).
@@ -33,25 +40,29 @@ fn default_output_interval() -> f64 {
 
 /// The model section of a scenario, selected by `kind`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+#[serde(tag = "kind", rename_all = "snake_case")]
 pub enum ModelSection {
-    /// Placeholder until the barrier experiments land: a single ring pulled between plates.
-    RingTensile(RingTensileSection),
-}
-
-/// Placeholder section (filled by the ring tensile experiment).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct RingTensileSection {
-    /// Plate speed, m/s.
-    pub plate_speed_mps: f64,
+    /// A ring, a chain of three or a 2 × 2 group pulled between two bars (calibration).
+    RingTensile(RingTensileParams),
+    /// A straight rope pulled at one end (calibration of its modulus).
+    RopeTensile(RopeTensileParams),
+    /// The rockfall impact test of SPEC §4.
+    Rockfall(RockfallParams),
 }
 
 /// Checks a model section before a run (values the types cannot express): returns
-/// `(key path, message)` for each problem.
+/// `(key path, message)` for each problem. It builds the model in scratch storage, so every
+/// check the core makes (sizes, ranges, geometry, capacity) is made here before a run.
 pub fn validate(model: &ModelSection, run: &RunSettings) -> Vec<(String, String)> {
-    let _ = (model, run);
-    Vec::new()
+    let result = match model {
+        ModelSection::RingTensile(p) => tensile::prepare_ring(p, run).map(|_| ()),
+        ModelSection::RopeTensile(p) => tensile::prepare_rope(p, run).map(|_| ()),
+        ModelSection::Rockfall(p) => rockfall::check(p, run),
+    };
+    match result {
+        Ok(()) => Vec::new(),
+        Err(e) => vec![("model".to_string(), format!("{e:#}"))],
+    }
 }
 
 /// Runs the experiment.
@@ -60,6 +71,51 @@ pub fn run(
     run: &RunSettings,
     ctl: &mut Control<'_>,
 ) -> anyhow::Result<RunOutput> {
-    let _ = (model, run, ctl);
-    anyhow::bail!("experiments are not wired yet")
+    match model {
+        ModelSection::RingTensile(p) => tensile::run_ring(p, run, ctl),
+        ModelSection::RopeTensile(p) => tensile::run_rope(p, run, ctl),
+        ModelSection::Rockfall(p) => rockfall::run(p, run, ctl),
+    }
+}
+
+/// Sets the time step of a built world: `run.dt_s`, or `run.dt_safety` × the stability
+/// limit. The world's own check (dt above the critical step) runs at `prepare`.
+pub fn set_time_step(
+    world: &mut World<'_>,
+    mut params: Params,
+    run: &RunSettings,
+) -> anyhow::Result<f64> {
+    params.dt_safety = run.dt_safety;
+    params.dt = 1.0;
+    world.set_params(params);
+    let critical = world.critical_dt();
+    params.dt = run.dt_s.unwrap_or(critical);
+    world.set_params(params);
+    world.prepare().map_err(|e| anyhow::anyhow!("{e}"))?;
+    Ok(params.dt)
+}
+
+/// Converts a core error into an error message.
+pub fn core_err(e: ringnet_core::Error) -> anyhow::Error {
+    anyhow::anyhow!("{e}")
+}
+
+/// Calls `ctl.progress` at most every `every` steps.
+pub(crate) struct Ticker {
+    every: u64,
+    count: u64,
+}
+
+impl Ticker {
+    pub(crate) fn new(every: u64) -> Self {
+        Ticker { every, count: 0 }
+    }
+    pub(crate) fn tick(&mut self, ctl: &mut Control<'_>, t: f64, end: f64) -> bool {
+        self.count += 1;
+        if self.count % self.every == 0 {
+            (ctl.progress)(t, end);
+            return ctl.cancelled();
+        }
+        false
+    }
 }

@@ -1,0 +1,474 @@
+//! The rockfall test rig of SPEC §4: flume (inclined base plate, glass side walls), the ring
+//! net with rope, shackles and corner hoops at the posts, and the boulder.
+//!
+//! Frame: z up, the flume descends towards +x at `slope_deg`, y across. The barrier stands at
+//! the origin (the foot of the flume, on the base plane). Its plane contains y and the
+//! direction `up = cos α·(−downslope) + sin α·(slope normal)`, α the barrier-to-slope angle
+//! measured on the upslope side (90°: normal to the slope; 90° − slope: vertical).
+//!
+//! Layout (what SPEC leaves open, and why):
+//! * The rope runs straight along all four sides of a rectangle through the perimeter rings'
+//!   shackles, and turns at its corners in four fixed hoops: the rings of SPEC §4 that attach
+//!   it to the posts and let it slide and turn. The posts (2.48 m apart) and their arms to the
+//!   hoops are rigid, so they are not modelled beyond fixing the hoops. Linked 300 mm rings
+//!   at 0.25 m pitch with their shackles span 1.9 m × 0.9–1.0 m (ψ = 0.35–0.5): SPEC's
+//!   2.48 m × 1.48 m is the post frame around it. A rope that zigzags out to the posts would
+//!   hold 0.4 m of slack that the net could take up unopposed.
+//! * One shackle per perimeter ring (18 for 7 × 4): top row at the ring's top, bottom row at
+//!   its bottom, side rings at their outer side.
+//! * The bottom rope lies `bottom_rope_height_m` above the base plate.
+//! * The side walls end `side_wall_gap_m` upslope of the barrier so that they do not cut the
+//!   1.9 m wide net (the flume is 1.5 m wide). The base plate ends at the barrier: "the
+//!   barrier stands at the foot of the flume", and a plate running on under the net would
+//!   pinch the net between boulder and plate, a contact the real rig does not have.
+
+use super::net::{add_net, NetIndex};
+use super::ring;
+use super::rope::{
+    add_corner_hoop, add_rope, add_shackle, rope_offset, LoopIndex, RopeIndex, MAX_WAYPOINTS,
+};
+use super::{
+    default_transducers, radians, Axes, BoulderParams, FlumeParams, Materials, NetParams,
+    RingParams, RopeParams, ShackleParams, TransducerSite,
+};
+use crate::body::{Motion, Node};
+use crate::contact::{Material, PairOverride};
+use crate::error::{Error, Result, Store};
+use crate::real::{m, Real, Vec3};
+use crate::storage::Capacity;
+use crate::wall::Wall;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// Most transducers a rockfall model can carry.
+pub const MAX_TRANSDUCERS: usize = 32;
+
+/// Everything that defines the rockfall test model.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RockfallParams {
+    /// Rings.
+    pub ring: RingParams,
+    /// Net.
+    pub net: NetParams,
+    /// Rope.
+    pub rope: RopeParams,
+    /// Shackles.
+    pub shackle: ShackleParams,
+    /// Flume and posts.
+    pub flume: FlumeParams,
+    /// Boulder.
+    pub boulder: BoulderParams,
+    /// Contact materials.
+    pub materials: Materials,
+    /// Transducer sites (empty: the ten default sites).
+    pub transducers: heapless::Vec<TransducerSite, MAX_TRANSDUCERS>,
+    /// How the run brings the net to rest and how long it follows the impact.
+    pub procedure: Procedure,
+}
+
+/// The test procedure: settle the hanging net, release the boulder, follow the impact.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Procedure {
+    /// Longest settle phase, s.
+    pub settle_max_s: Real,
+    /// Global damping while settling, 1/s (about critical for the hanging net's slowest
+    /// swing, ~1.5 Hz).
+    pub settle_damping_per_s: Real,
+    /// The net counts as settled when its kinetic energy stays below this, J.
+    pub settle_kinetic_j: Real,
+    /// Global damping during the impact, 1/s (0: only bond and contact damping).
+    pub impact_damping_per_s: Real,
+    /// How long the run follows the boulder after its first contact with the barrier, s.
+    pub after_contact_s: Real,
+}
+
+impl Default for Procedure {
+    fn default() -> Self {
+        Procedure {
+            settle_max_s: 1.0,
+            settle_damping_per_s: 20.0,
+            settle_kinetic_j: 1e-4,
+            impact_damping_per_s: 0.0,
+            after_contact_s: 0.35,
+        }
+    }
+}
+
+impl Default for RockfallParams {
+    fn default() -> Self {
+        RockfallParams {
+            ring: RingParams::default(),
+            net: NetParams::default(),
+            rope: RopeParams::default(),
+            shackle: ShackleParams::default(),
+            flume: FlumeParams::default(),
+            boulder: BoulderParams::default(),
+            materials: Materials::default(),
+            transducers: heapless::Vec::new(),
+            procedure: Procedure::default(),
+        }
+    }
+}
+
+/// The directions of the rig.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RigFrame {
+    /// Down the flume, along the base plate.
+    pub downslope: Vec3,
+    /// Normal of the base plate (up out of it).
+    pub slope_normal: Vec3,
+    /// Net axes: x across (world y), y up the barrier, z the barrier normal (downslope side).
+    pub net: Axes,
+}
+
+impl RigFrame {
+    /// The frame for a flume.
+    pub fn new(f: &FlumeParams) -> Self {
+        let s = radians(f.slope_deg);
+        let downslope = Vec3::new(m::cos(s), 0.0, -m::sin(s));
+        let slope_normal = Vec3::new(m::sin(s), 0.0, m::cos(s));
+        let a = radians(f.barrier_angle_deg);
+        let up = -downslope * m::cos(a) + slope_normal * m::sin(a);
+        let across = Vec3::Y;
+        RigFrame {
+            downslope,
+            slope_normal,
+            net: Axes {
+                x: across,
+                y: up,
+                z: across.cross(up),
+            },
+        }
+    }
+}
+
+/// Where everything of the rockfall model is.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RockfallLayout {
+    /// Directions.
+    pub frame: RigFrame,
+    /// The net.
+    pub net: NetIndex,
+    /// Shackles, one per perimeter ring.
+    pub shackles: heapless::Vec<LoopIndex, MAX_WAYPOINTS>,
+    /// Corner hoops (bottom-left, bottom-right, top-right, top-left).
+    pub hoops: [LoopIndex; 4],
+    /// The rope.
+    pub rope: RopeIndex,
+    /// The boulder node (parked: fixed at its release point until released).
+    pub boulder: u32,
+    /// Transducers: (id, ring a, ring b) by ring number.
+    pub transducers: heapless::Vec<(u32, u32, u32), MAX_TRANSDUCERS>,
+    /// Material indices: steel, granite.
+    pub steel: u8,
+    /// Granite.
+    pub granite: u8,
+    /// Wall indices: base plate, side walls.
+    pub base_wall: u32,
+}
+
+/// Node tags: rings use their ring number; these mark the other parts.
+pub mod tags {
+    /// Shackles.
+    pub const SHACKLE: u32 = 1 << 20;
+    /// Corner hoops.
+    pub const HOOP: u32 = 2 << 20;
+    /// Rope.
+    pub const ROPE: u32 = 3 << 20;
+    /// Boulder.
+    pub const BOULDER: u32 = 4 << 20;
+}
+
+/// Capacities that fit a rockfall model with these parameters.
+pub fn capacity(p: &RockfallParams) -> Capacity {
+    let rings = (p.net.rows * p.net.columns) as usize;
+    let ring_nodes = rings * p.ring.nodes as usize;
+    let perimeter = perimeter_count(&p.net);
+    let loops = (perimeter + 4) * 8;
+    // Rope: perimeter legs plus the corner legs, generously.
+    let w = p.net.columns as Real * p.net.column_pitch_m + 1.0;
+    let h = p.net.rows as Real * p.ring.diameter_m + 1.0;
+    let rope = (2.0 * (w + h) / p.rope.segment_m) as usize + perimeter + 16;
+    let nodes = ring_nodes + loops + rope + 1;
+    let bonds = ring_nodes + loops + rope;
+    Capacity {
+        nodes,
+        bonds,
+        walls: 4,
+        shapes: bonds + 1,
+        pairs: 24 * nodes + 1024,
+    }
+}
+
+fn perimeter_count(net: &NetParams) -> usize {
+    if net.rows < 2 {
+        return net.columns as usize;
+    }
+    (2 * net.columns + 2 * net.rows.saturating_sub(2)) as usize
+}
+
+/// Adds the contact materials and the pair overrides; returns (steel, granite).
+pub fn add_materials(world: &mut World<'_>, mats: &Materials) -> Result<(u8, u8)> {
+    let ss = mats.steel_steel;
+    let steel = world.add_material(
+        Material::hertz(
+            mats.steel.young_pa,
+            mats.steel.poisson,
+            ss.friction,
+            ss.restitution,
+        )
+        .with_rolling(ss.rolling),
+    )?;
+    let gs = mats.granite_steel;
+    let granite = world.add_material(
+        Material::hertz(
+            mats.granite.young_pa,
+            mats.granite.poisson,
+            gs.friction,
+            gs.restitution,
+        )
+        .with_rolling(gs.rolling),
+    )?;
+    world.set_pair(PairOverride {
+        a: steel,
+        b: granite,
+        friction: gs.friction,
+        restitution: gs.restitution,
+        rolling: gs.rolling,
+    })?;
+    Ok((steel, granite))
+}
+
+/// Adds the flume walls: the base plate (a rectangle `length` long up the slope from the
+/// barrier, which stands at its lower end: the flume ends at the barrier and the net hangs
+/// free beyond it) and the two side walls (from the top of the flume to `side_wall_gap_m`
+/// upslope of the barrier). Returns the base plate's wall index.
+pub fn add_flume(
+    world: &mut World<'_>,
+    f: &FlumeParams,
+    frame: &RigFrame,
+    steel: u8,
+    length: Real,
+) -> Result<u32> {
+    let base = world.add_wall(
+        Wall::rect(
+            -frame.downslope * (0.5 * length),
+            frame.slope_normal,
+            frame.downslope,
+            0.5 * length,
+            0.5 * f.width_m,
+        )
+        .with_material(steel),
+    )?;
+    let wall_len = (length - f.side_wall_gap_m).max(0.1);
+    let mid = -frame.downslope * (f.side_wall_gap_m + 0.5 * wall_len) + frame.slope_normal * 0.5;
+    for side in [-1.0, 1.0] {
+        let c = mid + Vec3::Y * (side * 0.5 * f.width_m);
+        world.add_wall(
+            Wall::rect(c, Vec3::Y, frame.downslope, 0.5 * wall_len, 0.5).with_material(steel),
+        )?;
+    }
+    Ok(base)
+}
+
+/// The boulder as a free node at rest at its release point.
+pub fn boulder_node(b: &BoulderParams, frame: &RigFrame, granite: u8) -> Node {
+    let r = 0.5 * b.diameter_m;
+    let pos =
+        -frame.downslope * b.release_distance_m + frame.slope_normal * r + Vec3::Y * b.offset_m;
+    Node::sphere(pos, r, b.density_kg_m3)
+        .with_material(granite)
+        .with_tag(tags::BOULDER)
+}
+
+/// Checks the parameters that the core's own checks do not see.
+pub fn check(p: &RockfallParams) -> Result<()> {
+    ring::check(&p.ring)?;
+    super::net::check(&p.net, &p.ring)?;
+    let bad = |name: &'static str, value: Real| Err(Error::InvalidParameter { name, value });
+    if !(p.boulder.diameter_m > 0.0) {
+        return bad("boulder.diameter_m", p.boulder.diameter_m);
+    }
+    if !(p.boulder.release_distance_m > 0.5 * p.boulder.diameter_m + 0.1) {
+        return bad(
+            "boulder.release_distance_m (the boulder must start clear of the net)",
+            p.boulder.release_distance_m,
+        );
+    }
+    if !(p.flume.slope_deg > 0.0 && p.flume.slope_deg < 80.0) {
+        return bad("flume.slope_deg", p.flume.slope_deg);
+    }
+    let vertical = 90.0 - p.flume.slope_deg;
+    if !(p.flume.barrier_angle_deg >= vertical - 1e-6 && p.flume.barrier_angle_deg <= 135.0) {
+        return bad(
+            "flume.barrier_angle_deg (from 90 − slope, vertical, to 135)",
+            p.flume.barrier_angle_deg,
+        );
+    }
+    if p.net.rows < 2 {
+        return bad("net.rows (a barrier needs at least 2)", p.net.rows as Real);
+    }
+    if p.boulder.offset_m.abs() > 0.5 * p.flume.width_m - 0.5 * p.boulder.diameter_m {
+        return bad(
+            "boulder.offset_m (the boulder must fit between the side walls)",
+            p.boulder.offset_m,
+        );
+    }
+    for t in p.transducers.iter() {
+        for rc in [t.ring_a, t.ring_b] {
+            if rc[0] >= p.net.rows || rc[1] >= p.net.columns {
+                return bad(
+                    "transducers.ring (row, column out of the net)",
+                    rc[0].max(rc[1]) as Real,
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Builds the whole rockfall model into an empty `world`.
+pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout> {
+    check(p)?;
+    let frame = RigFrame::new(&p.flume);
+    let (steel, granite) = add_materials(world, &p.materials)?;
+    let base_wall = add_flume(world, &p.flume, &frame, steel, 7.0)?;
+    let ax = frame.net;
+    let r = 0.5 * p.ring.diameter_m;
+    let offset = rope_offset(&p.shackle, &p.ring);
+    let (rows, cols) = (p.net.rows, p.net.columns);
+    let row0 = p.flume.bottom_rope_height_m + offset + r;
+    let origin = ax.at(-0.5 * (cols - 1) as Real * p.net.column_pitch_m, row0, 0.0);
+    let net = add_net(world, origin, &ax, &p.net, &p.ring, steel, 0)?;
+
+    // Shackles, in rope order: bottom row left to right, right side upwards, top row right to
+    // left, left side downwards; corner hoops between the sides.
+    let mut shackles = heapless::Vec::<LoopIndex, MAX_WAYPOINTS>::new();
+    let mut waypoints = heapless::Vec::<Vec3, MAX_WAYPOINTS>::new();
+    let half_w = 0.5 * (cols - 1) as Real * p.net.column_pitch_m + r + offset;
+    let y_bottom = p.flume.bottom_rope_height_m;
+    let y_top = row0 + (rows - 1) as Real * net.row_pitch + r + offset;
+    let corners = [
+        ax.at(-half_w, y_bottom, 0.0),
+        ax.at(half_w, y_bottom, 0.0),
+        ax.at(half_w, y_top, 0.0),
+        ax.at(-half_w, y_top, 0.0),
+    ];
+    let full = |_| Error::CapacityFull {
+        store: Store::Buffer,
+        capacity: MAX_WAYPOINTS as u32,
+    };
+    let mut shackle = |world: &mut World<'_>,
+                       waypoints: &mut heapless::Vec<Vec3, MAX_WAYPOINTS>,
+                       row: u32,
+                       col: u32,
+                       phi_deg: Real,
+                       outward: Vec3|
+     -> Result<()> {
+        let id = net.ring_id(row, col);
+        let at = ring::point(net.center(row, col), &ax, &p.ring, radians(phi_deg));
+        let (idx, rope_point) = add_shackle(
+            world,
+            at,
+            outward,
+            ax.z,
+            &p.shackle,
+            &p.ring,
+            &p.rope,
+            steel,
+            tags::SHACKLE + id,
+        )?;
+        shackles.push(idx).map_err(|_| Error::CapacityFull {
+            store: Store::Buffer,
+            capacity: MAX_WAYPOINTS as u32,
+        })?;
+        waypoints.push(rope_point).map_err(full)?;
+        Ok(())
+    };
+    waypoints.push(corners[0]).map_err(full)?;
+    for col in 0..cols {
+        shackle(world, &mut waypoints, 0, col, 270.0, -ax.y)?;
+    }
+    waypoints.push(corners[1]).map_err(full)?;
+    for row in 1..rows - 1 {
+        shackle(world, &mut waypoints, row, cols - 1, 0.0, ax.x)?;
+    }
+    waypoints.push(corners[2]).map_err(full)?;
+    for col in (0..cols).rev() {
+        shackle(world, &mut waypoints, rows - 1, col, 90.0, ax.y)?;
+    }
+    waypoints.push(corners[3]).map_err(full)?;
+    for row in (1..rows - 1).rev() {
+        shackle(world, &mut waypoints, row, 0, 180.0, -ax.x)?;
+    }
+    // Corner hoops, their axes along the rope's mean direction through the corner.
+    let mut hoops = [LoopIndex {
+        first_node: 0,
+        count: 0,
+    }; 4];
+    let n = waypoints.len();
+    let mut corner_slot = 0;
+    for k in 0..n {
+        if corner_slot < 4 && waypoints[k] == corners[corner_slot] {
+            let prev = waypoints[(k + n - 1) % n];
+            let next = waypoints[(k + 1) % n];
+            let (d_in, d_out) = (
+                (waypoints[k] - prev).normalize(),
+                (next - waypoints[k]).normalize(),
+            );
+            let axis = (d_in + d_out).normalize();
+            // The rope crosses the hoop's plane at its centre at angle β to its axis; its
+            // closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon), which must
+            // leave the rope and rod radii plus 5 mm free.
+            let cos_beta = d_in.dot(axis).max(0.2);
+            let free =
+                0.5 * p.rope.diameter_m + p.shackle.rod_radius_m + super::rope::CLEARANCE_M + 0.005;
+            let hoop_r = free / (cos_beta * m::cos(crate::real::PI / 8.0));
+            hoops[corner_slot] = add_corner_hoop(
+                world,
+                waypoints[k],
+                axis,
+                hoop_r,
+                p.shackle.rod_radius_m,
+                steel,
+                tags::HOOP + corner_slot as u32,
+            )?;
+            corner_slot += 1;
+        }
+    }
+    let rope = add_rope(world, &waypoints, true, &p.rope, steel, tags::ROPE)?;
+    let boulder =
+        world.add_node(boulder_node(&p.boulder, &frame, granite).with_motion(Motion::Fixed))?;
+
+    let mut transducers = heapless::Vec::new();
+    let defaults = default_transducers(&p.net);
+    let sites: &[TransducerSite] = if p.transducers.is_empty() {
+        &defaults
+    } else {
+        &p.transducers
+    };
+    for t in sites {
+        let a = net.ring_id(t.ring_a[0], t.ring_a[1]);
+        let b = net.ring_id(t.ring_b[0], t.ring_b[1]);
+        transducers
+            .push((t.id, a, b))
+            .map_err(|_| Error::CapacityFull {
+                store: Store::Buffer,
+                capacity: MAX_TRANSDUCERS as u32,
+            })?;
+    }
+    Ok(RockfallLayout {
+        frame,
+        net,
+        shackles,
+        hoops,
+        rope,
+        boulder,
+        transducers,
+        steel,
+        granite,
+        base_wall,
+    })
+}

@@ -1,0 +1,144 @@
+//! The ring net: rows × columns of rings, each interlocked with its four neighbours.
+//!
+//! All rings have the same saddle shape (SPEC §4); on a square pitch of 0.25 m a ring's wire
+//! passes over its neighbour's at one crossing of their outlines and under it at the other,
+//! which is a Gauss linking number of 1 with each of the four neighbours and 0 with the
+//! diagonal ones (which do not even overlap). The row pitch is `d·(1 − ψ)` for the initial
+//! slack ψ: linked rings overlap by h = ψ·d up the net.
+
+use super::ring::{add_ring, RingIndex};
+use super::{Axes, NetParams, RingParams};
+use crate::error::{Error, Result};
+use crate::real::{Real, Vec3};
+use crate::world::World;
+
+/// Where the rings of a net are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct NetIndex {
+    /// First node of ring 0.
+    pub first_node: u32,
+    /// First bond of ring 0.
+    pub first_bond: u32,
+    /// Rows.
+    pub rows: u32,
+    /// Columns.
+    pub columns: u32,
+    /// Nodes per ring.
+    pub nodes_per_ring: u32,
+    /// Centre of ring (0, 0), m.
+    pub origin: Vec3,
+    /// Net axes (x across, y up the net, z the normal).
+    pub axes: Axes,
+    /// Column pitch, m.
+    pub column_pitch: Real,
+    /// Row pitch, m.
+    pub row_pitch: Real,
+}
+
+impl NetIndex {
+    /// Ring number of (row, column).
+    pub fn ring_id(&self, row: u32, column: u32) -> u32 {
+        row * self.columns + column
+    }
+    /// Node and bond ranges of ring `id`.
+    pub fn ring(&self, id: u32) -> RingIndex {
+        RingIndex {
+            first_node: self.first_node + id * self.nodes_per_ring,
+            first_bond: self.first_bond + id * self.nodes_per_ring,
+            count: self.nodes_per_ring,
+        }
+    }
+    /// Number of rings.
+    pub fn rings(&self) -> u32 {
+        self.rows * self.columns
+    }
+    /// All net nodes.
+    pub fn nodes(&self) -> core::ops::Range<u32> {
+        self.first_node..self.first_node + self.rings() * self.nodes_per_ring
+    }
+    /// Centre of ring (row, column) as built, m.
+    pub fn center(&self, row: u32, column: u32) -> Vec3 {
+        self.origin
+            + self.axes.at(
+                column as Real * self.column_pitch,
+                row as Real * self.row_pitch,
+                0.0,
+            )
+    }
+    /// True if (row, column) is on the perimeter.
+    pub fn is_perimeter(&self, row: u32, column: u32) -> bool {
+        row == 0 || column == 0 || row + 1 == self.rows || column + 1 == self.columns
+    }
+}
+
+/// Checks net parameters.
+pub fn check(p: &NetParams, ring: &RingParams) -> Result<()> {
+    if p.rows < 1 || p.columns < 1 {
+        return Err(Error::InvalidParameter {
+            name: "net.rows/columns",
+            value: p.rows.min(p.columns) as Real,
+        });
+    }
+    if !(p.slack >= 0.0 && p.slack < 0.6) {
+        return Err(Error::InvalidParameter {
+            name: "net.slack",
+            value: p.slack,
+        });
+    }
+    // Linked rings must overlap, and diagonal neighbours must not.
+    let d = ring.diameter_m;
+    let row_pitch = d * (1.0 - p.slack);
+    if !(p.column_pitch_m > 0.5 * d && p.column_pitch_m < d) {
+        return Err(Error::InvalidParameter {
+            name: "net.column_pitch_m",
+            value: p.column_pitch_m,
+        });
+    }
+    let diag2 = p.column_pitch_m * p.column_pitch_m + row_pitch * row_pitch;
+    if diag2 <= d * d {
+        return Err(Error::InvalidParameter {
+            name: "net.slack (diagonal rings would overlap)",
+            value: p.slack,
+        });
+    }
+    Ok(())
+}
+
+/// Adds a net whose ring (0, 0) is centred at `origin`, columns along `axes.x`, rows along
+/// `axes.y`. Ring number `row·columns + column` is stored as the node tag plus `tag0`.
+pub fn add_net(
+    world: &mut World<'_>,
+    origin: Vec3,
+    axes: &Axes,
+    p: &NetParams,
+    ring: &RingParams,
+    material: u8,
+    tag0: u32,
+) -> Result<NetIndex> {
+    check(p, ring)?;
+    let index = NetIndex {
+        first_node: world.nodes().len() as u32,
+        first_bond: world.bonds().len() as u32,
+        rows: p.rows,
+        columns: p.columns,
+        nodes_per_ring: ring.nodes,
+        origin,
+        axes: *axes,
+        column_pitch: p.column_pitch_m,
+        row_pitch: ring.diameter_m * (1.0 - p.slack),
+    };
+    for row in 0..p.rows {
+        for column in 0..p.columns {
+            let id = index.ring_id(row, column);
+            add_ring(
+                world,
+                index.center(row, column),
+                axes,
+                ring,
+                material,
+                tag0 + id,
+            )?;
+        }
+    }
+    Ok(index)
+}

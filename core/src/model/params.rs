@@ -1,0 +1,339 @@
+//! Parameters of the barrier models with the defaults of SPEC §4, and the reasoning behind
+//! every value SPEC leaves open. Field names carry their units; the host reads them straight
+//! from scenario files (serde, unknown keys refused).
+
+use crate::real::{Real, PI};
+use serde::{Deserialize, Serialize};
+
+/// Contact material parameters (Hertz–Mindlin).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialParams {
+    /// Young's modulus, Pa.
+    pub young_pa: Real,
+    /// Poisson's ratio.
+    pub poisson: Real,
+}
+
+/// Friction and restitution of one pair of materials.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct PairParams {
+    /// Coulomb friction coefficient.
+    pub friction: Real,
+    /// Coefficient of restitution.
+    pub restitution: Real,
+    /// Rolling resistance coefficient.
+    #[serde(default)]
+    pub rolling: Real,
+}
+
+/// Contact materials of the rockfall test.
+///
+/// * Steel (rings, rope, shackles, posts, flume base): E = 210 GPa, ν = 0.3.
+/// * Granite (boulder): E = 50 GPa, ν = 0.25 (intact granite, 40–70 GPa).
+/// * Steel–steel: μ = 0.2 (dry galvanised wire on wire, 0.15–0.3 in wire-rope practice),
+///   e = 0.6 (steel impacts at a few m/s).
+/// * Granite–steel: μ = 0.4 (dry rock on steel, 0.35–0.5), e = 0.5 (normal restitution of
+///   rock blocks on steel plates in rockfall tests, 0.4–0.6).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Materials {
+    /// Steel.
+    pub steel: MaterialParams,
+    /// Granite.
+    pub granite: MaterialParams,
+    /// Steel against steel.
+    pub steel_steel: PairParams,
+    /// Granite against steel.
+    pub granite_steel: PairParams,
+}
+
+impl Default for Materials {
+    fn default() -> Self {
+        Materials {
+            steel: MaterialParams {
+                young_pa: 2.1e11,
+                poisson: 0.3,
+            },
+            granite: MaterialParams {
+                young_pa: 5.0e10,
+                poisson: 0.25,
+            },
+            steel_steel: PairParams {
+                friction: 0.2,
+                restitution: 0.6,
+                rolling: 0.0,
+            },
+            granite_steel: PairParams {
+                friction: 0.4,
+                restitution: 0.5,
+                rolling: 0.0,
+            },
+        }
+    }
+}
+
+/// One steel ring (SPEC §4: 300 mm, 7 windings of 3 mm wire, the calibrated bond).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RingParams {
+    /// Ring (centre-line) diameter, m.
+    pub diameter_m: Real,
+    /// Nodes per ring (default from the convergence study in docs/barrier-model.md).
+    pub nodes: u32,
+    /// Wire diameter, m (lumped mass).
+    pub wire_diameter_m: Real,
+    /// Windings of wire in the bundle.
+    pub windings: u32,
+    /// Steel density, kg/m³.
+    pub density_kg_m3: Real,
+    /// Calibrated bond radius r_b, m.
+    pub bond_radius_m: Real,
+    /// Calibrated bond modulus E_b, Pa.
+    pub bond_young_pa: Real,
+    /// Poisson's ratio of the bond (G = E/(2(1+ν))).
+    pub bond_poisson: Real,
+    /// Calibrated tensile strength σ_T, Pa.
+    pub tensile_strength_pa: Real,
+    /// Shear strength τ, Pa (SPEC gives none; σ_T/√3, the von Mises ratio).
+    pub shear_strength_pa: Real,
+    /// Damping ratio of each bond's axial mode.
+    pub bond_damping_ratio: Real,
+    /// Saddle amplitude a of the ring shape z = −a·sin 2φ, m (SPEC: 0.035).
+    pub saddle_m: Real,
+    /// Contact capsule radius of the wire bundle, m; 0 = `r_w·√n_w` (the radius of a circle of
+    /// the bundle's wire area: 3.97 mm for 7 × 3 mm).
+    pub capsule_radius_m: Real,
+}
+
+impl Default for RingParams {
+    fn default() -> Self {
+        RingParams {
+            diameter_m: 0.3,
+            nodes: 24,
+            wire_diameter_m: 0.003,
+            windings: 7,
+            density_kg_m3: 7850.0,
+            bond_radius_m: 0.002,
+            bond_young_pa: 1.6e11,
+            bond_poisson: 0.3,
+            tensile_strength_pa: 2.1e10,
+            shear_strength_pa: 2.1e10 / 1.732_050_8,
+            bond_damping_ratio: 0.02,
+            saddle_m: 0.035,
+            capsule_radius_m: 0.0,
+        }
+    }
+}
+
+impl RingParams {
+    /// Contact capsule radius, m.
+    pub fn capsule_radius(&self) -> Real {
+        if self.capsule_radius_m > 0.0 {
+            self.capsule_radius_m
+        } else {
+            0.5 * self.wire_diameter_m * crate::real::m::sqrt(self.windings as Real)
+        }
+    }
+    /// Mass of wire per metre of ring centre line, kg/m.
+    pub fn linear_density(&self) -> Real {
+        self.density_kg_m3
+            * PI
+            * 0.25
+            * self.wire_diameter_m
+            * self.wire_diameter_m
+            * self.windings as Real
+    }
+}
+
+/// The steel wire rope (SPEC §4: 20 mm filler-wire strand, E = 138 GPa).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RopeParams {
+    /// Strand diameter, m (axial section π d²/4 and contact radius d/2).
+    pub diameter_m: Real,
+    /// Young's modulus on that section, Pa.
+    pub young_pa: Real,
+    /// Metallic fill factor of the section (mass only): 0.6 for a filler-wire strand.
+    pub fill_factor: Real,
+    /// Density of steel, kg/m³.
+    pub density_kg_m3: Real,
+    /// Bending and torsion stiffness as a fraction of the solid section's: a strand's wires
+    /// slide on each other, so it bends far more easily than a bar (0.05).
+    pub bending_fraction: Real,
+    /// Segment length, m.
+    pub segment_m: Real,
+    /// Breaking force, N (SPEC: 265 kN; as σ_T = F/A on the full section).
+    pub breaking_force_n: Real,
+    /// Damping ratio of each bond's axial mode.
+    pub bond_damping_ratio: Real,
+}
+
+impl Default for RopeParams {
+    fn default() -> Self {
+        RopeParams {
+            diameter_m: 0.02,
+            young_pa: 1.38e11,
+            fill_factor: 0.6,
+            density_kg_m3: 7850.0,
+            bending_fraction: 0.05,
+            segment_m: 0.05,
+            breaking_force_n: 2.65e5,
+            bond_damping_ratio: 0.02,
+        }
+    }
+}
+
+/// The shackles: stiff rectangular hoops that join a perimeter ring to the rope.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct ShackleParams {
+    /// Long side of the centre-line rectangle (from ring to rope), m.
+    pub length_m: Real,
+    /// Short side (across the net), m.
+    pub width_m: Real,
+    /// Rod radius, m (a 2 t working-load-limit shackle has a 10–13 mm body).
+    pub rod_radius_m: Real,
+    /// Mass, kg (a 2 t bow shackle weighs about 0.35 kg).
+    pub mass_kg: Real,
+    /// Young's modulus of the rod, Pa.
+    pub young_pa: Real,
+}
+
+impl Default for ShackleParams {
+    fn default() -> Self {
+        ShackleParams {
+            length_m: 0.08,
+            width_m: 0.06,
+            rod_radius_m: 0.005,
+            mass_kg: 0.35,
+            young_pa: 2.1e11,
+        }
+    }
+}
+
+/// The ring net.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetParams {
+    /// Rows of rings (up the barrier).
+    pub rows: u32,
+    /// Columns of rings (across the flume).
+    pub columns: u32,
+    /// Horizontal pitch between ring centres, m (SPEC's linking geometry: 0.25).
+    pub column_pitch_m: Real,
+    /// Initial slack ψ = h/d: the vertical overlap h of two linked rings over their diameter;
+    /// the row pitch is d·(1 − ψ).
+    pub slack: Real,
+}
+
+impl Default for NetParams {
+    fn default() -> Self {
+        NetParams {
+            rows: 4,
+            columns: 7,
+            column_pitch_m: 0.25,
+            slack: 0.4,
+        }
+    }
+}
+
+/// Flume, posts and barrier placement.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct FlumeParams {
+    /// Inclination of the base plate, degrees.
+    pub slope_deg: Real,
+    /// Distance between the glass side walls, m.
+    pub width_m: Real,
+    /// Angle between barrier and slope (upslope side), degrees: 90 = normal to the slope,
+    /// 90 − slope = vertical.
+    pub barrier_angle_deg: Real,
+    /// Distance between the posts (the rope's corner attachments), m (SPEC: 2.48).
+    pub post_spacing_m: Real,
+    /// Height of the bottom rope above the base plate, m.
+    pub bottom_rope_height_m: Real,
+    /// The side walls end this far upslope of the barrier, m (they must not cut the net).
+    pub side_wall_gap_m: Real,
+}
+
+impl Default for FlumeParams {
+    fn default() -> Self {
+        FlumeParams {
+            slope_deg: 35.0,
+            width_m: 1.5,
+            barrier_angle_deg: 90.0,
+            post_spacing_m: 2.48,
+            bottom_rope_height_m: 0.05,
+            side_wall_gap_m: 0.6,
+        }
+    }
+}
+
+/// The boulder.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct BoulderParams {
+    /// Diameter, m (test 1: 0.4, test 2: 0.6).
+    pub diameter_m: Real,
+    /// Density, kg/m³ (granite: 2650).
+    pub density_kg_m3: Real,
+    /// Release distance up the flume from the barrier, measured along the slope to the
+    /// boulder's centre, m (the container's gate sits at the top of the 7 m flume).
+    pub release_distance_m: Real,
+    /// Horizontal impact offset across the flume from the net's centre line, m.
+    pub offset_m: Real,
+}
+
+impl Default for BoulderParams {
+    fn default() -> Self {
+        BoulderParams {
+            diameter_m: 0.6,
+            density_kg_m3: 2650.0,
+            release_distance_m: 6.5,
+            offset_m: 0.0,
+        }
+    }
+}
+
+/// A tension-link transducer between two rings, by (row, column).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TransducerSite {
+    /// Transducer number (1–10 in the experiment).
+    pub id: u32,
+    /// First ring `[row, column]`.
+    pub ring_a: [u32; 2],
+    /// Second ring `[row, column]`.
+    pub ring_b: [u32; 2],
+}
+
+/// Default transducer sites: ten links in the impact area at two heights, symmetric about
+/// the centre column: odd numbers link rows 0 and 1, even numbers rows 1 and 2, each at the
+/// five central columns (rows counted from the bottom, columns from the left, from 0). A
+/// row of five horizontal links cannot be symmetric about a centre column; five vertical
+/// links can.
+pub fn default_transducers(net: &NetParams) -> [TransducerSite; 10] {
+    let top = net.rows.saturating_sub(1);
+    let first = (net.columns / 2).saturating_sub(2);
+    let mut out = [TransducerSite {
+        id: 0,
+        ring_a: [0, 0],
+        ring_b: [0, 0],
+    }; 10];
+    for k in 0..5u32 {
+        let c = (first + k).min(net.columns.saturating_sub(1));
+        out[(2 * k) as usize] = TransducerSite {
+            id: 2 * k + 1,
+            ring_a: [0, c],
+            ring_b: [1.min(top), c],
+        };
+        out[(2 * k + 1) as usize] = TransducerSite {
+            id: 2 * k + 2,
+            ring_a: [1.min(top), c],
+            ring_b: [2.min(top), c],
+        };
+    }
+    out
+}

@@ -1,0 +1,123 @@
+//! A ring: a closed loop of beam-bonded wire nodes with contact capsules along the wire.
+//!
+//! Node k sits at angle φ_k = 2πk/N on the saddle `c + R·(cos φ·x + sin φ·y) − a·sin 2φ·z`.
+//! Each node carries the wire mass of its share of the loop and the inertia `m·L²/12` of a
+//! wire piece of one segment length across its axis (SPEC §3). Bonds use the calibrated
+//! beam of SPEC §4.
+
+use super::{Axes, RingParams};
+use crate::body::{flags, Node};
+use crate::bond::BeamParams;
+use crate::error::{Error, Result};
+use crate::real::{m, Real, Vec3, PI};
+use crate::world::{BondSpec, World};
+
+/// Node and bond index ranges of a ring.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RingIndex {
+    /// First node.
+    pub first_node: u32,
+    /// First bond (bond k joins node k and k+1 mod N).
+    pub first_bond: u32,
+    /// Nodes (= bonds).
+    pub count: u32,
+}
+
+impl RingIndex {
+    /// Node indices.
+    pub fn nodes(&self) -> core::ops::Range<u32> {
+        self.first_node..self.first_node + self.count
+    }
+}
+
+/// Position of the ring's centre line at angle `phi`.
+pub fn point(center: Vec3, axes: &Axes, p: &RingParams, phi: Real) -> Vec3 {
+    let r = 0.5 * p.diameter_m;
+    center
+        + axes.at(
+            r * m::cos(phi),
+            r * m::sin(phi),
+            -p.saddle_m * m::sin(2.0 * phi),
+        )
+}
+
+/// The bond of a ring.
+pub fn beam(p: &RingParams) -> BeamParams {
+    let mut b = BeamParams::elastic(p.bond_young_pa, p.bond_poisson, p.bond_radius_m);
+    b.tensile_strength = p.tensile_strength_pa;
+    b.shear_strength = p.shear_strength_pa;
+    b.damping_ratio = p.bond_damping_ratio;
+    b
+}
+
+/// Checks ring parameters.
+pub fn check(p: &RingParams) -> Result<()> {
+    let checks: [(&'static str, Real, bool); 6] = [
+        ("ring.nodes", p.nodes as Real, p.nodes >= 6),
+        ("ring.diameter_m", p.diameter_m, p.diameter_m > 0.0),
+        (
+            "ring.wire_diameter_m",
+            p.wire_diameter_m,
+            p.wire_diameter_m > 0.0,
+        ),
+        ("ring.bond_radius_m", p.bond_radius_m, p.bond_radius_m > 0.0),
+        ("ring.bond_young_pa", p.bond_young_pa, p.bond_young_pa > 0.0),
+        ("ring.windings", p.windings as Real, p.windings >= 1),
+    ];
+    for (name, value, ok) in checks {
+        if !ok || !value.is_finite() {
+            return Err(Error::InvalidParameter { name, value });
+        }
+    }
+    Ok(())
+}
+
+/// Adds a ring centred at `center` in the plane of `axes.x`, `axes.y`; `tag` is stored in its
+/// nodes (the ring number).
+pub fn add_ring(
+    world: &mut World<'_>,
+    center: Vec3,
+    axes: &Axes,
+    p: &RingParams,
+    material: u8,
+    tag: u32,
+) -> Result<RingIndex> {
+    check(p)?;
+    let n = p.nodes;
+    let mut length: Real = 0.0;
+    for k in 0..n {
+        let a = point(center, axes, p, 2.0 * PI * k as Real / n as Real);
+        let b = point(center, axes, p, 2.0 * PI * (k + 1) as Real / n as Real);
+        length += (b - a).length();
+    }
+    let seg = length / n as Real;
+    let mass = p.linear_density() * seg;
+    let inertia = mass * seg * seg / 12.0;
+    let radius = p.capsule_radius();
+    let first_node = world.nodes().len() as u32;
+    for k in 0..n {
+        let pos = point(center, axes, p, 2.0 * PI * k as Real / n as Real);
+        world.add_node(
+            Node::new(pos, radius, mass, inertia)
+                .with_flags(flags::WALLS)
+                .with_material(material)
+                .with_tag(tag),
+        )?;
+    }
+    let first_bond = world.bonds().len() as u32;
+    let spec = BondSpec::Beam(beam(p));
+    for k in 0..n {
+        world.add_bond(
+            first_node + k,
+            first_node + (k + 1) % n,
+            spec,
+            radius,
+            material,
+        )?;
+    }
+    Ok(RingIndex {
+        first_node,
+        first_bond,
+        count: n,
+    })
+}

@@ -1,0 +1,278 @@
+//! The rope, the shackles that join perimeter rings to it, and the hoops at the posts that it
+//! slides through.
+//!
+//! * The rope is a chain of beam-bonded segments along a closed polyline of waypoints
+//!   (anchor hoops and shackles), each leg cut into segments of about `segment_m`; its
+//!   bending stiffness is a fraction of the solid section's (strands slide on each other).
+//! * A shackle is a stiff rectangular hoop of 8 beam-bonded nodes in the plane spanned by the
+//!   ring's outward direction and the net normal: the ring's wire passes through its inner
+//!   end, the rope through its outer end, 2 mm clear of the rod, so it slides on both.
+//! * A corner hoop is a fixed circle of 8 nodes around the rope at a post: the rope slides
+//!   and turns in it (SPEC §4: "attached to rigid posts … through rings that let it rotate
+//!   and slide").
+
+use super::{RingParams, RopeParams, ShackleParams};
+use crate::body::{flags, Motion, Node};
+use crate::bond::BeamParams;
+use crate::error::{Error, Result};
+use crate::real::{m, Real, Vec3, PI};
+use crate::world::{BondSpec, World};
+
+/// Clearance between a wire and the rod of the hoop it passes through, m.
+pub const CLEARANCE_M: Real = 0.002;
+/// Most waypoints of a rope.
+pub const MAX_WAYPOINTS: usize = 256;
+
+/// Where a shackle puts the ring wire and the rope, along its long axis from its centre:
+/// `(ring_wire, rope)` offsets, m. The ring wire sits at the inner end (2 mm clear of the
+/// rod); the rope in the middle of the space left, so that it may pass the hoop obliquely
+/// (the side legs run diagonally to the posts) without touching it.
+pub fn shackle_offsets(s: &ShackleParams, ring: &RingParams) -> (Real, Real) {
+    let half = 0.5 * s.length_m;
+    let ring_at = -(half - s.rod_radius_m - ring.capsule_radius() - CLEARANCE_M);
+    (
+        ring_at,
+        0.5 * (ring_at + ring.capsule_radius() + half - s.rod_radius_m),
+    )
+}
+
+/// Distance from a ring's wire to the rope axis through its shackle, m.
+pub fn rope_offset(s: &ShackleParams, ring: &RingParams) -> Real {
+    let (a, b) = shackle_offsets(s, ring);
+    b - a
+}
+
+/// Node range of a closed loop of bonded nodes (shackle or hoop).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LoopIndex {
+    /// First node.
+    pub first_node: u32,
+    /// Nodes.
+    pub count: u32,
+}
+
+/// Adds a closed loop through `points` (≤ 16) with beam bonds of a solid rod.
+#[allow(clippy::too_many_arguments)]
+fn add_loop(
+    world: &mut World<'_>,
+    points: &[Vec3],
+    rod_radius: Real,
+    young: Real,
+    mass: Real,
+    motion: Motion,
+    material: u8,
+    tag: u32,
+) -> Result<LoopIndex> {
+    let n = points.len() as u32;
+    let mut length: Real = 0.0;
+    for k in 0..points.len() {
+        length += (points[(k + 1) % points.len()] - points[k]).length();
+    }
+    let seg = length / n as Real;
+    let node_mass = mass / n as Real;
+    let first = world.nodes().len() as u32;
+    for p in points {
+        world.add_node(
+            Node::new(*p, rod_radius, node_mass, node_mass * seg * seg / 12.0)
+                .with_motion(motion)
+                .with_flags(flags::WALLS)
+                .with_material(material)
+                .with_tag(tag),
+        )?;
+    }
+    let beam = BeamParams::elastic(young, 0.3, rod_radius);
+    for k in 0..n {
+        world.add_bond(
+            first + k,
+            first + (k + 1) % n,
+            BondSpec::Beam(beam),
+            rod_radius,
+            material,
+        )?;
+    }
+    Ok(LoopIndex {
+        first_node: first,
+        count: n,
+    })
+}
+
+/// Adds a shackle whose inner end holds a ring wire at `ring_point`; `outward` points from
+/// the ring to the rope, `across` is the net normal. Returns the loop and the rope point.
+#[allow(clippy::too_many_arguments)]
+pub fn add_shackle(
+    world: &mut World<'_>,
+    ring_point: Vec3,
+    outward: Vec3,
+    across: Vec3,
+    s: &ShackleParams,
+    ring: &RingParams,
+    rope: &RopeParams,
+    material: u8,
+    tag: u32,
+) -> Result<(LoopIndex, Vec3)> {
+    let (ring_at, rope_at) = shackle_offsets(s, ring);
+    if ring_at >= 0.0
+        || rope_at - ring_at < ring.capsule_radius() + 0.5 * rope.diameter_m + CLEARANCE_M
+        || 0.5 * s.width_m - s.rod_radius_m <= 0.5 * rope.diameter_m
+    {
+        return Err(Error::InvalidParameter {
+            name: "shackle size (too small for ring wire and rope)",
+            value: s.length_m,
+        });
+    }
+    let center = ring_point - outward * ring_at;
+    let (hl, hw) = (0.5 * s.length_m, 0.5 * s.width_m);
+    let corner = |a: Real, b: Real| center + outward * a + across * b;
+    let points = [
+        corner(-hl, -hw),
+        corner(0.0, -hw),
+        corner(hl, -hw),
+        corner(hl, 0.0),
+        corner(hl, hw),
+        corner(0.0, hw),
+        corner(-hl, hw),
+        corner(-hl, 0.0),
+    ];
+    let idx = add_loop(
+        world,
+        &points,
+        s.rod_radius_m,
+        s.young_pa,
+        s.mass_kg,
+        Motion::Free,
+        material,
+        tag,
+    )?;
+    Ok((idx, center + outward * rope_at))
+}
+
+/// Adds a fixed circular hoop of radius `radius` (centre line) and rod `rod_radius` around
+/// `center`, its axis along `axis`.
+pub fn add_corner_hoop(
+    world: &mut World<'_>,
+    center: Vec3,
+    axis: Vec3,
+    radius: Real,
+    rod_radius: Real,
+    material: u8,
+    tag: u32,
+) -> Result<LoopIndex> {
+    let a = axis.normalize();
+    let u = a.any_orthonormal_vector();
+    let v = a.cross(u);
+    let mut points = [Vec3::ZERO; 8];
+    for (k, p) in points.iter_mut().enumerate() {
+        let phi = 2.0 * PI * k as Real / 8.0;
+        *p = center + u * (radius * m::cos(phi)) + v * (radius * m::sin(phi));
+    }
+    add_loop(
+        world,
+        &points,
+        rod_radius,
+        2.1e11,
+        1.0,
+        Motion::Fixed,
+        material,
+        tag,
+    )
+}
+
+/// Node and bond ranges of a rope.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct RopeIndex {
+    /// First node.
+    pub first_node: u32,
+    /// First bond.
+    pub first_bond: u32,
+    /// Nodes.
+    pub nodes: u32,
+    /// Bonds (= nodes for a closed rope).
+    pub bonds: u32,
+}
+
+/// The rope's beam bond.
+pub fn rope_beam(p: &RopeParams) -> BeamParams {
+    let r = 0.5 * p.diameter_m;
+    let mut b = BeamParams::elastic(p.young_pa, 0.3, r);
+    b.bending_scale = p.bending_fraction;
+    b.damping_ratio = p.bond_damping_ratio;
+    b.tensile_strength = p.breaking_force_n / b.area();
+    b.axial_failure_only = true;
+    b
+}
+
+/// Adds a rope along the polyline `waypoints` (closed if `closed`), each leg cut into
+/// segments no longer than `segment_m`.
+pub fn add_rope(
+    world: &mut World<'_>,
+    waypoints: &[Vec3],
+    closed: bool,
+    p: &RopeParams,
+    material: u8,
+    tag: u32,
+) -> Result<RopeIndex> {
+    if waypoints.len() < 2 || !(p.segment_m > 0.0) || !(p.diameter_m > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "rope (needs 2 waypoints, segment_m > 0, diameter_m > 0)",
+            value: waypoints.len() as Real,
+        });
+    }
+    let r = 0.5 * p.diameter_m;
+    let area = PI * r * r;
+    let linear = p.density_kg_m3 * area * p.fill_factor;
+    let first_node = world.nodes().len() as u32;
+    let legs = if closed {
+        waypoints.len()
+    } else {
+        waypoints.len() - 1
+    };
+    for leg in 0..legs {
+        let a = waypoints[leg];
+        let b = waypoints[(leg + 1) % waypoints.len()];
+        let len = (b - a).length();
+        let pieces = m::ceil_pos(len / p.segment_m).max(1.0) as u32;
+        let seg = len / pieces as Real;
+        let mass = linear * seg;
+        for k in 0..pieces {
+            let pos = a + (b - a) * (k as Real / pieces as Real);
+            world.add_node(
+                Node::new(pos, r, mass, mass * seg * seg / 12.0)
+                    .with_flags(flags::WALLS)
+                    .with_material(material)
+                    .with_tag(tag),
+            )?;
+        }
+    }
+    if !closed {
+        let last = waypoints[waypoints.len() - 1];
+        let seg = p
+            .segment_m
+            .min((last - waypoints[waypoints.len() - 2]).length());
+        let mass = linear * seg;
+        world.add_node(
+            Node::new(last, r, mass, mass * seg * seg / 12.0)
+                .with_flags(flags::WALLS)
+                .with_material(material)
+                .with_tag(tag),
+        )?;
+    }
+    let nodes = world.nodes().len() as u32 - first_node;
+    let first_bond = world.bonds().len() as u32;
+    let spec = BondSpec::Beam(rope_beam(p));
+    let bonds = if closed { nodes } else { nodes - 1 };
+    for k in 0..bonds {
+        world.add_bond(
+            first_node + k,
+            first_node + (k + 1) % nodes,
+            spec,
+            r,
+            material,
+        )?;
+    }
+    Ok(RopeIndex {
+        first_node,
+        first_bond,
+        nodes,
+        bonds,
+    })
+}

@@ -1,0 +1,218 @@
+//! The quasi-static calibration tests of SPEC §4: a single ring, a chain of three rings and a
+//! 2 × 2 group pulled between two loading bars, and the rope tensile test.
+//!
+//! The loading bars stand for the test's double plates: steel bars (capsules of 10 mm
+//! radius, one per column of rings) through the top and bottom of the ring group, across
+//! its plane. The bottom bar is
+//! fixed; the top bar moves away at a constant speed; the force is what the rings push on the
+//! top bar with, the displacement the change of bar separation. A real test runs at
+//! 0.2 mm/s; the explicit model runs faster (the scenario's `pull_speed_mps`) with light
+//! global damping, and the run reports the kinetic-to-strain energy ratio so that one can see
+//! it stayed quasi-static.
+
+use super::net::{add_net, NetIndex};
+use super::rope::{add_rope, RopeIndex};
+use super::{Axes, NetParams, RingParams, RopeParams};
+use crate::body::{Motion, Node};
+use crate::bond::BeamParams;
+use crate::contact::Material;
+use crate::error::{Error, Result};
+use crate::real::{Real, Vec3};
+use crate::storage::Capacity;
+use crate::world::{BondSpec, World};
+use serde::{Deserialize, Serialize};
+
+/// Which rings are pulled.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RingGroup {
+    /// One ring.
+    Single,
+    /// Three rings in a vertical chain.
+    Chain3,
+    /// Two by two rings.
+    Square2x2,
+}
+
+/// Parameters of a ring tensile test.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RingTensileParams {
+    /// The rings.
+    pub ring: RingParams,
+    /// Which group.
+    pub group: RingGroup,
+    /// Speed of the top bar, m/s.
+    pub pull_speed_mps: Real,
+    /// Loading bar radius, m.
+    pub bar_radius_m: Real,
+    /// Contact material of rings and bars: steel, E (Pa), ν, μ, e.
+    pub young_pa: Real,
+    /// Friction between ring and bars and between rings.
+    pub friction: Real,
+    /// Restitution.
+    pub restitution: Real,
+    /// Global damping, 1/s (quasi-static runs are damped; it acts on absolute velocity,
+    /// which stays small).
+    pub global_damping_per_s: Real,
+}
+
+impl Default for RingTensileParams {
+    fn default() -> Self {
+        RingTensileParams {
+            ring: RingParams {
+                saddle_m: 0.0,
+                ..RingParams::default()
+            },
+            group: RingGroup::Single,
+            pull_speed_mps: 0.05,
+            bar_radius_m: 0.01,
+            young_pa: 2.1e11,
+            friction: 0.2,
+            restitution: 0.6,
+            global_damping_per_s: 20.0,
+        }
+    }
+}
+
+/// Where the parts of a tensile test are.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TensileLayout {
+    /// The rings.
+    pub net: NetIndex,
+    /// The two nodes of each top (moving) bar, one per column.
+    pub top_bars: heapless::Vec<[u32; 2], 2>,
+    /// The two nodes of each bottom (fixed) bar.
+    pub bottom_bars: heapless::Vec<[u32; 2], 2>,
+}
+
+/// Capacity that fits a ring tensile test.
+pub fn ring_capacity(p: &RingTensileParams) -> Capacity {
+    let rings = match p.group {
+        RingGroup::Single => 1,
+        RingGroup::Chain3 => 3,
+        RingGroup::Square2x2 => 4,
+    };
+    let nodes = rings * p.ring.nodes as usize + 8;
+    Capacity {
+        nodes,
+        bonds: nodes,
+        walls: 0,
+        shapes: nodes,
+        pairs: 32 * nodes,
+    }
+}
+
+/// Builds a ring tensile test: rings in the xy plane (rows up y), bars along z.
+pub fn build_ring_test(world: &mut World<'_>, p: &RingTensileParams) -> Result<TensileLayout> {
+    if !(p.pull_speed_mps > 0.0) || !(p.bar_radius_m > 0.0) {
+        return Err(Error::InvalidParameter {
+            name: "pull_speed_mps / bar_radius_m",
+            value: p.pull_speed_mps.min(p.bar_radius_m),
+        });
+    }
+    let steel = world.add_material(Material::hertz(p.young_pa, 0.3, p.friction, p.restitution))?;
+    let (rows, cols) = match p.group {
+        RingGroup::Single => (1, 1),
+        RingGroup::Chain3 => (3, 1),
+        RingGroup::Square2x2 => (2, 2),
+    };
+    // Linked neighbours overlap by 0.1·d, rings one pitch apart across.
+    let net_p = NetParams {
+        rows,
+        columns: cols,
+        column_pitch_m: 0.25 * p.ring.diameter_m / 0.3,
+        slack: 0.1,
+    };
+    let mut ring = p.ring;
+    if rows * cols > 1 && ring.saddle_m == 0.0 {
+        // Linked rings need the saddle to pass each other.
+        ring.saddle_m = 0.035 * p.ring.diameter_m / 0.3;
+    }
+    let net = add_net(world, Vec3::ZERO, &Axes::WORLD, &net_p, &ring, steel, 0)?;
+    let r = 0.5 * ring.diameter_m;
+    let gap = ring.capsule_radius() + p.bar_radius_m + 0.001;
+    // One bar per column, along z (across the rings' plane), 0.1 m long.
+    let bar = |world: &mut World<'_>, x: Real, y: Real, motion: Motion| -> Result<[u32; 2]> {
+        let mut ends = [0u32; 2];
+        for (k, z) in [-0.05, 0.05].iter().enumerate() {
+            ends[k] = world.add_node(
+                Node::new(Vec3::new(x, y, *z), p.bar_radius_m, 1.0, 1.0)
+                    .with_motion(motion)
+                    .with_material(steel),
+            )?;
+        }
+        let stiff = BeamParams::elastic(2.1e11, 0.3, p.bar_radius_m);
+        world.add_bond(
+            ends[0],
+            ends[1],
+            BondSpec::Beam(stiff),
+            p.bar_radius_m,
+            steel,
+        )?;
+        Ok(ends)
+    };
+    let top_y = (rows - 1) as Real * net.row_pitch + r - gap;
+    let pull = Motion::Prescribed {
+        velocity: [0.0, p.pull_speed_mps, 0.0],
+        angular_velocity: [0.0; 3],
+    };
+    let mut top_bars = heapless::Vec::new();
+    let mut bottom_bars = heapless::Vec::new();
+    for c in 0..cols {
+        let x = c as Real * net_p.column_pitch_m;
+        let _ = top_bars.push(bar(world, x, top_y, pull)?);
+        let _ = bottom_bars.push(bar(world, x, -r + gap, Motion::Fixed)?);
+    }
+    Ok(TensileLayout {
+        net,
+        top_bars,
+        bottom_bars,
+    })
+}
+
+/// Parameters of the rope tensile test.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RopeTensileParams {
+    /// The rope.
+    pub rope: RopeParams,
+    /// Specimen length, m.
+    pub length_m: Real,
+    /// Speed of the pulled end, m/s.
+    pub pull_speed_mps: Real,
+    /// Global damping, 1/s.
+    pub global_damping_per_s: Real,
+}
+
+impl Default for RopeTensileParams {
+    fn default() -> Self {
+        RopeTensileParams {
+            rope: RopeParams::default(),
+            length_m: 1.0,
+            pull_speed_mps: 0.01,
+            global_damping_per_s: 50.0,
+        }
+    }
+}
+
+/// Builds a straight rope along x from the origin, first node fixed, last node pulled at
+/// `pull_speed_mps` along +x.
+pub fn build_rope_test(world: &mut World<'_>, p: &RopeTensileParams) -> Result<RopeIndex> {
+    let steel = world.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
+    let rope = add_rope(
+        world,
+        &[Vec3::ZERO, Vec3::new(p.length_m, 0.0, 0.0)],
+        false,
+        &p.rope,
+        steel,
+        0,
+    )?;
+    let nodes = world.nodes_mut();
+    nodes[rope.first_node as usize].motion = Motion::Fixed;
+    nodes[(rope.first_node + rope.nodes - 1) as usize].motion = Motion::Prescribed {
+        velocity: [p.pull_speed_mps, 0.0, 0.0],
+        angular_velocity: [0.0; 3],
+    };
+    Ok(rope)
+}

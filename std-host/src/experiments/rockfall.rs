@@ -1,0 +1,533 @@
+//! The rockfall impact test of SPEC §4: settle the hanging net, roll the boulder down the
+//! flume, follow the impact; record boulder, net elongation, impact force, every
+//! transducer's force and the energies.
+//!
+//! Phases:
+//! 1. **Settle**: the net, rope and shackles hang under gravity with global damping until
+//!    their kinetic energy stays below `procedure.settle_kinetic_j`; the boulder is parked
+//!    (fixed) at its release point. The settled positions are the reference for elongation.
+//! 2. **Approach**: the boulder rolls down the flume in a world of its own (boulder, base
+//!    plate, side walls), with the time step its own contacts allow, until it is 2 cm from
+//!    the nearest barrier part. Nothing touches the net before then, so this is the same
+//!    motion the full model would compute, at a fraction of the cost.
+//! 3. **Impact**: the boulder's state is handed to the full model, which runs on for
+//!    `procedure.after_contact_s` after the first contact.
+//!
+//! Ground truth: the force a transducer reads is the sum of the normal contact forces between
+//! the two rings it links (SPEC §4); the impact force is the magnitude of the sum of all
+//! contact forces of barrier parts on the boulder; the elongation is the largest displacement
+//! of a ring node along the flume (downslope) from its settled position.
+
+use super::{core_err, set_time_step, RunSettings, Ticker};
+use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
+use crate::storage::VecStorage;
+use anyhow::Result;
+use ringnet_core::contact::PairKind;
+use ringnet_core::model::flume::{
+    self, add_flume, add_materials, boulder_node, capacity, tags, RockfallLayout, RockfallParams,
+};
+use ringnet_core::{Capacity, Motion, Params, Vec3, World};
+use serde_json::{json, Map, Value};
+
+fn params(damping: f64) -> Params {
+    let mut p = Params::new(1e-6);
+    p.global_damping = damping;
+    p.max_contact_speed = 12.0;
+    p
+}
+
+/// Builds the model in scratch storage and checks it (parameters, capacity, time step).
+pub fn check(p: &RockfallParams, run: &RunSettings) -> Result<()> {
+    let mut storage = VecStorage::new(capacity(p));
+    let mut world = World::new(storage.buffers(), params(p.procedure.settle_damping_per_s))
+        .map_err(core_err)?;
+    flume::build(&mut world, p).map_err(core_err)?;
+    set_time_step(&mut world, params(p.procedure.settle_damping_per_s), run)?;
+    Ok(())
+}
+
+/// Per-step measurements of the impact.
+struct Probe {
+    boulder_shape: Option<u32>,
+    /// (id, ring a, ring b).
+    transducers: Vec<(u32, u32, u32)>,
+    net_nodes: std::ops::Range<usize>,
+    settled: Vec<Vec3>,
+    downslope: Vec3,
+}
+
+struct Reading {
+    impact_force: f64,
+    transducers: Vec<f64>,
+    elongation: f64,
+}
+
+impl Probe {
+    fn read(&self, w: &World<'_>) -> Reading {
+        let mut force = Vec3::ZERO;
+        let mut tf = vec![0.0; self.transducers.len()];
+        let nodes = w.nodes();
+        let shapes = w.shapes();
+        for p in w.pairs() {
+            if !p.touching || p.kind != PairKind::Shapes {
+                continue;
+            }
+            if Some(p.i) == self.boulder_shape {
+                force += p.loads.force;
+                continue;
+            }
+            if Some(p.j) == self.boulder_shape {
+                force -= p.loads.force;
+                continue;
+            }
+            let ta = nodes[shapes[p.i as usize].a as usize].tag;
+            let tb = nodes[shapes[p.j as usize].a as usize].tag;
+            if ta >= tags::SHACKLE || tb >= tags::SHACKLE || ta == tb {
+                continue;
+            }
+            for (k, &(_, a, b)) in self.transducers.iter().enumerate() {
+                if (ta, tb) == (a, b) || (ta, tb) == (b, a) {
+                    tf[k] += p.loads.normal_force;
+                }
+            }
+        }
+        let mut elongation: f64 = 0.0;
+        for (k, n) in nodes[self.net_nodes.clone()].iter().enumerate() {
+            elongation = elongation.max((n.pos - self.settled[k]).dot(self.downslope));
+        }
+        Reading {
+            impact_force: force.length(),
+            transducers: tf,
+            elongation,
+        }
+    }
+}
+
+/// Rolls the boulder down the flume alone until it is `gap` from the nearest of `targets`
+/// (positions and radii); returns its state and the time taken.
+fn approach(
+    p: &RockfallParams,
+    targets: &[(Vec3, f64)],
+    gap: f64,
+    ctl: &mut Control<'_>,
+) -> Result<(ringnet_core::Node, f64)> {
+    let cap = Capacity {
+        nodes: 1,
+        bonds: 0,
+        walls: 4,
+        shapes: 1,
+        pairs: 8,
+    };
+    let mut storage = VecStorage::new(cap);
+    let mut w = World::new(storage.buffers(), params(0.0)).map_err(core_err)?;
+    let frame = flume::RigFrame::new(&p.flume);
+    let (steel, granite) = add_materials(&mut w, &p.materials).map_err(core_err)?;
+    add_flume(
+        &mut w,
+        &p.flume,
+        &frame,
+        steel,
+        p.boulder.release_distance_m + 1.0,
+    )
+    .map_err(core_err)?;
+    let idx = w
+        .add_node(boulder_node(&p.boulder, &frame, granite))
+        .map_err(core_err)? as usize;
+    let mut prm = params(0.0);
+    prm.dt = 1.0;
+    w.set_params(prm);
+    // Resolve the boulder's contact with the base plate well (the stability limit is ~1 ms).
+    prm.dt = (0.1 * w.critical_dt()).min(2e-5);
+    w.set_params(prm);
+    w.prepare().map_err(core_err)?;
+    let r = 0.5 * p.boulder.diameter_m;
+    let limit = 20.0;
+    let mut ticker = Ticker::new(5000);
+    loop {
+        w.step().map_err(core_err)?;
+        let b = w.nodes()[idx];
+        let clear = targets
+            .iter()
+            .map(|(x, rr)| (b.pos - *x).length() - rr - r)
+            .fold(f64::INFINITY, f64::min);
+        if clear < gap {
+            return Ok((b, w.time()));
+        }
+        if w.time() > limit {
+            anyhow::bail!("the boulder did not reach the barrier within {limit} s of rolling (is the flume set up so that it rolls into the net?)");
+        }
+        if ticker.tick(ctl, 0.0, 1.0) {
+            anyhow::bail!("interrupted during the approach");
+        }
+    }
+}
+
+fn body(
+    name: &str,
+    w: &World<'_>,
+    nodes: std::ops::Range<usize>,
+    bonds: std::ops::Range<usize>,
+) -> PolyBody {
+    let first = nodes.start as u32;
+    let pts: Vec<[f64; 3]> = w.nodes()[nodes.clone()]
+        .iter()
+        .map(|n| n.pos.to_array())
+        .collect();
+    let speed: Vec<f64> = w.nodes()[nodes].iter().map(|n| n.vel.length()).collect();
+    let bl = &w.bonds()[bonds];
+    PolyBody {
+        name: name.to_string(),
+        points: pts,
+        lines: bl.iter().map(|b| [b.a - first, b.b - first]).collect(),
+        point_data: vec![("speed_mps".into(), speed)],
+        cell_data: vec![
+            (
+                "axial_force_n".into(),
+                bl.iter().map(|b| b.loads.axial).collect(),
+            ),
+            (
+                "broken".into(),
+                bl.iter().map(|b| b.broken as u8 as f64).collect(),
+            ),
+        ],
+    }
+}
+
+fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
+    let net_nodes = l.net.nodes();
+    let net_bonds = l.net.first_bond as usize
+        ..(l.net.first_bond + l.net.rings() * l.net.nodes_per_ring) as usize;
+    let rope_nodes = l.rope.first_node as usize..(l.rope.first_node + l.rope.nodes) as usize;
+    let rope_bonds = l.rope.first_bond as usize..(l.rope.first_bond + l.rope.bonds) as usize;
+    let b = w.nodes()[l.boulder as usize];
+    Frame {
+        time_s: w.time(),
+        bodies: vec![
+            body(
+                "net",
+                w,
+                net_nodes.start as usize..net_nodes.end as usize,
+                net_bonds,
+            ),
+            body("rope", w, rope_nodes, rope_bonds),
+            PolyBody {
+                name: "boulder".into(),
+                points: vec![b.pos.to_array()],
+                lines: vec![],
+                point_data: vec![
+                    ("radius_m".into(), vec![b.radius]),
+                    ("speed_mps".into(), vec![b.vel.length()]),
+                ],
+                cell_data: vec![],
+            },
+        ],
+    }
+}
+
+/// Runs the rockfall test.
+pub fn run(p: &RockfallParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
+    let wall_start = std::time::Instant::now();
+    let mut storage = VecStorage::new(capacity(p));
+    let proc_ = p.procedure;
+    let mut world =
+        World::new(storage.buffers(), params(proc_.settle_damping_per_s)).map_err(core_err)?;
+    let layout = flume::build(&mut world, p).map_err(core_err)?;
+    let dt = set_time_step(&mut world, params(proc_.settle_damping_per_s), run)?;
+    let mut out = RunOutput::default();
+    let end_guess = proc_.settle_max_s + proc_.after_contact_s + 2.0;
+    let mut ticker = Ticker::new(2000);
+
+    // 1. Settle.
+    let check_every = (0.01 / dt).round().max(1.0) as u64;
+    let mut calm = 0;
+    let boulder = layout.boulder as usize;
+    while world.time() < proc_.settle_max_s {
+        world.step().map_err(core_err)?;
+        if world.steps() % check_every == 0 {
+            calm = if world.energy().kinetic < proc_.settle_kinetic_j {
+                calm + 1
+            } else {
+                0
+            };
+            if calm >= 5 {
+                break;
+            }
+        }
+        if ticker.tick(ctl, world.time(), end_guess) {
+            out.interrupted = true;
+            return Ok(out);
+        }
+    }
+    let settle_s = world.time();
+    let settle_ke = world.energy().kinetic;
+    let mut prm = *world.params();
+    prm.global_damping = proc_.impact_damping_per_s;
+    world.set_params(prm);
+    let net_nodes = layout.net.nodes().start as usize..layout.net.nodes().end as usize;
+    let settled: Vec<Vec3> = world.nodes()[net_nodes.clone()]
+        .iter()
+        .map(|n| n.pos)
+        .collect();
+
+    // 2. Approach, in a world of its own.
+    let targets: Vec<(Vec3, f64)> = world
+        .nodes()
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| *i != boulder)
+        .map(|(_, n)| (n.pos, n.radius))
+        .collect();
+    let (rolled, approach_s) = approach(p, &targets, 0.02, ctl)?;
+    {
+        let b = &mut world.nodes_mut()[boulder];
+        b.pos = rolled.pos;
+        b.vel = rolled.vel;
+        b.rot = rolled.rot;
+        b.angvel = rolled.angvel;
+        b.motion = Motion::Free;
+    }
+    world.prepare().map_err(core_err)?;
+    let release_time = world.time() - approach_s;
+    let impact_speed = rolled.vel.length();
+
+    // 3. Impact.
+    let probe = Probe {
+        boulder_shape: world
+            .shapes()
+            .iter()
+            .position(|s| s.a as usize == boulder && s.b as usize == boulder)
+            .map(|k| k as u32),
+        transducers: layout.transducers.iter().copied().collect(),
+        net_nodes: net_nodes.clone(),
+        settled,
+        downslope: layout.frame.downslope,
+    };
+    let mut cols: Vec<String> = [
+        "time_s",
+        "boulder_x_m",
+        "boulder_y_m",
+        "boulder_z_m",
+        "boulder_vx_mps",
+        "boulder_vy_mps",
+        "boulder_vz_mps",
+        "boulder_speed_mps",
+        "net_elongation_m",
+        "impact_force_n",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (id, _, _) in &probe.transducers {
+        cols.push(format!("transducer_{id}_n"));
+    }
+    for c in [
+        "kinetic_j",
+        "bond_strain_j",
+        "contact_strain_j",
+        "gravitational_j",
+        "dissipated_j",
+        "energy_balance_j",
+    ] {
+        cols.push(c.to_string());
+    }
+    let col_refs: Vec<&str> = cols.iter().map(|s| s.as_str()).collect();
+    let mut series = Table::new("timeseries", &col_refs);
+    let every = (run.output_interval_s / dt).round().max(1.0) as u64;
+    let frame_every = run
+        .frame_interval_s
+        .map(|f| (f / dt).round().max(1.0) as u64);
+    let mut first_contact: Option<f64> = None;
+    let (mut peak_f, mut peak_f_t) = (0.0f64, 0.0f64);
+    let mut peaks = vec![(0.0f64, 0.0f64); probe.transducers.len()];
+    let (mut max_el, mut max_el_t, mut vz_at_max) = (0.0f64, 0.0f64, 0.0f64);
+    let rope_bonds =
+        layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
+    let mut peak_rope: f64 = 0.0;
+    let t_handoff = world.time();
+    let mut k: u64 = 0;
+    while world.time() - t_handoff < run.duration_s {
+        world.step().map_err(core_err)?;
+        k += 1;
+        let r = probe.read(&world);
+        let t = world.time();
+        if first_contact.is_none() && r.impact_force > 0.0 {
+            first_contact = Some(t);
+        }
+        let b = world.nodes()[boulder];
+        for bond in &world.bonds()[rope_bonds.clone()] {
+            peak_rope = peak_rope.max(bond.loads.axial);
+        }
+        if let Some(t0) = first_contact {
+            if r.impact_force > peak_f {
+                peak_f = r.impact_force;
+                peak_f_t = t - t0;
+            }
+            for (pk, f) in peaks.iter_mut().zip(&r.transducers) {
+                if *f > pk.0 {
+                    *pk = (*f, t - t0);
+                }
+            }
+            if r.elongation > max_el {
+                max_el = r.elongation;
+                max_el_t = t - t0;
+                vz_at_max = b.vel.z;
+            }
+        }
+        if k % every == 0 {
+            let e = world.energy();
+            let mut row = vec![
+                t - release_time,
+                b.pos.x,
+                b.pos.y,
+                b.pos.z,
+                b.vel.x,
+                b.vel.y,
+                b.vel.z,
+                b.vel.length(),
+                r.elongation,
+                r.impact_force,
+            ];
+            row.extend(&r.transducers);
+            row.extend([
+                e.kinetic,
+                e.bond_strain,
+                e.contact_strain,
+                e.gravitational,
+                e.dissipated(),
+                e.balance(),
+            ]);
+            series.push(row);
+        }
+        if let Some(fe) = frame_every {
+            if k % fe == 0 {
+                out.frames.push(frame(&world, &layout));
+            }
+        }
+        if let Some(t0) = first_contact {
+            if t - t0 > proc_.after_contact_s {
+                break;
+            }
+        }
+        if ticker.tick(
+            ctl,
+            world.time() - t_handoff,
+            run.duration_s.min(proc_.after_contact_s + 0.05),
+        ) {
+            out.interrupted = true;
+            break;
+        }
+    }
+
+    let mut s = Map::new();
+    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
+    s.insert("steps".into(), json!(world.steps()));
+    s.insert("simulated_s".into(), json!(world.time() + approach_s));
+    s.insert("dt_s".into(), json!(dt));
+    s.insert("settle_s".into(), json!(settle_s));
+    s.insert("settle_kinetic_j".into(), json!(settle_ke));
+    s.insert("approach_s".into(), json!(approach_s));
+    s.insert(
+        "first_contact_s".into(),
+        first_contact
+            .map(|t| json!(t - release_time))
+            .unwrap_or(Value::Null),
+    );
+    s.insert("impact_speed_mps".into(), json!(impact_speed));
+    s.insert("boulder_mass_kg".into(), json!(world.nodes()[boulder].mass));
+    s.insert("peak_impact_force_n".into(), json!(peak_f));
+    s.insert("peak_impact_force_time_s".into(), json!(peak_f_t));
+    let list: Vec<Value> = probe
+        .transducers
+        .iter()
+        .zip(&peaks)
+        .map(|((id, _, _), (f, t))| json!({"id": id, "peak_n": f, "peak_time_s": t}))
+        .collect();
+    s.insert("transducers".into(), Value::Array(list));
+    s.insert(
+        "peak_transducer_force_n".into(),
+        json!(peaks.iter().map(|p| p.0).fold(0.0, f64::max)),
+    );
+    s.insert("max_elongation_m".into(), json!(max_el));
+    s.insert("max_elongation_time_s".into(), json!(max_el_t));
+    s.insert("boulder_vz_at_max_elongation_mps".into(), json!(vz_at_max));
+    s.insert("peak_rope_tension_n".into(), json!(peak_rope));
+    s.insert("bonds_broken".into(), json!(world.bonds_broken()));
+    let part = |tag: u32| match tag {
+        t if t >= tags::BOULDER => "boulder",
+        t if t >= tags::ROPE => "rope",
+        t if t >= tags::HOOP => "hoop",
+        t if t >= tags::SHACKLE => "shackle",
+        _ => "ring",
+    };
+    let broken: Vec<Value> = world
+        .bonds()
+        .iter()
+        .enumerate()
+        .filter(|(_, b)| b.broken)
+        .map(|(i, b)| json!({"bond": i, "part": part(world.nodes()[b.a as usize].tag), "tag": world.nodes()[b.a as usize].tag % (1 << 20)}))
+        .collect();
+    s.insert("broken_bonds".into(), Value::Array(broken));
+    s.insert("nodes".into(), json!(world.nodes().len()));
+    s.insert("bonds".into(), json!(world.bonds().len()));
+    s.insert(
+        "compute_s".into(),
+        json!(wall_start.elapsed().as_secs_f64()),
+    );
+    out.summary = s;
+    let curve = |y: &str, label: &str| Curve {
+        table: "timeseries".into(),
+        x: "time_s".into(),
+        y: y.into(),
+        label: label.into(),
+    };
+    out.plots.push(PlotSpec {
+        file: "transducer_forces.png".into(),
+        title: "Tension-link transducers (ground truth)".into(),
+        x_label: "time since release (s)".into(),
+        y_label: "force (N)".into(),
+        curves: probe
+            .transducers
+            .iter()
+            .map(|(id, _, _)| curve(&format!("transducer_{id}_n"), &format!("No. {id}")))
+            .collect(),
+    });
+    out.plots.push(PlotSpec {
+        file: "impact_force.png".into(),
+        title: "Total boulder–barrier force".into(),
+        x_label: "time since release (s)".into(),
+        y_label: "force (N)".into(),
+        curves: vec![curve("impact_force_n", "impact force")],
+    });
+    out.plots.push(PlotSpec {
+        file: "boulder_velocity.png".into(),
+        title: "Boulder velocity".into(),
+        x_label: "time since release (s)".into(),
+        y_label: "velocity (m/s)".into(),
+        curves: vec![
+            curve("boulder_speed_mps", "speed"),
+            curve("boulder_vx_mps", "vx"),
+            curve("boulder_vz_mps", "vz (up)"),
+        ],
+    });
+    out.plots.push(PlotSpec {
+        file: "net_elongation.png".into(),
+        title: "Net elongation along the flume".into(),
+        x_label: "time since release (s)".into(),
+        y_label: "elongation (m)".into(),
+        curves: vec![curve("net_elongation_m", "largest ring-node displacement")],
+    });
+    out.plots.push(PlotSpec {
+        file: "energy.png".into(),
+        title: "Energy budget".into(),
+        x_label: "time since release (s)".into(),
+        y_label: "energy (J)".into(),
+        curves: vec![
+            curve("kinetic_j", "kinetic"),
+            curve("bond_strain_j", "bond strain"),
+            curve("contact_strain_j", "contact strain"),
+            curve("dissipated_j", "dissipated"),
+        ],
+    });
+    out.tables.push(series);
+    Ok(out)
+}

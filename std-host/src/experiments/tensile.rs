@@ -1,0 +1,292 @@
+//! The quasi-static calibration tests: a ring (or a group of rings) pulled between two bars,
+//! and a rope pulled at one end (SPEC §4). Writes the force–displacement curve.
+
+use super::{core_err, set_time_step, RunSettings, Ticker};
+use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
+use crate::storage::VecStorage;
+use anyhow::Result;
+use ringnet_core::model::tensile::{
+    build_ring_test, build_rope_test, ring_capacity, RingTensileParams, RopeTensileParams,
+};
+use ringnet_core::{BondLaw, Capacity, Params, Vec3, World};
+use serde_json::{json, Map, Value};
+
+fn params(damping: f64) -> Params {
+    let mut p = Params::new(1e-6);
+    // The calibration rigs hold the rings in a frame; gravity (0.37 kg of ring) is negligible
+    // against forces of kN and is left out.
+    p.gravity = Vec3::ZERO;
+    p.global_damping = damping;
+    p.max_contact_speed = 1.0;
+    p
+}
+
+/// Builds the ring test in scratch storage and checks it (parameters, time step).
+pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
+    let mut storage = VecStorage::new(ring_capacity(p));
+    let mut world =
+        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+    build_ring_test(&mut world, p).map_err(core_err)?;
+    set_time_step(&mut world, params(p.global_damping_per_s), run)
+}
+
+/// Slope of `y` against `x` by least squares over the rows with `lo ≤ x ≤ hi`.
+pub fn slope(x: &[f64], y: &[f64], lo: f64, hi: f64) -> Option<f64> {
+    let pts: Vec<(f64, f64)> = x
+        .iter()
+        .zip(y)
+        .filter(|(a, _)| **a >= lo && **a <= hi)
+        .map(|(a, b)| (*a, *b))
+        .collect();
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let mx = pts.iter().map(|p| p.0).sum::<f64>() / n;
+    let my = pts.iter().map(|p| p.1).sum::<f64>() / n;
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx) * (p.0 - mx)).sum();
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| sxy / sxx)
+}
+
+/// Runs a ring tensile test.
+pub fn run_ring(
+    p: &RingTensileParams,
+    run: &RunSettings,
+    ctl: &mut Control<'_>,
+) -> Result<RunOutput> {
+    let mut storage = VecStorage::new(ring_capacity(p));
+    let mut world =
+        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+    let layout = build_ring_test(&mut world, p).map_err(core_err)?;
+    let dt = set_time_step(&mut world, params(p.global_damping_per_s), run)?;
+    let top: Vec<usize> = layout
+        .top_bars
+        .iter()
+        .flatten()
+        .map(|&i| i as usize)
+        .collect();
+    let y0 = world.nodes()[top[0]].pos.y;
+    let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
+    let mut series = Table::new(
+        "timeseries",
+        &[
+            "time_s",
+            "displacement_m",
+            "force_n",
+            "kinetic_j",
+            "strain_energy_j",
+            "bonds_broken",
+        ],
+    );
+    let every = (run.output_interval_s / dt).round().max(1.0) as u64;
+    let mut ticker = Ticker::new(2000);
+    let mut out = RunOutput::default();
+    let (mut peak, mut peak_disp, mut max_ratio) = (0.0f64, 0.0f64, 0.0f64);
+    let mut broke: Option<(f64, f64, f64)> = None;
+    let mut break_stress: f64 = 0.0;
+    let total_steps = (run.duration_s / dt).ceil() as u64;
+    for step in 1..=total_steps {
+        world.step().map_err(core_err)?;
+        let nodes = world.nodes();
+        let disp = nodes[top[0]].pos.y - y0;
+        let force = -top.iter().map(|&i| nodes[i].force.y).sum::<f64>();
+        if force > peak {
+            peak = force;
+            peak_disp = disp;
+        }
+        let e = world.energy();
+        if world.stats().bonds_broken > 0 && broke.is_none() {
+            broke = Some((world.time(), disp, force));
+            for b in world.bonds() {
+                if b.broken {
+                    if let BondLaw::Beam(beam) = b.law {
+                        let (a, i, r) = (
+                            beam.params.area(),
+                            beam.params.inertia(),
+                            beam.params.radius,
+                        );
+                        let l = b.loads;
+                        break_stress =
+                            break_stress.max(l.axial / a + r * l.bending_a.max(l.bending_b) / i);
+                    }
+                }
+            }
+        }
+        // Quasi-static check once the ring carries load (strain energy above 1 mJ).
+        if broke.is_none() && e.bond_strain > 1e-3 {
+            max_ratio = max_ratio.max(e.kinetic / e.bond_strain);
+        }
+        if step % every == 0 {
+            curve.push(vec![disp, force]);
+            series.push(vec![
+                world.time(),
+                disp,
+                force,
+                e.kinetic,
+                e.bond_strain,
+                world.bonds_broken() as f64,
+            ]);
+        }
+        if let Some((t, _, _)) = broke {
+            if world.time() > t + 20.0 * run.output_interval_s {
+                break;
+            }
+        }
+        if ticker.tick(ctl, world.time(), run.duration_s) {
+            out.interrupted = true;
+            break;
+        }
+    }
+    let xs: Vec<f64> = curve.rows.iter().map(|r| r[0]).collect();
+    let ys: Vec<f64> = curve.rows.iter().map(|r| r[1]).collect();
+    let end = broke.map(|b| b.1).unwrap_or(peak_disp);
+    let soft = slope(&xs, &ys, 0.05 * end, 0.3 * end);
+    let stiff = slope(&xs, &ys, 0.9 * end, 0.995 * end);
+    let mut s = Map::new();
+    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
+    s.insert("steps".into(), json!(world.steps()));
+    s.insert("simulated_s".into(), json!(world.time()));
+    s.insert("dt_s".into(), json!(dt));
+    s.insert("peak_force_n".into(), json!(peak));
+    s.insert("displacement_at_peak_m".into(), json!(peak_disp));
+    s.insert("bonds_broken".into(), json!(world.bonds_broken()));
+    s.insert(
+        "breaking_force_n".into(),
+        broke.map(|b| json!(b.2)).unwrap_or(Value::Null),
+    );
+    s.insert(
+        "breaking_displacement_m".into(),
+        broke.map(|b| json!(b.1)).unwrap_or(Value::Null),
+    );
+    s.insert(
+        "breaking_stress_pa".into(),
+        if broke.is_some() {
+            json!(break_stress)
+        } else {
+            Value::Null
+        },
+    );
+    s.insert(
+        "tensile_strength_pa".into(),
+        json!(p.ring.tensile_strength_pa),
+    );
+    s.insert(
+        "bending_stiffness_n_per_m".into(),
+        soft.map(|v| json!(v)).unwrap_or(Value::Null),
+    );
+    s.insert(
+        "tensile_stiffness_n_per_m".into(),
+        stiff.map(|v| json!(v)).unwrap_or(Value::Null),
+    );
+    s.insert(
+        "stiffness_ratio".into(),
+        match (soft, stiff) {
+            (Some(a), Some(b)) if a > 0.0 => json!(b / a),
+            _ => Value::Null,
+        },
+    );
+    s.insert("max_kinetic_to_strain".into(), json!(max_ratio));
+    out.summary = s;
+    out.plots.push(PlotSpec {
+        file: "force_displacement.png".into(),
+        title: "Ring tensile test".into(),
+        x_label: "displacement (m)".into(),
+        y_label: "force (N)".into(),
+        curves: vec![Curve {
+            table: "force_displacement".into(),
+            x: "displacement_m".into(),
+            y: "force_n".into(),
+            label: "force on the moving bar".into(),
+        }],
+    });
+    out.tables.push(curve);
+    out.tables.push(series);
+    Ok(out)
+}
+
+fn rope_capacity(p: &RopeTensileParams) -> Capacity {
+    let nodes = (p.length_m / p.rope.segment_m).ceil() as usize + 2;
+    Capacity {
+        nodes,
+        bonds: nodes,
+        walls: 0,
+        shapes: nodes,
+        pairs: 8 * nodes,
+    }
+}
+
+/// Builds the rope test in scratch storage and checks it.
+pub fn prepare_rope(p: &RopeTensileParams, run: &RunSettings) -> Result<f64> {
+    let mut storage = VecStorage::new(rope_capacity(p));
+    let mut world =
+        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+    build_rope_test(&mut world, p).map_err(core_err)?;
+    set_time_step(&mut world, params(p.global_damping_per_s), run)
+}
+
+/// Runs the rope tensile test; back-calculates the modulus from the force–strain slope.
+pub fn run_rope(
+    p: &RopeTensileParams,
+    run: &RunSettings,
+    ctl: &mut Control<'_>,
+) -> Result<RunOutput> {
+    let mut storage = VecStorage::new(rope_capacity(p));
+    let mut world =
+        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+    let rope = build_rope_test(&mut world, p).map_err(core_err)?;
+    let dt = set_time_step(&mut world, params(p.global_damping_per_s), run)?;
+    let last = (rope.first_node + rope.nodes - 1) as usize;
+    let x0 = world.nodes()[last].pos.x;
+    let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
+    let every = (run.output_interval_s / dt).round().max(1.0) as u64;
+    let total_steps = (run.duration_s / dt).ceil() as u64;
+    let mut ticker = Ticker::new(2000);
+    let mut out = RunOutput::default();
+    for step in 1..=total_steps {
+        world.step().map_err(core_err)?;
+        if step % every == 0 {
+            let n = &world.nodes()[last];
+            curve.push(vec![n.pos.x - x0, -n.force.x]);
+        }
+        if ticker.tick(ctl, world.time(), run.duration_s) {
+            out.interrupted = true;
+            break;
+        }
+    }
+    let xs: Vec<f64> = curve.rows.iter().map(|r| r[0]).collect();
+    let ys: Vec<f64> = curve.rows.iter().map(|r| r[1]).collect();
+    let end = xs.last().copied().unwrap_or(0.0);
+    let k = slope(&xs, &ys, 0.2 * end, end);
+    let area = std::f64::consts::PI * 0.25 * p.rope.diameter_m * p.rope.diameter_m;
+    let mut s = Map::new();
+    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
+    s.insert("steps".into(), json!(world.steps()));
+    s.insert("simulated_s".into(), json!(world.time()));
+    s.insert("dt_s".into(), json!(dt));
+    s.insert(
+        "modulus_pa".into(),
+        k.map(|k| json!(k * p.length_m / area))
+            .unwrap_or(Value::Null),
+    );
+    s.insert("configured_modulus_pa".into(), json!(p.rope.young_pa));
+    s.insert(
+        "peak_force_n".into(),
+        json!(ys.iter().cloned().fold(0.0, f64::max)),
+    );
+    out.summary = s;
+    out.plots.push(PlotSpec {
+        file: "force_displacement.png".into(),
+        title: "Rope tensile test".into(),
+        x_label: "elongation (m)".into(),
+        y_label: "force (N)".into(),
+        curves: vec![Curve {
+            table: "force_displacement".into(),
+            x: "displacement_m".into(),
+            y: "force_n".into(),
+            label: "force on the pulled end".into(),
+        }],
+    });
+    out.tables.push(curve);
+    Ok(out)
+}
