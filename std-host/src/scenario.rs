@@ -13,7 +13,10 @@
 //! structure and types (serde, `deny_unknown_fields` everywhere, through
 //! `serde_path_to_error` for the key path), then values (finite numbers, non-negative sizes,
 //! run settings, and [`experiments::validate`]). Post-parse problems get their line and
-//! column by looking the key path up in the span tree of the document ([`locate`]). No input,
+//! column by looking the key path up in the span tree of the document ([`locate`]). A
+//! structure error inside `[model]` is read again as the parameter type of its `kind`, so
+//! that it keeps its path in nested tables (`model.boulder.diameter_m`), and a model check
+//! that names its parameter is reported at that key. No input,
 //! whatever its bytes, makes this module panic (see `tests/scenario_errors.rs`).
 
 use crate::experiments::{self, ModelSection, RunSettings};
@@ -351,50 +354,113 @@ pub fn deserialize_toml<T: DeserializeOwned>(src: &str, file: &str) -> Result<T,
     match serde_path_to_error::deserialize::<_, T>(de) {
         Ok(v) => Ok(v),
         Err(e) => {
-            let mut path = e.path().to_string();
-            if path == "." || path == "?" {
-                path.clear();
-            }
+            let path = e.path().to_string();
             let inner = e.into_inner();
-            let message = one_line(inner.message());
-            let mut span = inner.span();
-            // Errors from inside buffered values (internally tagged enums such as `[model]`)
-            // stop at the enclosing key; look the named key up to point at it.
-            for prefix in ["unknown field `", "missing field `"] {
-                if let Some(rest) = message.strip_prefix(prefix) {
-                    if let Some(name) = rest.split('`').next() {
-                        let p = join(&path, name);
-                        if let Some(loc) = locate(src, &p) {
-                            span = Some(loc.key.unwrap_or(loc.value));
-                            path = p;
-                        } else if prefix.starts_with("missing") {
-                            path = p;
-                        }
-                    }
-                }
-            }
-            // Same for a bad value inside such a section: find the one value below `path`
-            // that the message quotes.
-            if message.starts_with("invalid type: ") || message.starts_with("invalid value: ") {
-                if let Some((p, s)) = find_quoted_value(src, &path, &message) {
-                    path = p;
-                    span = Some(s);
-                }
-            }
-            if span.is_none() {
-                span = locate(src, &path).map(|l| l.key.unwrap_or(l.value));
-            }
-            if path.is_empty() {
-                path = "(document)".into();
-            }
-            Err(ScenarioError::one(diag_at(
+            Err(ScenarioError::one(structure_diag(
                 src,
                 file,
-                span.map_or(0, |s| s.start),
                 path,
-                message,
+                one_line(inner.message()),
+                inner.span(),
             )))
         }
+    }
+}
+
+/// A structure or type error at `path` (as serde_path_to_error writes it) as a diagnostic:
+/// points at the named key where the message names one below `path`.
+fn structure_diag(
+    src: &str,
+    file: &str,
+    mut path: String,
+    message: String,
+    mut span: Option<Range<usize>>,
+) -> Diagnostic {
+    if path == "." || path == "?" {
+        path.clear();
+    }
+    // Errors from inside buffered values (internally tagged enums such as `[model]`)
+    // stop at the enclosing key; look the named key up to point at it.
+    for prefix in ["unknown field `", "missing field `"] {
+        if let Some(rest) = message.strip_prefix(prefix) {
+            if let Some(name) = rest.split('`').next() {
+                let p = join(&path, name);
+                if let Some(loc) = locate(src, &p) {
+                    span = Some(loc.key.unwrap_or(loc.value));
+                    path = p;
+                } else if prefix.starts_with("missing") {
+                    if span.is_none() {
+                        span = locate(src, &path).map(|l| l.key.unwrap_or(l.value));
+                    }
+                    path = p;
+                }
+            }
+        }
+    }
+    // Same for a bad value inside such a section: find the one value below `path`
+    // that the message quotes.
+    let names_a_value = || {
+        DeTable::parse(src).ok().is_some_and(|doc| {
+            value_at(&doc, &path)
+                .is_some_and(|v| !matches!(v.get_ref(), DeValue::Table(_) | DeValue::Array(_)))
+        })
+    };
+    if message.starts_with("invalid type: ") || message.starts_with("invalid value: ") {
+        if names_a_value() {
+            // At the value, as the parser itself reports a type error.
+            if span.is_none() {
+                span = locate(src, &path).map(|l| l.value);
+            }
+        } else if let Some((p, s)) = find_quoted_value(src, &path, &message) {
+            path = p;
+            span = Some(s);
+        }
+    }
+    if span.is_none() {
+        span = locate(src, &path).map(|l| l.key.unwrap_or(l.value));
+    }
+    if path.is_empty() {
+        path = "(document)".into();
+    }
+    diag_at(src, file, span.map_or(0, |s| s.start), path, message)
+}
+
+/// `[model]` read with serde_path_to_error: the section's content.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ModelOnly<T> {
+    #[allow(dead_code)] // read only for its errors
+    model: T,
+}
+
+/// The first structure or type error inside `[model]` with its full key path, found by
+/// deserializing the section as the parameter type its `kind` names. The tagged
+/// [`ModelSection`] buffers the section before it reads it, so its errors only say `model`
+/// (and the key named in the message, if any), never the nested `[model.ring]` table.
+/// `None` if the section reads without error this way or names no known kind.
+fn model_structure_error(src: &str) -> Option<(String, String)> {
+    use ringnet_core::model::flume::RockfallParams;
+    use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
+    fn probe<T: DeserializeOwned>(doc: toml::Table) -> Option<(String, String)> {
+        match serde_path_to_error::deserialize::<_, ModelOnly<T>>(doc) {
+            Ok(_) => None,
+            Err(e) => {
+                let path = e.path().to_string();
+                Some((path, one_line(e.into_inner().message())))
+            }
+        }
+    }
+    let doc: toml::Table = toml::from_str(src).ok()?;
+    let mut model = doc.get("model")?.as_table()?.clone();
+    let kind = model.remove("kind")?;
+    let mut only = toml::Table::new();
+    only.insert("model".into(), toml::Value::Table(model));
+    // The names of the `ModelSection` variants (snake_case).
+    match kind.as_str()? {
+        "ring_tensile" => probe::<RingTensileParams>(only),
+        "rope_tensile" => probe::<RopeTensileParams>(only),
+        "rockfall" => probe::<RockfallParams>(only),
+        _ => None,
     }
 }
 
@@ -578,6 +644,72 @@ fn check_numbers(doc: &Spanned<DeTable<'_>>, issues: &mut Vec<Issue>) {
     }
 }
 
+/// The key a core error about the model section is about. The core names a parameter by its
+/// path in the model section (`parameter `boulder.diameter_m` has an invalid value 0`),
+/// sometimes with a remark in parentheses, or two names for one check (`net.rows/columns`,
+/// `pull_speed_mps / bar_radius_m`; then the one whose value is the reported one); a name
+/// that is no model key may be a `[run]` key (`dt_safety`), and a time step above the
+/// critical one is `run.dt_s`. `sections`: `{"model": ..., "run": ...}` as serde writes
+/// them, defaults included. Returns the key path (`model.<name>` for the longest leading part
+/// of the name that is a key) and the key's value if it is a number, string or boolean
+/// (shown for a key that is not in the file).
+fn core_parameter_path(
+    sections: &serde_json::Value,
+    message: &str,
+) -> Option<(String, Option<String>)> {
+    if message.starts_with("time step dt = ") {
+        let dt = sections["run"]["dt_s"].as_f64().map(|v| format!("{v:?}"));
+        return Some(("run.dt_s".into(), dt));
+    }
+    let (_, rest) = message.split_once("parameter `")?;
+    let (name, rest) = rest.split_once('`')?;
+    let reported: Option<f64> = rest
+        .strip_prefix(" has an invalid value ")
+        .and_then(|v| v.split_whitespace().next())
+        .and_then(|v| v.parse().ok());
+    let name = name.split(" (").next().unwrap_or(name);
+    let mut names: Vec<String> = Vec::new();
+    for (i, n) in name.split('/').map(str::trim).enumerate() {
+        let n = n.split([' ', ',']).next().unwrap_or("");
+        match (i, names.first().and_then(|f| f.rsplit_once('.'))) {
+            // `net.rows/columns`: the second name is a sibling of the first.
+            (1.., Some((parent, _))) if !n.contains('.') => names.push(format!("{parent}.{n}")),
+            _ => names.push(n.to_string()),
+        }
+    }
+    let resolve = |section: &str, name: &str| -> Option<(String, &serde_json::Value)> {
+        let mut cur = sections.get(section)?;
+        let mut path = section.to_string();
+        for key in name.split('.').filter(|k| !k.is_empty()) {
+            match cur.get(key) {
+                Some(v) => {
+                    cur = v;
+                    path = join(&path, key);
+                }
+                None => break,
+            }
+        }
+        (path != section).then_some((path, cur))
+    };
+    let mut found: Vec<(String, &serde_json::Value)> =
+        names.iter().filter_map(|n| resolve("model", n)).collect();
+    if found.is_empty() {
+        found = names.iter().filter_map(|n| resolve("run", n)).collect();
+    }
+    let (path, value) = found
+        .iter()
+        .find(|(_, v)| reported.is_some() && v.as_f64() == reported)
+        .or(found.first())?
+        .clone();
+    let value = match value {
+        serde_json::Value::Number(n) => Some(n.to_string()),
+        serde_json::Value::String(s) => Some(format!("{s:?}")),
+        serde_json::Value::Bool(b) => Some(b.to_string()),
+        _ => None,
+    };
+    Some((path, value))
+}
+
 /// Most output rows one run may plan (`duration_s / output_interval_s`).
 pub const MAX_ROWS: f64 = 1e7;
 /// Most ParaView frames one run may plan.
@@ -693,7 +825,17 @@ fn issue_to_diag(
             }
         }
     }
+    // A table's text is its header (or all of it): no use as "got".
+    let is_table = |p: &str| {
+        doc.and_then(|d| value_at(d, p))
+            .is_some_and(|v| match v.get_ref() {
+                DeValue::Table(_) => true,
+                DeValue::Array(a) => a.iter().any(|x| matches!(x.get_ref(), DeValue::Table(_))),
+                _ => false,
+            })
+    };
     let got = match (&found, exact) {
+        (Some(_), true) if is_table(&issue.path) => None,
         (Some(l), true) => src.get(l.value.clone()).map(one_line),
         _ => issue.effective.as_ref().map(|e| format!("{e} (default)")),
     };
@@ -740,25 +882,49 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> 
 
 /// Checks a scenario given as text (`file` names it in messages).
 pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
-    let parsed: ScenarioFile = deserialize_toml(src, file)?;
+    let parsed: ScenarioFile = match deserialize_toml(src, file) {
+        Ok(p) => p,
+        Err(e) => {
+            let in_model = e
+                .diagnostics
+                .first()
+                .is_some_and(|d| d.path == "model" || d.path.starts_with("model."));
+            if in_model {
+                if let Some((path, message)) = model_structure_error(src) {
+                    return Err(ScenarioError::one(structure_diag(
+                        src, file, path, message, None,
+                    )));
+                }
+            }
+            return Err(e);
+        }
+    };
     let doc = DeTable::parse(src).ok();
     let mut issues = Vec::new();
     if let Some(doc) = &doc {
         check_numbers(doc, &mut issues);
     }
     issues.extend(check_run(&parsed.run));
+    let sections = serde_json::json!({ "model": &parsed.model, "run": &parsed.run });
     for (path, message) in experiments::validate(&parsed.model, &parsed.run) {
         let top = path.split(['.', '[']).next().unwrap_or("");
-        let path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
+        let mut path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
             path
         } else {
             join("model", &path)
         };
+        let mut effective = None;
+        if path == "model" {
+            if let Some((p, v)) = core_parameter_path(&sections, &message) {
+                path = p;
+                effective = v;
+            }
+        }
         issues.push(Issue {
             path,
             message,
             allowed: None,
-            effective: None,
+            effective,
         });
     }
     // One message per key (the generic number checks come first).
