@@ -72,7 +72,7 @@ fn run_refuses_a_non_empty_output_folder_without_force() {
 }
 
 #[test]
-fn run_either_writes_a_summary_or_fails_leaving_no_folder() {
+fn run_writes_the_summary_tables_and_plot_of_a_ring_tensile_test() {
     let tmp = tempfile::tempdir().unwrap();
     let out = tmp.path().join("out");
     let o = ringnet(&[
@@ -82,18 +82,66 @@ fn run_either_writes_a_summary_or_fails_leaving_no_folder() {
         "--out",
         arg(&out),
     ]);
-    if o.status.success() {
-        assert!(out.join("summary.json").exists());
-        assert!(out.join("scenario.toml").exists());
-    } else {
-        // Until the experiments are wired, the run fails with a clear message.
-        assert_eq!(o.status.code(), Some(1), "{o:?}");
-        assert!(
-            String::from_utf8_lossy(&o.stderr).starts_with("error: scenario \"valid\""),
-            "{o:?}"
-        );
-        assert!(!out.exists());
+    assert!(o.status.success(), "{o:?}");
+    for f in [
+        "summary.json",
+        "scenario.toml",
+        "force_displacement.csv",
+        "timeseries.csv",
+        "force_displacement.png",
+    ] {
+        assert!(out.join(f).exists(), "{f} missing");
     }
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["scenario"], "valid");
+    assert_eq!(summary["complete"], true);
+    assert_eq!(summary["steps"], 10_000, "{summary}");
+    assert!(summary["digest"].as_str().unwrap().starts_with("0x"));
+    // paraview = false in the scenario.
+    assert!(!out.join("paraview").exists());
+}
+
+#[test]
+fn check_accepts_the_example_scenarios() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenarios");
+    let files = [
+        examples.join("rockfall_test2.toml"),
+        examples.join("ring_tensile.toml"),
+    ];
+    let o = ringnet(&["check", arg(&files[0]), arg(&files[1])]);
+    assert!(o.status.success(), "{o:?}");
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.matches(": ok").count(), 2, "{text}");
+}
+
+#[test]
+fn check_rejects_a_bad_rockfall_value_at_its_nested_key_and_line() {
+    let o = ringnet(&[
+        "check",
+        arg(&tests_dir().join("broken/rockfall_negative_diameter.toml")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("rockfall_negative_diameter.toml:15:1: model.boulder.diameter_m: ")
+            && err.contains("got -0.6"),
+        "{err}"
+    );
+    let o = ringnet(&[
+        "check",
+        arg(&tests_dir().join("broken/rockfall_unknown_net_key.toml")),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(
+            "rockfall_unknown_net_key.toml:16:1: model.net.colums: unknown field `colums`"
+        ),
+        "{err}"
+    );
+    // The source line is shown under the message.
+    assert!(err.contains("16 | colums = 7"), "{err}");
 }
 
 #[test]

@@ -2,7 +2,10 @@
 //! that names the file, the line and the key path; randomly damaged copies of a valid
 //! scenario never panic.
 
+use ringnet::experiments::ModelSection;
 use ringnet::scenario::{self, ScenarioError};
+use ringnet_core::model::tensile::{RingGroup, RingTensileParams};
+use ringnet_core::model::RingParams;
 use std::path::{Path, PathBuf};
 
 fn dir(sub: &str) -> PathBuf {
@@ -29,9 +32,9 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
     ),
     (
         "unknown_key_model.toml",
-        "model.plate_sped_mps",
+        "model.pull_sped_mps",
         15,
-        &["unknown field", "plate_speed_mps"],
+        &["unknown field", "pull_speed_mps"],
     ),
     (
         "unknown_section.toml",
@@ -53,7 +56,7 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
     ),
     (
         "wrong_type_model.toml",
-        "model.plate_speed_mps",
+        "model.pull_speed_mps",
         14,
         &["invalid type", "\"fast\""],
     ),
@@ -128,6 +131,67 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
     ("bad_header.toml", "model", 12, &["TOML syntax"]),
     ("garbage_bytes.toml", "scenario", 3, &["not UTF-8"]),
     ("garbage_random.toml", "(document)", 1, &["not UTF-8"]),
+    // Nested model tables: the key path below `[model]` survives the tagged enum.
+    (
+        "rockfall_negative_diameter.toml",
+        "model.boulder.diameter_m",
+        15,
+        &["negative", "got -0.6", "allowed"],
+    ),
+    (
+        "rockfall_unknown_net_key.toml",
+        "model.net.colums",
+        16,
+        &["unknown field `colums`", "columns"],
+    ),
+    (
+        "rockfall_zero_diameter.toml",
+        "model.boulder.diameter_m",
+        12,
+        &["invalid value 0", "got 0.0"],
+    ),
+    (
+        "rockfall_missing_nested_key.toml",
+        "model.materials.steel.poisson",
+        11,
+        &["missing field `poisson`"],
+    ),
+    (
+        "rockfall_transducer_unknown_key.toml",
+        "model.transducers[1].rinb_b",
+        19,
+        &["unknown field `rinb_b`", "ring_b"],
+    ),
+    (
+        "rockfall_transducer_off_net.toml",
+        "model.transducers",
+        14,
+        &["out of the net", "value 4"],
+    ),
+    (
+        "ring_nodes_wrong_type.toml",
+        "model.ring.nodes",
+        14,
+        &["invalid type", "24.5", "u32"],
+    ),
+    (
+        "ring_too_few_nodes.toml",
+        "model.ring.nodes",
+        12,
+        &["ring.nodes", "got 3"],
+    ),
+    (
+        "ring_unknown_group.toml",
+        "model.group",
+        10,
+        &["unknown variant `chain4`", "square2x2"],
+    ),
+    (
+        "rope_unknown_key.toml",
+        "model.rope.nodes",
+        14,
+        &["unknown field `nodes`", "segment_m"],
+    ),
 ];
 
 #[test]
@@ -173,6 +237,111 @@ fn the_valid_scenario_parses_with_defaults() {
     assert_eq!(sc.run.dt_safety, 0.8);
     assert!(sc.output.plots && sc.output.csv && sc.output.streams && !sc.output.paraview);
     assert!(sc.instruments.unwrap().contains_key("transducer"));
+    let ModelSection::RingTensile(p) = sc.model else {
+        panic!("not ring_tensile: {:?}", sc.model)
+    };
+    assert_eq!(p.pull_speed_mps, 0.05);
+    assert_eq!(
+        p,
+        RingTensileParams {
+            pull_speed_mps: 0.05,
+            ..RingTensileParams::default()
+        }
+    );
+}
+
+/// Nested `[model.*]` tables, arrays of tables and inline tables reach the parameter structs;
+/// keys left out keep their defaults.
+#[test]
+fn nested_model_tables_are_read_for_every_kind() {
+    let head = "[scenario]\nname = \"n\"\n[run]\nduration_s = 0.01\n";
+    let ring = format!(
+        "{head}[model]\nkind = \"ring_tensile\"\ngroup = \"square2x2\"\n\
+         [model.ring]\nnodes = 16\nsaddle_m = 0.03\n"
+    );
+    let ModelSection::RingTensile(p) = scenario::parse_str(&ring, "r.toml").unwrap().model else {
+        panic!("kind")
+    };
+    assert_eq!(p.group, RingGroup::Square2x2);
+    assert_eq!((p.ring.nodes, p.ring.saddle_m), (16, 0.03));
+    assert_eq!(p.ring.diameter_m, RingParams::default().diameter_m);
+
+    let rope = format!(
+        "{head}[model]\nkind = \"rope_tensile\"\nlength_m = 0.5\n\
+         rope = {{ segment_m = 0.1, young_pa = 1.2e11 }}\n"
+    );
+    let ModelSection::RopeTensile(p) = scenario::parse_str(&rope, "p.toml").unwrap().model else {
+        panic!("kind")
+    };
+    assert_eq!(
+        (p.length_m, p.rope.segment_m, p.rope.young_pa),
+        (0.5, 0.1, 1.2e11)
+    );
+
+    let rock = format!(
+        "{head}[model]\nkind = \"rockfall\"\n[model.boulder]\ndiameter_m = 0.4\n\
+         offset_m = -0.2\n[model.net]\nslack = 0.42\n[model.materials.granite]\n\
+         young_pa = 6e10\npoisson = 0.2\n[model.procedure]\nafter_contact_s = 0.2\n\
+         [[model.transducers]]\nid = 7\nring_a = [1, 2]\nring_b = [2, 2]\n"
+    );
+    let ModelSection::Rockfall(p) = scenario::parse_str(&rock, "k.toml").unwrap().model else {
+        panic!("kind")
+    };
+    assert_eq!((p.boulder.diameter_m, p.boulder.offset_m), (0.4, -0.2));
+    assert_eq!(p.boulder.density_kg_m3, 2650.0);
+    assert_eq!((p.net.slack, p.net.rows, p.net.columns), (0.42, 4, 7));
+    assert_eq!(p.materials.granite.young_pa, 6e10);
+    assert_eq!(p.procedure.after_contact_s, 0.2);
+    assert_eq!(p.transducers.len(), 1);
+    assert_eq!(
+        (
+            p.transducers[0].id,
+            p.transducers[0].ring_a,
+            p.transducers[0].ring_b
+        ),
+        (7, [1, 2], [2, 2])
+    );
+}
+
+/// The example scenarios of the repository are valid.
+#[test]
+fn the_example_scenarios_check() {
+    let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenarios");
+    for f in ["ring_tensile.toml", "rockfall_test2.toml"] {
+        if let Err(e) = scenario::load(&examples.join(f)) {
+            panic!("{f}: {e}");
+        }
+    }
+}
+
+/// A time step above the model's critical one is a `run.dt_s` problem, and a bad `[run]`
+/// value is reported once, at its key, even though the model check also trips on it.
+#[test]
+fn model_checks_that_concern_run_settings_point_at_run() {
+    let src = "[scenario]\nname = \"x\"\n[run]\ndt_s = 1e-3\nduration_s = 0.01\n\
+               [model]\nkind = \"ring_tensile\"\n";
+    let e = scenario::parse_str(src, "dt.toml").unwrap_err();
+    assert_eq!(e.diagnostics.len(), 1, "{e}");
+    let d = &e.diagnostics[0];
+    assert_eq!((d.path.as_str(), d.line), ("run.dt_s", 4), "{e}");
+    assert!(d.message.contains("critical time step"), "{e}");
+}
+
+/// A core check whose parameter is not in the file points at the enclosing table and shows
+/// the default it used.
+#[test]
+fn a_core_check_on_a_default_names_the_key_and_its_default() {
+    // A 0.5 m ring makes the default column pitch (0.25 m) too short for linked rings.
+    let src = "[scenario]\nname = \"x\"\n[run]\nduration_s = 1.0\n[model]\n\
+               kind = \"rockfall\"\n[model.ring]\ndiameter_m = 0.5\n";
+    let e = scenario::parse_str(src, "p.toml").unwrap_err();
+    let d = &e.diagnostics[0];
+    assert_eq!(
+        (d.path.as_str(), d.line),
+        ("model.net.column_pitch_m", 5),
+        "{e}"
+    );
+    assert!(d.message.contains("got 0.25 (default)"), "{e}");
 }
 
 #[test]
