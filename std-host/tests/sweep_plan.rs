@@ -114,7 +114,7 @@ base = "valid.toml"
 key = "run.duration_s"
 values = [0.01, 0.02]
 [[parameter]]
-key = "model.plate_speed_mps"
+key = "model.pull_speed_mps"
 start = 0.001
 stop = 0.003
 count = 3
@@ -128,7 +128,7 @@ fn a_sweep_plan_checks_every_combination() {
     assert_eq!(plan.runs[4].scenario.run.duration_s, 0.02);
     assert_eq!(
         plan.runs[4].dir_name,
-        "run_0005_run.duration_s=0.02_model.plate_speed_mps=0.002"
+        "run_0005_run.duration_s=0.02_model.pull_speed_mps=0.002"
     );
 }
 
@@ -142,12 +142,12 @@ fn plan_err(src: &str) -> ScenarioError {
 fn bad_sweeps_are_reported_at_the_sweep_file_line() {
     // A key the schema does not have.
     let e = plan_err(
-        "base = \"valid.toml\"\n[[parameter]]\nkey = \"model.plate_sped\"\nvalues = [1.0]\n",
+        "base = \"valid.toml\"\n[[parameter]]\nkey = \"model.pull_sped\"\nvalues = [1.0]\n",
     );
     let d = &e.diagnostics[0];
     assert_eq!(
         (d.file.as_str(), d.line, d.path.as_str()),
-        ("s.toml", 2, "model.plate_sped"),
+        ("s.toml", 2, "model.pull_sped"),
         "{e}"
     );
     assert!(d.message.contains("unknown field"), "{e}");
@@ -192,7 +192,7 @@ fn fake(sc: &Scenario, _ctl: &mut Control<'_>) -> anyhow::Result<RunOutput> {
     let d = sc.run.duration_s;
     // Read through serde so the test does not depend on the set of model kinds.
     let model = serde_json::to_value(&sc.model)?;
-    let v = model["plate_speed_mps"].as_f64().unwrap_or(0.0);
+    let v = model["pull_speed_mps"].as_f64().unwrap_or(0.0);
     let mut t = Table::new("timeseries", &["time_s", "force_n"]);
     for i in 0..10 {
         t.push(vec![i as f64 * d / 10.0, (i as f64 * v).sin()]);
@@ -252,25 +252,25 @@ fn sweep_results_are_the_same_bytes_for_any_thread_count() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "run,dir,run.duration_s,model.plate_speed_mps,status,max_elongation_m,peak_impact_force_n,transducer_1_peak_n,transducer_2_peak_n"
+        "run,dir,run.duration_s,model.pull_speed_mps,status,max_elongation_m,peak_impact_force_n,transducer_1_peak_n,transducer_2_peak_n"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 6);
     assert!(rows[0].starts_with(
-        "1,run_0001_run.duration_s=0.01_model.plate_speed_mps=0.001,0.01,0.001,complete,"
+        "1,run_0001_run.duration_s=0.01_model.pull_speed_mps=0.001,0.01,0.001,complete,"
     ));
-    assert!(rows[5].starts_with("6,run_0006_run.duration_s=0.02_model.plate_speed_mps=0.003,0.02,0.003,failed: fails on purpose,,"), "{}", rows[5]);
+    assert!(rows[5].starts_with("6,run_0006_run.duration_s=0.02_model.pull_speed_mps=0.003,0.02,0.003,failed: fails on purpose,,"), "{}", rows[5]);
 
     // Each run has its own complete folder; the failed one says why.
     let r1 = tmp
         .path()
-        .join("t1/run_0001_run.duration_s=0.01_model.plate_speed_mps=0.001");
+        .join("t1/run_0001_run.duration_s=0.01_model.pull_speed_mps=0.001");
     for f in ["summary.json", "timeseries.csv", "scenario.toml"] {
         assert!(r1.join(f).exists(), "{f}");
     }
     let r6 = tmp
         .path()
-        .join("t1/run_0006_run.duration_s=0.02_model.plate_speed_mps=0.003");
+        .join("t1/run_0006_run.duration_s=0.02_model.pull_speed_mps=0.003");
     assert!(std::fs::read_to_string(r6.join("error.txt"))
         .unwrap()
         .contains("on purpose"));
@@ -278,7 +278,7 @@ fn sweep_results_are_the_same_bytes_for_any_thread_count() {
     let back = ringnet::scenario::load(&r1.join("scenario.toml")).unwrap();
     assert_eq!(back.run.duration_s, 0.01);
     // Plots against both parameters for the two figures present.
-    for p in ["run.duration_s", "model.plate_speed_mps"] {
+    for p in ["run.duration_s", "model.pull_speed_mps"] {
         for y in ["peak_impact_force_n", "max_elongation_m"] {
             assert!(
                 tmp.path().join(format!("t1/sweep_{y}_vs_{p}.png")).exists(),
@@ -326,15 +326,16 @@ fn a_cancelled_sweep_skips_the_runs_not_started() {
     assert_eq!(csv.lines().filter(|l| l.contains(",skipped")).count(), 6);
 }
 
-/// The real experiments, run twice with 1 and 2 threads, must give identical `sweep.csv`
-/// files. Needs `experiments::run` to run the `ring_tensile` kind and `tiny_sweep.toml` to
-/// describe a run of a few seconds at most.
+/// The real experiment (`ring_tensile`, four runs of `tiny_sweep.toml`), run with 1 and 2
+/// threads: the same digests, the same tables byte for byte and the same `sweep.csv`.
 #[test]
-#[ignore = "needs the experiments (experiments::run bails until they are wired)"]
 fn real_sweep_is_bit_identical_for_1_and_2_threads() {
     let tmp = tempfile::tempdir().unwrap();
     let plan = sweep::plan(&scenarios().join("tiny_sweep.toml")).unwrap();
+    assert_eq!(plan.runs.len(), 4);
     let mut csv = Vec::new();
+    let mut digests = Vec::new();
+    let mut tables = Vec::new();
     for threads in [1, 2] {
         let dir = tmp.path().join(format!("t{threads}"));
         let opts = SweepOptions {
@@ -357,7 +358,45 @@ fn real_sweep_is_bit_identical_for_1_and_2_threads() {
             "{:?}",
             r.results
         );
+        let d: Vec<String> = r
+            .results
+            .iter()
+            .map(|x| {
+                x.summary.as_ref().unwrap()["digest"]
+                    .as_str()
+                    .unwrap()
+                    .to_string()
+            })
+            .collect();
+        digests.push(d);
+        let mut t = Vec::new();
+        for pr in &plan.runs {
+            for f in ["force_displacement.csv", "timeseries.csv"] {
+                t.push(std::fs::read(dir.join(&pr.dir_name).join(f)).unwrap());
+            }
+        }
+        tables.push(t);
         csv.push(std::fs::read(dir.join("sweep.csv")).unwrap());
     }
-    assert_eq!(csv[0], csv[1]);
+    assert_eq!(digests[0], digests[1]);
+    assert!(
+        tables[0] == tables[1],
+        "tables differ between 1 and 2 threads"
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&csv[0]),
+        String::from_utf8_lossy(&csv[1])
+    );
+    // Four different runs, each of which loaded the ring.
+    let mut unique = digests[0].clone();
+    unique.sort();
+    unique.dedup();
+    assert_eq!(unique.len(), 4, "{:?}", digests[0]);
+    let text = String::from_utf8(csv.remove(0)).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let peak = header.iter().position(|c| *c == "peak_force_n").unwrap();
+    for row in text.lines().skip(1) {
+        let f: f64 = row.split(',').nth(peak).unwrap().parse().unwrap();
+        assert!(f > 0.0, "no load in {row}");
+    }
 }
