@@ -106,6 +106,7 @@ fn sample_output(interrupted: bool) -> RunOutput {
             },
         ],
         interrupted,
+        ..Default::default()
     }
 }
 
