@@ -648,7 +648,8 @@ fn check_numbers(doc: &Spanned<DeTable<'_>>, issues: &mut Vec<Issue>) {
 /// path in the model section (`parameter `boulder.diameter_m` has an invalid value 0`),
 /// sometimes with a remark in parentheses, or two names for one check (`net.rows/columns`,
 /// `pull_speed_mps / bar_radius_m`; then the one whose value is the reported one); a name
-/// that is no model key may be a `[run]` key (`dt_safety`), and a time step above the
+/// that is no model key may be a `[run]` key (`dt_safety`), a name may lack the key's unit
+/// (`global_damping` for `global_damping_per_s`), and a time step above the
 /// critical one is `run.dt_s`. `sections`: `{"model": ..., "run": ...}` as serde writes
 /// them, defaults included. Returns the key path (`model.<name>` for the longest leading part
 /// of the name that is a key) and the key's value if it is a number, string or boolean
@@ -681,10 +682,22 @@ fn core_parameter_path(
         let mut cur = sections.get(section)?;
         let mut path = section.to_string();
         for key in name.split('.').filter(|k| !k.is_empty()) {
-            match cur.get(key) {
-                Some(v) => {
+            // The core's name may lack the unit (`global_damping` for `global_damping_per_s`).
+            let unit = format!("{key}_");
+            let found = cur.get(key).map(|v| (key.to_string(), v)).or_else(|| {
+                let mut with_unit = cur
+                    .as_object()?
+                    .iter()
+                    .filter(|(k, _)| k.starts_with(&unit));
+                match (with_unit.next(), with_unit.next()) {
+                    (Some((k, v)), None) => Some((k.clone(), v)),
+                    _ => None,
+                }
+            });
+            match found {
+                Some((k, v)) => {
                     cur = v;
-                    path = join(&path, key);
+                    path = join(&path, &k);
                 }
                 None => break,
             }
