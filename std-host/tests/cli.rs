@@ -102,6 +102,50 @@ fn run_writes_the_summary_tables_and_plot_of_a_ring_tensile_test() {
     assert!(!out.join("paraview").exists());
 }
 
+fn summary(dir: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
+}
+
+#[test]
+fn every_ring_group_runs_and_loads_its_rings() {
+    let tmp = tempfile::tempdir().unwrap();
+    for group in ["single", "chain3", "square2x2"] {
+        let f = tmp.path().join(format!("{group}.toml"));
+        std::fs::write(
+            &f,
+            format!(
+                "[scenario]\nname = \"{group}\"\n[run]\nduration_s = 0.01\n\
+                 [model]\nkind = \"ring_tensile\"\ngroup = \"{group}\"\npull_speed_mps = 0.4\n"
+            ),
+        )
+        .unwrap();
+        let out = tmp.path().join(group);
+        let o = ringnet(&["-q", "run", arg(&f), "--out", arg(&out)]);
+        assert!(o.status.success(), "{group}: {o:?}");
+        let s = summary(&out);
+        assert!(s["peak_force_n"].as_f64().unwrap() > 0.0, "{group}: {s}");
+        assert_eq!(s["bonds_broken"], 0, "{group}: {s}");
+    }
+}
+
+#[test]
+fn a_rope_tensile_run_recovers_the_configured_modulus() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = tmp.path().join("out");
+    let o = ringnet(&[
+        "-q",
+        "run",
+        arg(&tests_dir().join("scenarios/rope_tensile.toml")),
+        "--out",
+        arg(&out),
+    ]);
+    assert!(o.status.success(), "{o:?}");
+    assert!(out.join("force_displacement.csv").exists());
+    let s = summary(&out);
+    let e = s["modulus_pa"].as_f64().unwrap();
+    assert!((e / 1.38e11 - 1.0).abs() < 0.01, "{s}");
+}
+
 #[test]
 fn check_accepts_the_example_scenarios() {
     let examples = Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenarios");

@@ -181,6 +181,12 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["ring.nodes", "got 3"],
     ),
     (
+        "ring_negative_damping.toml",
+        "model.global_damping_per_s",
+        10,
+        &["global_damping", "got -1.0"],
+    ),
+    (
         "ring_unknown_group.toml",
         "model.group",
         10,
