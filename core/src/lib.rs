@@ -18,6 +18,9 @@
 //! value naming the store, never a panic.
 #![no_std]
 #![deny(unsafe_code)]
+// `!(x > 0.0)` is deliberate throughout: it rejects NaN together with non-positive values,
+// which `x <= 0.0` would let through.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![warn(missing_docs)]
 
 pub mod body;

@@ -368,6 +368,12 @@ impl<'a> World<'a> {
     pub fn bonds(&self) -> &[Bond] {
         &self.bonds[..self.n_bonds]
     }
+    /// Bonds, mutable (e.g. to drop a capsule); the model is prepared again before the next
+    /// step.
+    pub fn bonds_mut(&mut self) -> &mut [Bond] {
+        self.prepared = false;
+        &mut self.bonds[..self.n_bonds]
+    }
     /// Walls.
     pub fn walls(&self) -> &[Wall] {
         &self.walls[..self.n_walls]

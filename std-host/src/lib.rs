@@ -3,6 +3,7 @@
 //! Data flows one way: `scenario` (file → validated settings) → `experiments` (settings →
 //! core world → stepping → `record::RunOutput`) → `output` (CSV, JSON, PNG, ParaView, streams).
 
+pub mod bench;
 pub mod experiments;
 pub mod output;
 pub mod record;

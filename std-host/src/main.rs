@@ -61,6 +61,18 @@ enum Command {
         #[arg(long)]
         force: bool,
     },
+    /// Run the fixed benchmark models and print medians over repeats.
+    Bench {
+        /// Print a JSON list instead of a table.
+        #[arg(long)]
+        json: bool,
+        /// Timed repeats per scenario (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        repeats: usize,
+        /// Short runs (for a smoke test).
+        #[arg(long)]
+        quick: bool,
+    },
     /// Decode a binary instrument stream into one CSV file per sensor.
     Decode {
         /// Stream file.
@@ -226,6 +238,47 @@ fn main() -> ExitCode {
                 Err(e) => fail(&e),
             }
         }
+        Command::Bench {
+            json,
+            repeats,
+            quick,
+        } => match ringnet::bench::run_all(repeats.max(1), quick) {
+            Ok(results) => {
+                if json {
+                    println!(
+                        "{}",
+                        serde_json::to_string_pretty(&results).unwrap_or_default()
+                    );
+                } else {
+                    println!(
+                        "{:<22} {:>12} {:>10} {:>14} {:>14} {:>14} {:>12} {:>8} {:>20}",
+                        "scenario",
+                        "steps/s",
+                        "realtime",
+                        "node-steps/s",
+                        "bond-steps/s",
+                        "contact-st/s",
+                        "ns/step",
+                        "contacts",
+                        "digest"
+                    );
+                    for r in &results {
+                        println!(
+                            "{:<22} {:>12.0} {:>10.4} {:>14.3e} {:>14.3e} {:>14.3e} {:>12.0} {:>8.1} {:>20}",
+                            r.scenario, r.steps_per_s, r.realtime_factor, r.node_steps_per_s, r.bond_steps_per_s, r.contact_steps_per_s, r.ns_per_step, r.active_contacts, r.digest
+                        );
+                    }
+                    if let Some((b, c)) = ringnet::bench::per_interaction(&results) {
+                        println!("per beam-bond step: {b:.1} ns (node integration included); per active contact step: {c:.1} ns (medians of {repeats} repeats, single thread, f64)");
+                    }
+                    if let Some(r) = results.first() {
+                        println!("peak RSS: {:.1} MB", r.peak_rss_bytes as f64 / 1e6);
+                    }
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        },
         Command::Decode { stream, csv } => match streams::decode_to_csv(&stream, &csv) {
             Ok(report) => {
                 println!("{report}");

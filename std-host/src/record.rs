@@ -99,6 +99,50 @@ pub struct RunOutput {
     pub frames: Vec<Frame>,
     /// The run was stopped early (Ctrl-C): outputs are marked incomplete.
     pub interrupted: bool,
+    /// Instrument streams and tables, if the experiment has instruments.
+    pub recording: Option<Recording>,
+}
+
+/// The true physical quantities at one solver step, for the instrument emulation.
+#[derive(Clone, Debug)]
+pub struct GroundTruth<'a> {
+    /// Simulated time since the boulder's release, s.
+    pub time_s: f64,
+    /// Each transducer's true link force (sum of normal contact forces between its two
+    /// rings), `(id, force_n)`.
+    pub transducers: &'a [(u32, f64)],
+    /// Boulder centre, m.
+    pub boulder: [f64; 3],
+    /// Boulder radius, m.
+    pub boulder_radius: f64,
+    /// Tracked net points (node positions), m.
+    pub net_points: &'a [[f64; 3]],
+    /// Total contact force of the barrier on the boulder, N.
+    pub impact_force_n: f64,
+}
+
+/// The rig geometry instruments are placed against.
+#[derive(Clone, Debug)]
+pub struct RigGeometry {
+    /// Centre of the barrier (net) at rest, m.
+    pub barrier_centre: [f64; 3],
+    /// Down the flume, unit.
+    pub downslope: [f64; 3],
+    /// Up the barrier, unit.
+    pub up: [f64; 3],
+    /// Scenario digest (for the stream header).
+    pub digest: u64,
+}
+
+/// What the instruments recorded: stream frames and per-instrument tables.
+#[derive(Clone, Debug, Default)]
+pub struct Recording {
+    /// Stream files to write under `<out>/streams/`: (file name, encoded bytes).
+    pub streams: Vec<(String, Vec<u8>)>,
+    /// Tables to write under `<out>/streams/` as CSV (measured and ground truth).
+    pub tables: Vec<Table>,
+    /// Summary fields (e.g. measured peaks, tracking errors).
+    pub summary: Map<String, Value>,
 }
 
 /// How a run reports progress and learns it should stop.

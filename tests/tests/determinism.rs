@@ -1,6 +1,10 @@
 //! Determinism: run twice, golden digests per precision, energy balance of the reference
 //! model. (The firmware reproduces the host f32 digest: see firmware_qemu.rs.)
 
+// The cases are compiled once per precision: their `as f64` casts convert in the f32 module
+// and are no-ops in the f64 one.
+#![allow(clippy::unnecessary_cast)]
+
 mod double {
     use ringnet_core as rc;
     const IS_F32: bool = false;

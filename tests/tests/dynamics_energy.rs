@@ -1,5 +1,9 @@
 //! Integrator energy conservation: free flight and a bonded pendulum, f64 and f32.
 
+// The cases are compiled once per precision: their `as f64` casts convert in the f32 module
+// and are no-ops in the f64 one.
+#![allow(clippy::unnecessary_cast)]
+
 mod double {
     use ringnet_core as rc;
     const IS_F32: bool = false;

@@ -73,10 +73,12 @@ pub struct RockfallParams {
 pub struct Procedure {
     /// Longest settle phase, s.
     pub settle_max_s: Real,
-    /// Global damping while settling, 1/s (about critical for the hanging net's slowest
-    /// swing, ~1.5 Hz).
+    /// Global damping while settling, 1/s: below critical for the hanging net's slowest swing
+    /// (~1.5 Hz) so that it falls into its sag fast (terminal speed g/c), and strong enough
+    /// to bring it to rest within about a second.
     pub settle_damping_per_s: Real,
-    /// The net counts as settled when its kinetic energy stays below this, J.
+    /// The net counts as settled when its kinetic energy stays below this for 0.05 s, J
+    /// (1 mJ over ~16 kg of net, rope and shackles: about 1 cm/s).
     pub settle_kinetic_j: Real,
     /// Global damping during the impact, 1/s (0: only bond and contact damping).
     pub impact_damping_per_s: Real,
@@ -87,9 +89,9 @@ pub struct Procedure {
 impl Default for Procedure {
     fn default() -> Self {
         Procedure {
-            settle_max_s: 1.0,
-            settle_damping_per_s: 20.0,
-            settle_kinetic_j: 1e-4,
+            settle_max_s: 1.5,
+            settle_damping_per_s: 8.0,
+            settle_kinetic_j: 1e-3,
             impact_damping_per_s: 0.0,
             after_contact_s: 0.35,
         }
@@ -183,14 +185,15 @@ pub mod tags {
 
 /// Capacities that fit a rockfall model with these parameters.
 pub fn capacity(p: &RockfallParams) -> Capacity {
-    let rings = (p.net.rows * p.net.columns) as usize;
-    let ring_nodes = rings * p.ring.nodes as usize;
+    // Saturating: this may run on unchecked parameters (check() refuses them afterwards).
+    let rings = (p.net.rows.min(10_000) as usize) * (p.net.columns.min(10_000) as usize);
+    let ring_nodes = rings.min(10_000) * p.ring.nodes.min(1000) as usize;
     let perimeter = perimeter_count(&p.net);
     let loops = (perimeter + 4) * 8;
     // Rope: perimeter legs plus the corner legs, generously.
     let w = p.net.columns as Real * p.net.column_pitch_m + 1.0;
     let h = p.net.rows as Real * p.ring.diameter_m + 1.0;
-    let rope = (2.0 * (w + h) / p.rope.segment_m) as usize + perimeter + 16;
+    let rope = (2.0 * (w + h) / p.rope.segment_m.max(1e-3)).min(1e6) as usize + perimeter + 16;
     let nodes = ring_nodes + loops + rope + 1;
     let bonds = ring_nodes + loops + rope;
     Capacity {

@@ -94,12 +94,43 @@ pub fn check(p: &NetParams, ring: &RingParams) -> Result<()> {
             value: p.column_pitch_m,
         });
     }
-    let diag2 = p.column_pitch_m * p.column_pitch_m + row_pitch * row_pitch;
-    if diag2 <= d * d {
+    if p.rows.saturating_mul(p.columns) > 10_000 {
         return Err(Error::InvalidParameter {
-            name: "net.slack (diagonal rings would overlap)",
-            value: p.slack,
+            name: "net.rows × net.columns (at most 10000 rings)",
+            value: (p.rows as Real) * (p.columns as Real),
         });
+    }
+    // Diagonal neighbours must not touch: sample both saddle rings' centre lines and keep
+    // their wires (capsules) apart. A slack above ~0.45 brings the outlines of diagonal rings
+    // over each other at 0.25 m pitch; the saddle may still keep the wires apart.
+    if p.rows > 1 && p.columns > 1 {
+        let axes = super::Axes::WORLD;
+        let other = Vec3::new(p.column_pitch_m, row_pitch, 0.0);
+        let samples = 96;
+        let mut closest = Real::INFINITY;
+        for i in 0..samples {
+            let a = super::ring::point(
+                Vec3::ZERO,
+                &axes,
+                ring,
+                2.0 * crate::real::PI * i as Real / samples as Real,
+            );
+            for j in 0..samples {
+                let b = super::ring::point(
+                    other,
+                    &axes,
+                    ring,
+                    2.0 * crate::real::PI * j as Real / samples as Real,
+                );
+                closest = closest.min((a - b).length());
+            }
+        }
+        if closest < 2.0 * ring.capsule_radius() + 0.002 {
+            return Err(Error::InvalidParameter {
+                name: "net.slack (diagonal rings would touch: lower the slack or widen column_pitch_m)",
+                value: p.slack,
+            });
+        }
     }
     Ok(())
 }

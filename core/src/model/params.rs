@@ -80,7 +80,7 @@ impl Default for Materials {
 pub struct RingParams {
     /// Ring (centre-line) diameter, m.
     pub diameter_m: Real,
-    /// Nodes per ring (default from the convergence study in docs/barrier-model.md).
+    /// Nodes per ring (see the convergence study in docs/barrier-model.md).
     pub nodes: u32,
     /// Wire diameter, m (lumped mass).
     pub wire_diameter_m: Real,
@@ -193,7 +193,7 @@ pub struct ShackleParams {
     pub length_m: Real,
     /// Short side (across the net), m.
     pub width_m: Real,
-    /// Rod radius, m (a 2 t working-load-limit shackle has a 10–13 mm body).
+    /// Rod radius, m (a 2 t working-load-limit shackle has a 13 mm body and a 16 mm pin).
     pub rod_radius_m: Real,
     /// Mass, kg (a 2 t bow shackle weighs about 0.35 kg).
     pub mass_kg: Real,
@@ -206,7 +206,7 @@ impl Default for ShackleParams {
         ShackleParams {
             length_m: 0.08,
             width_m: 0.06,
-            rod_radius_m: 0.005,
+            rod_radius_m: 0.007,
             mass_kg: 0.35,
             young_pa: 2.1e11,
         }
@@ -250,8 +250,6 @@ pub struct FlumeParams {
     /// Angle between barrier and slope (upslope side), degrees: 90 = normal to the slope,
     /// 90 − slope = vertical.
     pub barrier_angle_deg: Real,
-    /// Distance between the posts (the rope's corner attachments), m (SPEC: 2.48).
-    pub post_spacing_m: Real,
     /// Height of the bottom rope above the base plate, m.
     pub bottom_rope_height_m: Real,
     /// The side walls end this far upslope of the barrier, m (they must not cut the net).
@@ -264,7 +262,6 @@ impl Default for FlumeParams {
             slope_deg: 35.0,
             width_m: 1.5,
             barrier_angle_deg: 90.0,
-            post_spacing_m: 2.48,
             bottom_rope_height_m: 0.05,
             side_wall_gap_m: 0.6,
         }

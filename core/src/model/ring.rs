@@ -53,7 +53,11 @@ pub fn beam(p: &RingParams) -> BeamParams {
 /// Checks ring parameters.
 pub fn check(p: &RingParams) -> Result<()> {
     let checks: [(&'static str, Real, bool); 6] = [
-        ("ring.nodes", p.nodes as Real, p.nodes >= 6),
+        (
+            "ring.nodes (6 to 1000)",
+            p.nodes as Real,
+            p.nodes >= 6 && p.nodes <= 1000,
+        ),
         ("ring.diameter_m", p.diameter_m, p.diameter_m > 0.0),
         (
             "ring.wire_diameter_m",

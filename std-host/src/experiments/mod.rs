@@ -47,7 +47,7 @@ pub enum ModelSection {
     /// A straight rope pulled at one end (calibration of its modulus).
     RopeTensile(RopeTensileParams),
     /// The rockfall impact test of SPEC §4.
-    Rockfall(RockfallParams),
+    Rockfall(Box<RockfallParams>),
 }
 
 /// Checks a model section before a run (values the types cannot express): returns

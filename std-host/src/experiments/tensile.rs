@@ -113,8 +113,10 @@ pub fn run_ring(
                 }
             }
         }
-        // Quasi-static check once the ring carries load (strain energy above 1 mJ).
-        if broke.is_none() && e.bond_strain > 1e-3 {
+        // Quasi-static check once the ring carries load (strain energy above 10 mJ: before
+        // that the ring only swings into place and kinetic energy of its carried motion
+        // dominates any ratio).
+        if broke.is_none() && e.bond_strain > 1e-2 {
             max_ratio = max_ratio.max(e.kinetic / e.bond_strain);
         }
         if step % every == 0 {
@@ -206,7 +208,10 @@ pub fn run_ring(
 }
 
 fn rope_capacity(p: &RopeTensileParams) -> Capacity {
-    let nodes = (p.length_m / p.rope.segment_m).ceil() as usize + 2;
+    let nodes = (p.length_m / p.rope.segment_m.max(1e-3))
+        .ceil()
+        .clamp(0.0, 1e6) as usize
+        + 2;
     Capacity {
         nodes,
         bonds: nodes,

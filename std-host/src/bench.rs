@@ -1,0 +1,224 @@
+//! `ringnet bench`: fixed benchmark models, timed over repeats; prints medians.
+//!
+//! * `ring_chain_bonds`: a vertical chain of 40 interlocked 24-node rings (960 beam bonds)
+//!   with its contact capsules switched off, falling under gravity: the cost of a beam-bond
+//!   step (node integration included, which is per node = per bond here).
+//! * `ring_chain_contacts`: the same chain with its capsules on, hanging from its top ring
+//!   with every link engaged. The extra time per step
+//!   over `ring_chain_bonds`, divided by the mean number of touching contacts, is the cost
+//!   of an active contact (narrow phase, law, broad phase amortised, and the candidates that
+//!   are not touching).
+//! * `rockfall_test2`: the full barrier model of test 2 (net, rope, shackles, hoops) in its
+//!   settle phase.
+//!
+//! Every scenario first runs a warm-up (0.15 s simulated for the chains, so that every link
+//! has engaged; 0.01 s for the barrier); then `repeats` timed runs of `steps` steps each, from the same warmed-up state
+//! (the digest printed is that of the state after one timed run, identical across repeats).
+
+use crate::storage::VecStorage;
+use anyhow::Result;
+use ringnet_core::model::flume::{self, capacity, RockfallParams};
+use ringnet_core::model::net::add_net;
+use ringnet_core::model::{Axes, NetParams, RingParams};
+use ringnet_core::{Capacity, Material, Motion, Params, Vec3, World};
+use serde::Serialize;
+use std::time::Instant;
+
+/// One benchmark result (medians over repeats).
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// Scenario name.
+    pub scenario: String,
+    /// Steps per second.
+    pub steps_per_s: f64,
+    /// Simulated seconds per wall second.
+    pub realtime_factor: f64,
+    /// Node-steps per second.
+    pub node_steps_per_s: f64,
+    /// Bond-steps per second.
+    pub bond_steps_per_s: f64,
+    /// Active-contact-steps per second.
+    pub contact_steps_per_s: f64,
+    /// (Bonds + active contacts)-steps per second.
+    pub interaction_steps_per_s: f64,
+    /// Nanoseconds per step.
+    pub ns_per_step: f64,
+    /// Mean touching contacts during the timed steps.
+    pub active_contacts: f64,
+    /// Peak resident set size of the process so far, bytes (Linux; 0 elsewhere).
+    pub peak_rss_bytes: u64,
+    /// State digest after one timed run.
+    pub digest: String,
+}
+
+fn peak_rss() -> u64 {
+    std::fs::read_to_string("/proc/self/status")
+        .ok()
+        .and_then(|s| {
+            s.lines().find(|l| l.starts_with("VmHWM:")).and_then(|l| {
+                l.split_whitespace()
+                    .nth(1)
+                    .and_then(|v| v.parse::<u64>().ok())
+            })
+        })
+        .map(|kb| kb * 1024)
+        .unwrap_or(0)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Times `steps` steps `repeats` times on copies of a warmed-up world built by `build`.
+fn time_world(
+    name: &str,
+    cap: Capacity,
+    build: &dyn Fn(&mut World<'_>) -> Result<()>,
+    warmup_s: f64,
+    steps: u32,
+    repeats: usize,
+) -> Result<BenchResult> {
+    let mut secs = Vec::new();
+    let mut contacts = Vec::new();
+    let mut digest = 0;
+    let (mut nodes, mut bonds, mut dt) = (0, 0, 0.0);
+    for _ in 0..repeats {
+        let mut storage = VecStorage::new(cap);
+        let mut w = World::new(storage.buffers(), Params::new(1.0))
+            .map_err(super::experiments::core_err)?;
+        build(&mut w)?;
+        let mut p = *w.params();
+        p.dt = w.critical_dt();
+        w.set_params(p);
+        w.prepare().map_err(super::experiments::core_err)?;
+        w.run((warmup_s / p.dt).ceil() as u32)
+            .map_err(super::experiments::core_err)?;
+        let mut active = 0u64;
+        let t = Instant::now();
+        for _ in 0..steps {
+            active += w
+                .step()
+                .map_err(super::experiments::core_err)?
+                .active_contacts as u64;
+        }
+        secs.push(t.elapsed().as_secs_f64());
+        contacts.push(active as f64 / steps as f64);
+        digest = w.digest();
+        nodes = w.nodes().len();
+        bonds = w.bonds().iter().filter(|b| !b.broken).count();
+        dt = p.dt;
+    }
+    let s = median(secs);
+    let c = median(contacts);
+    let sps = steps as f64 / s;
+    Ok(BenchResult {
+        scenario: name.to_string(),
+        steps_per_s: sps,
+        realtime_factor: sps * dt,
+        node_steps_per_s: sps * nodes as f64,
+        bond_steps_per_s: sps * bonds as f64,
+        contact_steps_per_s: sps * c,
+        interaction_steps_per_s: sps * (bonds as f64 + c),
+        ns_per_step: 1e9 / sps,
+        active_contacts: c,
+        peak_rss_bytes: peak_rss(),
+        digest: format!("{digest:#018x}"),
+    })
+}
+
+/// A vertical chain of `rings` linked rings (5 % slack, so the links engage at once) hanging
+/// from its top ring's top node under gravity; `capsules` switches wire contact on.
+fn ring_chain(w: &mut World<'_>, rings: u32, capsules: bool) -> Result<()> {
+    w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))
+        .map_err(super::experiments::core_err)?;
+    let ring = RingParams::default();
+    let net = NetParams {
+        rows: rings,
+        columns: 1,
+        slack: 0.05,
+        ..NetParams::default()
+    };
+    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, 0, 0)
+        .map_err(super::experiments::core_err)?;
+    // Node N/4 is at φ = 90°: the top of the top ring.
+    let top = idx.ring(rings - 1);
+    w.nodes_mut()[(top.first_node + ring.nodes / 4) as usize].motion = Motion::Pinned;
+    if !capsules {
+        for b in w.bonds_mut() {
+            b.capsule_radius = 0.0;
+        }
+    }
+    let mut p = *w.params();
+    p.gravity = Vec3::new(0.0, -9.81, 0.0);
+    p.global_damping = 2.0;
+    w.set_params(p);
+    Ok(())
+}
+
+/// Runs all benchmarks.
+pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
+    let rings = 40u32;
+    let n = (rings * 24) as usize;
+    let cap = Capacity {
+        nodes: n,
+        bonds: n,
+        walls: 0,
+        shapes: n,
+        pairs: 16 * n,
+    };
+    let steps = if quick { 2000 } else { 20_000 };
+    let mut out = vec![
+        time_world(
+            "ring_chain_bonds",
+            cap,
+            &|w| ring_chain(w, rings, false),
+            0.15,
+            steps,
+            repeats,
+        )?,
+        time_world(
+            "ring_chain_contacts",
+            cap,
+            &|w| ring_chain(w, rings, true),
+            0.15,
+            steps,
+            repeats,
+        )?,
+    ];
+    let p = RockfallParams::default();
+    let rs = if quick { 500 } else { 4000 };
+    out.push(time_world(
+        "rockfall_test2",
+        capacity(&p),
+        &|w| {
+            flume::build(w, &p).map_err(super::experiments::core_err)?;
+            let mut prm = *w.params();
+            prm.global_damping = p.procedure.settle_damping_per_s;
+            prm.max_contact_speed = 12.0;
+            w.set_params(prm);
+            Ok(())
+        },
+        0.01,
+        rs,
+        repeats,
+    )?);
+    Ok(out)
+}
+
+/// The per-interaction figures of issue "solver core": ns per beam-bond step and per active
+/// contact step, from the two ring-chain runs.
+pub fn per_interaction(results: &[BenchResult]) -> Option<(f64, f64)> {
+    let bonds = results.iter().find(|r| r.scenario == "ring_chain_bonds")?;
+    let contacts = results
+        .iter()
+        .find(|r| r.scenario == "ring_chain_contacts")?;
+    let per_bond = bonds.ns_per_step / (bonds.bond_steps_per_s / bonds.steps_per_s);
+    let extra = contacts.ns_per_step - bonds.ns_per_step;
+    let per_contact = if contacts.active_contacts > 0.0 {
+        extra / contacts.active_contacts
+    } else {
+        f64::NAN
+    };
+    Some((per_bond, per_contact))
+}
