@@ -5,6 +5,7 @@
 
 pub mod bench;
 pub mod experiments;
+pub mod instruments;
 pub mod output;
 pub mod record;
 pub mod run;
