@@ -6,12 +6,14 @@
 //! | `<table>.csv` | `[output] csv` (default true) |
 //! | `<plot>.png` | `[output] plots` (default true) |
 //! | `paraview/<body>.pvd`, `paraview/<body>_<frame>.vtp` | `[output] paraview` (default true) and the run made frames |
+//! | `streams/…`: instrument stream, its per-sensor CSV files, measured-vs-truth tables | the run has instruments; see [`recording`] |
 //!
 //! Every file goes through [`atomic`]: written to a temporary name, renamed when complete.
 
 pub mod atomic;
 pub mod csv;
 pub mod plot;
+pub mod recording;
 pub mod summary;
 pub mod vtk;
 
@@ -51,8 +53,9 @@ impl Default for OutputSettings {
 pub const PARAVIEW_DIR: &str = "paraview";
 
 /// Writes everything `out` holds into `out_dir` (created if needed) as `settings` asks;
-/// returns the files written. CSV tables and `summary.json` come first; a plot or frame that
-/// cannot be written does not stop the others, and the first such error is returned at the end.
+/// returns the files written. CSV tables and `summary.json` come first; an instrument file,
+/// plot or frame that cannot be written does not stop the others, and the first such error is
+/// returned at the end.
 pub fn write_all(
     out_dir: &Path,
     out: &RunOutput,
@@ -74,6 +77,15 @@ pub fn write_all(
     written.push(path);
 
     let mut first_err: Option<anyhow::Error> = None;
+    if let Some(rec) = &out.recording {
+        match recording::write_recording(out_dir, rec, settings.streams, settings.csv) {
+            Ok(mut files) => written.append(&mut files),
+            Err(e) => {
+                log::warn!("{e:#}");
+                first_err.get_or_insert(e);
+            }
+        }
+    }
     if settings.plots {
         for p in &out.plots {
             let stem = p.file.strip_suffix(".png").unwrap_or(&p.file);

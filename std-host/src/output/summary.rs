@@ -15,10 +15,14 @@ pub struct RunMeta {
     pub wall_s: f64,
 }
 
-/// The summary object: the experiment's fields, then `scenario`, `complete` and `wall_s`
-/// (these three replace any fields of the same name).
+/// The summary object: the experiment's fields, the instruments' summary (if the run has
+/// instruments) as `instruments`, then `scenario`, `complete` and `wall_s` (these replace any
+/// fields of the same name).
 pub fn summary_value(out: &RunOutput, meta: &RunMeta) -> Map<String, Value> {
     let mut map = out.summary.clone();
+    if let Some(rec) = &out.recording {
+        map.insert("instruments".into(), Value::Object(rec.summary.clone()));
+    }
     map.insert("scenario".into(), Value::from(meta.scenario.clone()));
     map.insert("complete".into(), Value::from(!out.interrupted));
     map.insert("wall_s".into(), Value::from(meta.wall_s));
