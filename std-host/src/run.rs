@@ -151,7 +151,7 @@ pub fn simulate(
 ) -> anyhow::Result<(RunOutput, f64)> {
     let start = Instant::now();
     let mut ctl = Control { progress, cancel };
-    let out = experiments::run(&sc.model, &sc.run, &mut ctl)
+    let out = experiments::run(&sc.model, &sc.run, sc.instruments.as_ref(), &mut ctl)
         .with_context(|| format!("scenario {:?} ({})", sc.meta.name, sc.file))?;
     Ok((out, start.elapsed().as_secs_f64()))
 }

@@ -919,7 +919,9 @@ pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
     }
     issues.extend(check_run(&parsed.run));
     let sections = serde_json::json!({ "model": &parsed.model, "run": &parsed.run });
-    for (path, message) in experiments::validate(&parsed.model, &parsed.run) {
+    for (path, message) in
+        experiments::validate(&parsed.model, &parsed.run, parsed.instruments.as_ref())
+    {
         let top = path.split(['.', '[']).next().unwrap_or("");
         let mut path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
             path

@@ -519,7 +519,7 @@ pub type Runner = dyn Fn(&Scenario, &mut Control<'_>) -> anyhow::Result<RunOutpu
 
 /// The real experiment.
 pub fn experiment_runner(sc: &Scenario, ctl: &mut Control<'_>) -> anyhow::Result<RunOutput> {
-    crate::experiments::run(&sc.model, &sc.run, ctl)
+    crate::experiments::run(&sc.model, &sc.run, sc.instruments.as_ref(), ctl)
 }
 
 fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -> RunResult {

@@ -70,7 +70,7 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
     ("inf.toml", "run.dt_s", 7, &["finite", "got inf"]),
     (
         "negative_size.toml",
-        "instruments.transducer.cable_length_m",
+        "instruments.transducers.capacity_n",
         19,
         &["negative", "got -2.5", "allowed"],
     ),
@@ -242,7 +242,7 @@ fn the_valid_scenario_parses_with_defaults() {
     assert_eq!(sc.run.duration_s, 0.01);
     assert_eq!(sc.run.dt_safety, 0.8);
     assert!(sc.output.plots && sc.output.csv && sc.output.streams && !sc.output.paraview);
-    assert!(sc.instruments.unwrap().contains_key("transducer"));
+    assert!(sc.instruments.unwrap().contains_key("transducers"));
     let ModelSection::RingTensile(p) = sc.model else {
         panic!("not ring_tensile: {:?}", sc.model)
     };

@@ -20,7 +20,7 @@ fn run_model(model: ModelSection, duration_s: f64) -> RunOutput {
         progress: &mut progress,
         cancel: &cancel,
     };
-    run(&model, &settings, &mut ctl).expect("run")
+    run(&model, &settings, None, &mut ctl).expect("run")
 }
 
 fn num(out: &RunOutput, key: &str) -> f64 {

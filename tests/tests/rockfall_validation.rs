@@ -27,7 +27,7 @@ fn run_scenario(name: &str) -> RunOutput {
         progress: &mut progress,
         cancel: &cancel,
     };
-    run(&model, &settings, &mut ctl).expect("run")
+    run(&model, &settings, None, &mut ctl).expect("run")
 }
 
 fn test1() -> &'static RunOutput {

@@ -343,14 +343,15 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
     let offset = rope_offset(&p.shackle, &p.ring);
     let (rows, cols) = (p.net.rows, p.net.columns);
     let row0 = p.flume.bottom_rope_height_m + offset + r;
-    let origin = ax.at(-0.5 * (cols - 1) as Real * p.net.column_pitch_m, row0, 0.0);
+    let pitch = super::net::column_pitch(&p.net, &p.ring);
+    let origin = ax.at(-0.5 * (cols - 1) as Real * pitch, row0, 0.0);
     let net = add_net(world, origin, &ax, &p.net, &p.ring, steel, 0)?;
 
     // Shackles, in rope order: bottom row left to right, right side upwards, top row right to
     // left, left side downwards; corner hoops between the sides.
     let mut shackles = heapless::Vec::<LoopIndex, MAX_WAYPOINTS>::new();
     let mut waypoints = heapless::Vec::<Vec3, MAX_WAYPOINTS>::new();
-    let half_w = 0.5 * (cols - 1) as Real * p.net.column_pitch_m + r + offset;
+    let half_w = 0.5 * (cols - 1) as Real * pitch + r + offset;
     let y_bottom = p.flume.bottom_rope_height_m;
     let y_top = row0 + (rows - 1) as Real * net.row_pitch + r + offset;
     let corners = [

@@ -71,6 +71,48 @@ impl NetIndex {
     }
 }
 
+/// Closest distance between the centre lines of two rings whose centres are `offset` apart
+/// (sampled at 96 points each).
+fn closest_approach(ring: &RingParams, offset: Vec3) -> Real {
+    let axes = super::Axes::WORLD;
+    let samples = 96;
+    let mut pts = [Vec3::ZERO; 96];
+    for (i, p) in pts.iter_mut().enumerate() {
+        *p = super::ring::point(
+            Vec3::ZERO,
+            &axes,
+            ring,
+            2.0 * crate::real::PI * i as Real / samples as Real,
+        );
+    }
+    let mut closest = Real::INFINITY;
+    for a in pts.iter() {
+        for b in pts.iter() {
+            closest = closest.min((*a - (*b + offset)).length());
+        }
+    }
+    closest
+}
+
+/// The column pitch actually used: `column_pitch_m`, widened in 1 mm steps while diagonal
+/// neighbours' wires would start closer than 1 mm (a slack above ~0.44 brings the outlines of
+/// diagonal rings over each other at 0.25 m pitch).
+pub fn column_pitch(p: &NetParams, ring: &RingParams) -> Real {
+    let row_pitch = ring.diameter_m * (1.0 - p.slack);
+    let mut pitch = p.column_pitch_m;
+    if p.rows < 2 || p.columns < 2 {
+        return pitch;
+    }
+    let clear = 2.0 * ring.capsule_radius() + 0.001;
+    for _ in 0..200 {
+        if closest_approach(ring, Vec3::new(pitch, row_pitch, 0.0)) >= clear {
+            break;
+        }
+        pitch += 0.001;
+    }
+    pitch
+}
+
 /// Checks net parameters.
 pub fn check(p: &NetParams, ring: &RingParams) -> Result<()> {
     if p.rows < 1 || p.columns < 1 {
@@ -94,43 +136,27 @@ pub fn check(p: &NetParams, ring: &RingParams) -> Result<()> {
             value: p.column_pitch_m,
         });
     }
+    // Rings two rows apart must stay clear of each other (they do not link).
+    if p.rows > 2 && !(2.0 * row_pitch > d + 2.0 * ring.capsule_radius() + 0.001) {
+        return Err(Error::InvalidParameter {
+            name:
+                "net.slack (rings two rows apart would touch: slack below 0.487 for 300 mm rings)",
+            value: p.slack,
+        });
+    }
+    // Horizontal neighbours must still overlap (and so link) at the widened pitch.
+    let pitch = column_pitch(p, ring);
+    if !(pitch < d - 2.0 * ring.capsule_radius()) {
+        return Err(Error::InvalidParameter {
+            name: "net.slack (no column pitch keeps diagonal rings apart and neighbours linked)",
+            value: p.slack,
+        });
+    }
     if p.rows.saturating_mul(p.columns) > 10_000 {
         return Err(Error::InvalidParameter {
             name: "net.rows × net.columns (at most 10000 rings)",
             value: (p.rows as Real) * (p.columns as Real),
         });
-    }
-    // Diagonal neighbours must not touch: sample both saddle rings' centre lines and keep
-    // their wires (capsules) apart. A slack above ~0.45 brings the outlines of diagonal rings
-    // over each other at 0.25 m pitch; the saddle may still keep the wires apart.
-    if p.rows > 1 && p.columns > 1 {
-        let axes = super::Axes::WORLD;
-        let other = Vec3::new(p.column_pitch_m, row_pitch, 0.0);
-        let samples = 96;
-        let mut closest = Real::INFINITY;
-        for i in 0..samples {
-            let a = super::ring::point(
-                Vec3::ZERO,
-                &axes,
-                ring,
-                2.0 * crate::real::PI * i as Real / samples as Real,
-            );
-            for j in 0..samples {
-                let b = super::ring::point(
-                    other,
-                    &axes,
-                    ring,
-                    2.0 * crate::real::PI * j as Real / samples as Real,
-                );
-                closest = closest.min((a - b).length());
-            }
-        }
-        if closest < 2.0 * ring.capsule_radius() + 0.002 {
-            return Err(Error::InvalidParameter {
-                name: "net.slack (diagonal rings would touch: lower the slack or widen column_pitch_m)",
-                value: p.slack,
-            });
-        }
     }
     Ok(())
 }
@@ -155,7 +181,7 @@ pub fn add_net(
         nodes_per_ring: ring.nodes,
         origin,
         axes: *axes,
-        column_pitch: p.column_pitch_m,
+        column_pitch: column_pitch(p, ring),
         row_pitch: ring.diameter_m * (1.0 - p.slack),
     };
     for row in 0..p.rows {

@@ -221,7 +221,9 @@ pub struct NetParams {
     pub rows: u32,
     /// Columns of rings (across the flume).
     pub columns: u32,
-    /// Horizontal pitch between ring centres, m (SPEC's linking geometry: 0.25).
+    /// Horizontal pitch between ring centres, m (SPEC's linking geometry: 0.25); widened in
+    /// 1 mm steps where a large slack would bring diagonal rings into each other
+    /// (`net::column_pitch`).
     pub column_pitch_m: Real,
     /// Initial slack ψ = h/d: the vertical overlap h of two linked rings over their diameter;
     /// the row pitch is d·(1 − ψ).

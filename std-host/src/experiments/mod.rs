@@ -53,7 +53,29 @@ pub enum ModelSection {
 /// Checks a model section before a run (values the types cannot express): returns
 /// `(key path, message)` for each problem. It builds the model in scratch storage, so every
 /// check the core makes (sizes, ranges, geometry, capacity) is made here before a run.
-pub fn validate(model: &ModelSection, run: &RunSettings) -> Vec<(String, String)> {
+pub fn validate(
+    model: &ModelSection,
+    run: &RunSettings,
+    instruments: Option<&toml::Table>,
+) -> Vec<(String, String)> {
+    match crate::instruments::InstrumentSettings::from_toml(instruments) {
+        Ok(settings) => {
+            let problems = settings.validate();
+            if !problems.is_empty() {
+                return problems;
+            }
+        }
+        Err(e) => {
+            // The message starts with the key path ("instruments.x.y: …"): report it there.
+            let text = format!("{e:#}");
+            return match text.split_once(": ") {
+                Some((path, msg)) if path.starts_with("instruments") && !path.contains(' ') => {
+                    vec![(path.to_string(), msg.to_string())]
+                }
+                _ => vec![("instruments".to_string(), text)],
+            };
+        }
+    }
     let result = match model {
         ModelSection::RingTensile(p) => tensile::prepare_ring(p, run).map(|_| ()),
         ModelSection::RopeTensile(p) => tensile::prepare_rope(p, run).map(|_| ()),
@@ -65,16 +87,21 @@ pub fn validate(model: &ModelSection, run: &RunSettings) -> Vec<(String, String)
     }
 }
 
-/// Runs the experiment.
+/// Runs the experiment; `instruments` is the scenario's `[instruments]` section (the
+/// rockfall test records its instruments; the calibration tests have none).
 pub fn run(
     model: &ModelSection,
     run: &RunSettings,
+    instruments: Option<&toml::Table>,
     ctl: &mut Control<'_>,
 ) -> anyhow::Result<RunOutput> {
     match model {
         ModelSection::RingTensile(p) => tensile::run_ring(p, run, ctl),
         ModelSection::RopeTensile(p) => tensile::run_rope(p, run, ctl),
-        ModelSection::Rockfall(p) => rockfall::run(p, run, ctl),
+        ModelSection::Rockfall(p) => {
+            let settings = crate::instruments::InstrumentSettings::from_toml(instruments)?;
+            rockfall::run(p, run, &settings, ctl)
+        }
     }
 }
 

@@ -19,7 +19,10 @@
 //! of a ring node along the flume (downslope) from its settled position.
 
 use super::{core_err, set_time_step, RunSettings, Ticker};
-use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
+use crate::instruments::{InstrumentSettings, Recorder};
+use crate::record::{
+    Control, Curve, Frame, GroundTruth, PlotSpec, PolyBody, RigGeometry, RunOutput, Table,
+};
 use crate::storage::VecStorage;
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
@@ -110,6 +113,7 @@ fn approach(
     targets: &[(Vec3, f64)],
     gap: f64,
     ctl: &mut Control<'_>,
+    each_step: &mut dyn FnMut(f64, &ringnet_core::Node) -> Result<()>,
 ) -> Result<(ringnet_core::Node, f64)> {
     let cap = Capacity {
         nodes: 1,
@@ -146,6 +150,7 @@ fn approach(
     loop {
         w.step().map_err(core_err)?;
         let b = w.nodes()[idx];
+        each_step(w.time(), &b)?;
         let clear = targets
             .iter()
             .map(|(x, rr)| (b.pos - *x).length() - rr - r)
@@ -224,8 +229,41 @@ fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
     }
 }
 
-/// Runs the rockfall test.
-pub fn run(p: &RockfallParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
+/// Nodes the cameras track: first the node of the centre ring (row 1) nearest the impact
+/// line (the elongation target), then the centres-most nodes of three more rings.
+fn tracked_nodes(l: &RockfallLayout, p: &RockfallParams) -> Vec<usize> {
+    let mid = p.net.columns / 2;
+    let mut out = Vec::new();
+    for (row, col) in [
+        (1, mid),
+        (2, mid),
+        (1, mid.saturating_sub(1)),
+        (1, (mid + 1).min(p.net.columns - 1)),
+    ] {
+        let ring = l.net.ring(l.net.ring_id(row.min(p.net.rows - 1), col));
+        // Node at φ = 270° (the ring's lowest point, where the boulder arrives first).
+        out.push((ring.first_node + 3 * ring.count / 4) as usize);
+    }
+    out
+}
+
+/// Mean position of the net's nodes.
+fn net_centre(w: &World<'_>, l: &RockfallLayout) -> Vec3 {
+    let r = l.net.nodes();
+    let sum = w.nodes()[r.start as usize..r.end as usize]
+        .iter()
+        .fold(Vec3::ZERO, |a, n| a + n.pos);
+    sum / (r.end - r.start) as f64
+}
+
+/// Runs the rockfall test; records the instruments of `instruments` (if enabled) from the
+/// boulder's release on.
+pub fn run(
+    p: &RockfallParams,
+    run: &RunSettings,
+    instruments: &InstrumentSettings,
+    ctl: &mut Control<'_>,
+) -> Result<RunOutput> {
     let wall_start = std::time::Instant::now();
     let mut storage = VecStorage::new(capacity(p));
     let proc_ = p.procedure;
@@ -269,6 +307,42 @@ pub fn run(p: &RockfallParams, run: &RunSettings, ctl: &mut Control<'_>) -> Resu
         .map(|n| n.pos)
         .collect();
 
+    // Instruments: placed against the settled net, fed from the release on (the logger's
+    // zero balance sees the hanging net, its pre-trigger buffer the approach).
+    let tracked = tracked_nodes(&layout, p);
+    let centre = net_centre(&world, &layout);
+    let mut recorder = if instruments.enabled {
+        let rig = RigGeometry {
+            barrier_centre: centre.to_array(),
+            downslope: layout.frame.downslope.to_array(),
+            up: layout.frame.net.y.to_array(),
+            digest: world.digest(),
+        };
+        let ids: Vec<u32> = layout.transducers.iter().map(|t| t.0).collect();
+        Some(Recorder::new(instruments, &rig, &ids)?)
+    } else {
+        None
+    };
+    let boulder_radius = world.nodes()[boulder].radius;
+    let settled_probe = Probe {
+        boulder_shape: None,
+        transducers: layout.transducers.iter().copied().collect(),
+        net_nodes: net_nodes.clone(),
+        settled: settled.clone(),
+        downslope: layout.frame.downslope,
+    };
+    let settled_reading = settled_probe.read(&world);
+    let settled_forces: Vec<(u32, f64)> = layout
+        .transducers
+        .iter()
+        .zip(&settled_reading.transducers)
+        .map(|(t, f)| (t.0, *f))
+        .collect();
+    let settled_points: Vec<[f64; 3]> = tracked
+        .iter()
+        .map(|&i| world.nodes()[i].pos.to_array())
+        .collect();
+
     // 2. Approach, in a world of its own.
     let targets: Vec<(Vec3, f64)> = world
         .nodes()
@@ -277,7 +351,22 @@ pub fn run(p: &RockfallParams, run: &RunSettings, ctl: &mut Control<'_>) -> Resu
         .filter(|(i, _)| *i != boulder)
         .map(|(_, n)| (n.pos, n.radius))
         .collect();
-    let (rolled, approach_s) = approach(p, &targets, 0.02, ctl)?;
+    let (rolled, approach_s) = {
+        let mut feed = |t: f64, b: &ringnet_core::Node| -> Result<()> {
+            if let Some(rec) = recorder.as_mut() {
+                rec.step(&GroundTruth {
+                    time_s: t,
+                    transducers: &settled_forces,
+                    boulder: b.pos.to_array(),
+                    boulder_radius,
+                    net_points: &settled_points,
+                    impact_force_n: 0.0,
+                })?;
+            }
+            Ok(())
+        };
+        approach(p, &targets, 0.02, ctl, &mut feed)?
+    };
     {
         let b = &mut world.nodes_mut()[boulder];
         b.pos = rolled.pos;
@@ -373,6 +462,26 @@ pub fn run(p: &RockfallParams, run: &RunSettings, ctl: &mut Control<'_>) -> Resu
                 vz_at_max = b.vel.z;
             }
         }
+        if let Some(rec) = recorder.as_mut() {
+            let forces: Vec<(u32, f64)> = probe
+                .transducers
+                .iter()
+                .zip(&r.transducers)
+                .map(|(t, f)| (t.0, *f))
+                .collect();
+            let points: Vec<[f64; 3]> = tracked
+                .iter()
+                .map(|&i| world.nodes()[i].pos.to_array())
+                .collect();
+            rec.step(&GroundTruth {
+                time_s: t - release_time,
+                transducers: &forces,
+                boulder: b.pos.to_array(),
+                boulder_radius,
+                net_points: &points,
+                impact_force_n: r.impact_force,
+            })?;
+        }
         if k % every == 0 {
             let e = world.energy();
             let mut row = vec![
@@ -418,6 +527,10 @@ pub fn run(p: &RockfallParams, run: &RunSettings, ctl: &mut Control<'_>) -> Resu
         }
     }
 
+    if let Some(mut rec) = recorder {
+        rec.set_state_digest(world.digest());
+        out.recording = Some(rec.finish()?);
+    }
     let mut s = Map::new();
     s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
     s.insert("steps".into(), json!(world.steps()));

@@ -1,0 +1,31 @@
+//! Every shipped scenario and sweep file is valid: scenarios load and pass every check
+//! `ringnet check` makes (which builds the model), sweeps plan every combination (each one
+//! checked in full) with the run counts of SPEC §4's studies.
+
+use std::path::PathBuf;
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+#[test]
+fn shipped_scenarios_are_valid() {
+    for name in ["rockfall_test1", "rockfall_test2", "ring_tensile"] {
+        let path = root().join(format!("examples/scenarios/{name}.toml"));
+        ringnet::scenario::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+    }
+}
+
+#[test]
+fn shipped_sweeps_plan_every_run() {
+    for (name, runs) in [
+        ("boulder_size", 4),
+        ("impact_offset", 5),
+        ("barrier_angle", 3),
+        ("slack", 4),
+    ] {
+        let path = root().join(format!("examples/sweeps/{name}.toml"));
+        let plan = ringnet::sweep::plan(&path).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        assert_eq!(plan.runs.len(), runs, "{name}");
+    }
+}
