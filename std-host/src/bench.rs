@@ -3,11 +3,12 @@
 //! * `ring_chain_bonds`: a vertical chain of 40 interlocked 24-node rings (960 beam bonds)
 //!   with its contact capsules switched off, falling under gravity: the cost of a beam-bond
 //!   step (node integration included, which is per node = per bond here).
-//! * `ring_chain_contacts`: the same chain with its capsules on, hanging from its top ring
-//!   with every link engaged. The extra time per step
-//!   over `ring_chain_bonds`, divided by the mean number of touching contacts, is the cost
-//!   of an active contact (narrow phase, law, broad phase amortised, and the candidates that
-//!   are not touching).
+//! * `ring_chain_contacts`: the same chain with its capsules on, hanging from its top ring.
+//! * `sphere_pack`: 1000 steel spheres in a cubic packing on a plane, ~1,000 touching
+//!   contacts and no bonds: step time over active contacts is the cost of an active contact
+//!   step (node integration and broad phase included: an upper bound).
+//! * `peer_n12`, `peer_n24`, `peer_n36`: the peer benchmark model of `../shared/peers/`
+//!   (4 × 7 net, corners held, 0.6 m granite sphere at 8 m/s), 20,000 steps from the start.
 //! * `rockfall_test2`: the full barrier model of test 2 (net, rope, shackles, hoops) in its
 //!   settle phase.
 //!
@@ -156,6 +157,92 @@ fn ring_chain(w: &mut World<'_>, rings: u32, capsules: bool) -> Result<()> {
     Ok(())
 }
 
+/// The peer benchmark model of `../shared/peers/` (Yade, LAMMPS): 28 rings in a 4 × 7 net at
+/// 0.25 m pitch both ways, `n` nodes a ring, the four corner rings held by their node nearest
+/// the net's corner, calibrated steel bonds (E = 160 GPa, r_b = 2 mm), lumped wire mass
+/// (the peers' `--mass wire`), and a 0.6 m granite sphere 1 mm above the centre moving at
+/// 8 m/s into the net, gravity on.
+fn peer_model(w: &mut World<'_>, n: u32) -> Result<()> {
+    let steel = w
+        .add_material(Material::hertz(1.6e11, 0.3, 0.3, 0.6))
+        .map_err(super::experiments::core_err)?;
+    let granite = w
+        .add_material(Material::hertz(5.0e10, 0.25, 0.3, 0.6))
+        .map_err(super::experiments::core_err)?;
+    let ring = RingParams {
+        nodes: n,
+        ..RingParams::default()
+    };
+    let net = NetParams {
+        rows: 4,
+        columns: 7,
+        column_pitch_m: 0.25,
+        slack: 1.0 - 0.25 / 0.3,
+    };
+    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0)
+        .map_err(super::experiments::core_err)?;
+    for (row, col, phi) in [
+        (0u32, 0u32, 225.0f64),
+        (0, 6, 315.0),
+        (3, 0, 135.0),
+        (3, 6, 45.0),
+    ] {
+        let r = idx.ring(idx.ring_id(row, col));
+        let k = ((phi / 360.0 * n as f64).round() as u32) % n;
+        w.nodes_mut()[(r.first_node + k) as usize].motion = Motion::Fixed;
+    }
+    let centre = (idx.center(1, 3) + idx.center(2, 3)) * 0.5;
+    let radius = 0.3;
+    let ball = ringnet_core::Node::sphere(
+        centre
+            + Vec3::new(
+                0.0,
+                0.0,
+                radius + ring.saddle_m + ring.capsule_radius() + 0.001,
+            ),
+        radius,
+        2650.0,
+    )
+    .with_material(granite)
+    .with_velocity(Vec3::new(0.0, 0.0, -8.0));
+    w.add_node(ball).map_err(super::experiments::core_err)?;
+    let mut p = *w.params();
+    p.max_contact_speed = 10.0;
+    w.set_params(p);
+    Ok(())
+}
+
+/// A cubic packing of 10 × 10 × 10 steel spheres (10 mm radius) pressed 0.2 µm into each other
+/// (about their overlap under the pack's own weight) on a steel plane under gravity: about
+/// 2,800 touching contacts, no bonds.
+fn sphere_pack(w: &mut World<'_>) -> Result<()> {
+    let steel = w
+        .add_material(Material::hertz(2.1e11, 0.3, 0.3, 0.6))
+        .map_err(super::experiments::core_err)?;
+    w.add_wall(ringnet_core::Wall::plane(Vec3::ZERO, Vec3::Z).with_material(steel))
+        .map_err(super::experiments::core_err)?;
+    let r = 0.01;
+    let pitch = 2.0 * r - 2e-7;
+    for i in 0..10 {
+        for j in 0..10 {
+            for k in 0..10 {
+                let pos = Vec3::new(
+                    i as f64 * pitch,
+                    j as f64 * pitch,
+                    r - 1e-7 + k as f64 * pitch,
+                );
+                w.add_node(ringnet_core::Node::sphere(pos, r, 7850.0).with_material(steel))
+                    .map_err(super::experiments::core_err)?;
+            }
+        }
+    }
+    let mut p = *w.params();
+    p.max_contact_speed = 1.0;
+    p.skin = 0.001;
+    w.set_params(p);
+    Ok(())
+}
+
 /// Runs all benchmarks.
 pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
     let rings = 40u32;
@@ -186,6 +273,39 @@ pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
             repeats,
         )?,
     ];
+    out.push(time_world(
+        "sphere_pack",
+        Capacity {
+            nodes: 1000,
+            bonds: 0,
+            walls: 1,
+            shapes: 1000,
+            pairs: 16_000,
+        },
+        &sphere_pack,
+        0.0,
+        steps,
+        repeats,
+    )?);
+    for n in [12u32, 24, 36] {
+        let nodes = (28 * n + 1) as usize;
+        let cap = Capacity {
+            nodes,
+            bonds: nodes,
+            walls: 0,
+            shapes: nodes,
+            pairs: 16 * nodes,
+        };
+        let steps = if quick { 2000 } else { 20_000 };
+        out.push(time_world(
+            &format!("peer_n{n}"),
+            cap,
+            &|w| peer_model(w, n),
+            0.0,
+            steps,
+            repeats,
+        )?);
+    }
     let p = RockfallParams::default();
     let rs = if quick { 500 } else { 4000 };
     out.push(time_world(
@@ -206,17 +326,16 @@ pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
     Ok(out)
 }
 
-/// The per-interaction figures of issue "solver core": ns per beam-bond step and per active
-/// contact step, from the two ring-chain runs.
+/// The per-interaction figures of the solver-core issue: ns per beam-bond step (ring chain
+/// without contacts: one node per bond, so node integration is included) and ns per active
+/// contact step (sphere pack: 1000 nodes' integration and the non-touching candidates
+/// included, so an upper bound).
 pub fn per_interaction(results: &[BenchResult]) -> Option<(f64, f64)> {
     let bonds = results.iter().find(|r| r.scenario == "ring_chain_bonds")?;
-    let contacts = results
-        .iter()
-        .find(|r| r.scenario == "ring_chain_contacts")?;
+    let pack = results.iter().find(|r| r.scenario == "sphere_pack")?;
     let per_bond = bonds.ns_per_step / (bonds.bond_steps_per_s / bonds.steps_per_s);
-    let extra = contacts.ns_per_step - bonds.ns_per_step;
-    let per_contact = if contacts.active_contacts > 0.0 {
-        extra / contacts.active_contacts
+    let per_contact = if pack.active_contacts > 0.0 {
+        pack.ns_per_step / pack.active_contacts
     } else {
         f64::NAN
     };
