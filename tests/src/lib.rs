@@ -1,1 +1,29 @@
 //! Shared helpers of the workspace integration tests (the tests live in `tests/tests/`).
+
+use ringnet::experiments::{run, ModelSection, RunSettings};
+use ringnet::record::{Control, RunOutput};
+use std::sync::atomic::AtomicBool;
+
+/// Runs an experiment to the end without progress display or instruments.
+pub fn run_experiment(model: &ModelSection, settings: &RunSettings) -> RunOutput {
+    let cancel = AtomicBool::new(false);
+    let mut progress = |_: f64, _: f64| {};
+    let mut ctl = Control {
+        progress: &mut progress,
+        cancel: &cancel,
+    };
+    run(model, settings, None, &mut ctl).expect("run")
+}
+
+/// The `[model]` and `[run]` sections of a shipped scenario `examples/scenarios/<name>.toml`.
+pub fn shipped_scenario(name: &str) -> (ModelSection, RunSettings) {
+    let path = format!(
+        "{}/../examples/scenarios/{name}.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let doc: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
+    (
+        doc["model"].clone().try_into().unwrap(),
+        doc["run"].clone().try_into().unwrap(),
+    )
+}

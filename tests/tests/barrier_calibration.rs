@@ -1,10 +1,10 @@
 //! Calibration tests of SPEC §4 as scenarios that run: a single ring, a chain of three rings
 //! and a 2 × 2 group pulled between bars, and the rope tensile test.
 
-use ringnet::experiments::{run, ModelSection, RunSettings};
-use ringnet::record::{Control, RunOutput};
+use ringnet::experiments::{ModelSection, RunSettings};
+use ringnet::record::RunOutput;
 use ringnet_core::model::tensile::{RingGroup, RingTensileParams, RopeTensileParams};
-use std::sync::atomic::AtomicBool;
+use ringnet_tests::{run_experiment, shipped_scenario};
 
 fn run_model(model: ModelSection, duration_s: f64) -> RunOutput {
     let settings = RunSettings {
@@ -14,13 +14,7 @@ fn run_model(model: ModelSection, duration_s: f64) -> RunOutput {
         output_interval_s: 0.002,
         frame_interval_s: None,
     };
-    let cancel = AtomicBool::new(false);
-    let mut progress = |_: f64, _: f64| {};
-    let mut ctl = Control {
-        progress: &mut progress,
-        cancel: &cancel,
-    };
-    run(&model, &settings, None, &mut ctl).expect("run")
+    run_experiment(&model, &settings)
 }
 
 fn num(out: &RunOutput, key: &str) -> f64 {
@@ -38,14 +32,8 @@ fn num(out: &RunOutput, key: &str) -> f64 {
 /// load.
 #[test]
 fn single_ring_bends_then_stretches_then_breaks_at_the_criterion() {
-    let text = std::fs::read_to_string(concat!(
-        env!("CARGO_MANIFEST_DIR"),
-        "/../examples/scenarios/ring_tensile.toml"
-    ))
-    .unwrap();
-    let scenario: toml_value::Doc = toml_value::parse(&text);
-    let model: ModelSection = scenario.model();
-    let out = run_model(model, scenario.duration());
+    let (model, settings) = shipped_scenario("ring_tensile");
+    let out = run_experiment(&model, &settings);
     assert!(num(&out, "bonds_broken") > 0.0, "the ring did not break");
     let ratio = num(&out, "stiffness_ratio");
     assert!(
@@ -101,21 +89,4 @@ fn rope_modulus_is_138_gpa() {
     let out = run_model(ModelSection::RopeTensile(RopeTensileParams::default()), 0.1);
     let e = num(&out, "modulus_pa");
     assert!(((e - 1.38e11) / 1.38e11).abs() < 0.01, "modulus {e:e}");
-}
-
-/// A minimal reader of the shipped scenario's `[run]` and `[model]`.
-mod toml_value {
-    use ringnet::experiments::ModelSection;
-    pub struct Doc(toml::Table);
-    pub fn parse(s: &str) -> Doc {
-        Doc(s.parse::<toml::Table>().unwrap())
-    }
-    impl Doc {
-        pub fn model(&self) -> ModelSection {
-            self.0["model"].clone().try_into().unwrap()
-        }
-        pub fn duration(&self) -> f64 {
-            self.0["run"]["duration_s"].as_float().unwrap()
-        }
-    }
 }

@@ -8,26 +8,13 @@
 //! DEM back-analysis. Criteria the model does not meet yet are `#[ignore]`d with the value it
 //! gives, so that `cargo test -- --ignored` shows them and CI stays honest about them.
 
-use ringnet::experiments::{run, ModelSection, RunSettings};
-use ringnet::record::{Control, RunOutput};
-use std::sync::atomic::AtomicBool;
+use ringnet::record::RunOutput;
+use ringnet_tests::{run_experiment, shipped_scenario};
 use std::sync::OnceLock;
 
 fn run_scenario(name: &str) -> RunOutput {
-    let path = format!(
-        "{}/../examples/scenarios/{name}.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let doc: toml::Table = std::fs::read_to_string(path).unwrap().parse().unwrap();
-    let model: ModelSection = doc["model"].clone().try_into().unwrap();
-    let settings: RunSettings = doc["run"].clone().try_into().unwrap();
-    let cancel = AtomicBool::new(false);
-    let mut progress = |_: f64, _: f64| {};
-    let mut ctl = Control {
-        progress: &mut progress,
-        cancel: &cancel,
-    };
-    run(&model, &settings, None, &mut ctl).expect("run")
+    let (model, settings) = shipped_scenario(name);
+    run_experiment(&model, &settings)
 }
 
 fn test1() -> &'static RunOutput {
