@@ -28,12 +28,6 @@ impl SweepEntry {
         shape: 0,
     };
 
-    /// Lower bound along `axis`.
-    #[inline]
-    pub fn lo_on(&self, axis: usize) -> Real {
-        self.lo[axis]
-    }
-
     /// True if the boxes overlap on the two axes other than `axis`.
     #[inline]
     pub fn overlaps_across(&self, other: &SweepEntry, axis: usize) -> bool {

@@ -414,16 +414,6 @@ impl<'a> World<'a> {
     pub fn bonds_broken(&self) -> u32 {
         self.bonds_broken
     }
-    /// The two end nodes and weight-carrying parameters of a touching shape pair's sides:
-    /// `(node a of i, node b of i, s, node a of j, node b of j, t)`.
-    pub fn pair_nodes(&self, pair: &ContactPair) -> Option<(u32, u32, Real, u32, u32, Real)> {
-        if pair.kind != PairKind::Shapes {
-            return None;
-        }
-        let (si, sj) = (self.shapes[pair.i as usize], self.shapes[pair.j as usize]);
-        Some((si.a, si.b, pair.s, sj.a, sj.b, pair.t))
-    }
-
     // ----- preparing ----------------------------------------------------------------------
 
     /// Checks the model, builds the contact shapes and the pair laws, checks the time step

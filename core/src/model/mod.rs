@@ -14,7 +14,7 @@ pub mod tensile;
 
 pub use params::*;
 
-use crate::real::{m, Real, Vec3};
+use crate::real::{Real, Vec3};
 
 /// Three orthonormal axes of a local frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -45,11 +45,4 @@ impl Axes {
 #[inline]
 pub fn radians(deg: Real) -> Real {
     deg * crate::real::PI / 180.0
-}
-
-/// A unit vector at angle `deg` from `a` towards `b` (both unit and orthogonal).
-#[inline]
-pub fn rotate_towards(a: Vec3, b: Vec3, deg: Real) -> Vec3 {
-    let t = radians(deg);
-    a * m::cos(t) + b * m::sin(t)
 }

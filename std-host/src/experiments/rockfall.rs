@@ -324,14 +324,19 @@ pub fn run(
         None
     };
     let boulder_radius = world.nodes()[boulder].radius;
-    let settled_probe = Probe {
-        boulder_shape: None,
+    // The boulder's sphere shape exists from the first prepare on (parked or not).
+    let probe = Probe {
+        boulder_shape: world
+            .shapes()
+            .iter()
+            .position(|s| s.a as usize == boulder && s.b as usize == boulder)
+            .map(|k| k as u32),
         transducers: layout.transducers.iter().copied().collect(),
         net_nodes: net_nodes.clone(),
-        settled: settled.clone(),
+        settled,
         downslope: layout.frame.downslope,
     };
-    let settled_reading = settled_probe.read(&world);
+    let settled_reading = probe.read(&world);
     let settled_forces: Vec<(u32, f64)> = layout
         .transducers
         .iter()
@@ -380,17 +385,6 @@ pub fn run(
     let impact_speed = rolled.vel.length();
 
     // 3. Impact.
-    let probe = Probe {
-        boulder_shape: world
-            .shapes()
-            .iter()
-            .position(|s| s.a as usize == boulder && s.b as usize == boulder)
-            .map(|k| k as u32),
-        transducers: layout.transducers.iter().copied().collect(),
-        net_nodes: net_nodes.clone(),
-        settled,
-        downslope: layout.frame.downslope,
-    };
     let mut cols: Vec<String> = [
         "time_s",
         "boulder_x_m",
