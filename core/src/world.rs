@@ -20,6 +20,7 @@ use crate::contact::law::{resolve, ContactLoads, ContactPoint, History};
 use crate::contact::{ContactPair, Material, PairKind, PairLaw, PairOverride, Shape};
 use crate::digest::Digest;
 use crate::error::{Error, Result, Store};
+use crate::executor::{Executor, Serial};
 use crate::real::{m, Real, Vec3};
 use crate::storage::Buffers;
 use crate::wall::Wall;
@@ -460,7 +461,7 @@ impl<'a> World<'a> {
         }
         self.n_pairs = 0;
         self.rebuild_pairs()?;
-        self.force_pass(0.0);
+        self.force_pass(0.0, &Serial);
         self.account();
         self.prepared = true;
         Ok(())
@@ -648,17 +649,23 @@ impl<'a> World<'a> {
 
     /// Advances the model by one time step.
     pub fn step(&mut self) -> Result<StepStats> {
+        self.step_with(&Serial)
+    }
+
+    /// Advances the model by one time step, running the per-node, per-bond and per-contact
+    /// stages on `executor` (the result is the same to the bit for every executor).
+    pub fn step_with<E: Executor>(&mut self, executor: &E) -> Result<StepStats> {
         if !self.prepared {
             self.prepare()?;
         }
         let dt = self.params.dt;
-        self.kick_drift(dt);
+        self.kick_drift(dt, executor);
         self.stats = StepStats::default();
         if self.rebuild || self.moved_past_skin() {
             self.rebuild_pairs()?;
             self.stats.rebuilt = true;
         }
-        self.force_pass(dt);
+        self.force_pass(dt, executor);
         self.kick(dt)?;
         self.account();
         self.time += dt;
@@ -674,36 +681,16 @@ impl<'a> World<'a> {
         Ok(())
     }
 
-    fn kick_drift(&mut self, dt: Real) {
-        let half = 0.5 * dt;
-        for n in self.nodes[..self.n_nodes].iter_mut() {
-            match n.motion {
-                Motion::Free => {
-                    n.vel += n.force * (half / n.mass);
-                    n.angvel += n.torque * (half / n.inertia);
-                }
-                Motion::Fixed => {
-                    n.vel = Vec3::ZERO;
-                    n.angvel = Vec3::ZERO;
-                    continue;
-                }
-                Motion::Pinned => {
-                    n.vel = Vec3::ZERO;
-                    n.angvel += n.torque * (half / n.inertia);
-                }
-                Motion::Prescribed {
-                    velocity,
-                    angular_velocity,
-                } => {
-                    n.vel = Vec3::from_array(velocity);
-                    n.angvel = Vec3::from_array(angular_velocity);
-                }
-            }
-            n.pos += n.vel * dt;
-            if n.angvel != Vec3::ZERO {
-                n.rot = (quat_from_rotation_vector(n.angvel * dt) * n.rot).normalize();
-            }
+    /// Runs `n` steps on `executor`.
+    pub fn run_with<E: Executor>(&mut self, n: u32, executor: &E) -> Result<()> {
+        for _ in 0..n {
+            self.step_with(executor)?;
         }
+        Ok(())
+    }
+
+    fn kick_drift<E: Executor>(&mut self, dt: Real, executor: &E) {
+        executor.for_each(&mut self.nodes[..self.n_nodes], &|n| drift_node(n, dt));
         for w in self.walls[..self.n_walls].iter_mut() {
             w.point += w.velocity * dt;
         }
@@ -867,7 +854,7 @@ impl<'a> World<'a> {
         p
     }
 
-    fn force_pass(&mut self, dt: Real) {
+    fn force_pass<E: Executor>(&mut self, dt: Real, executor: &E) {
         let mut boundary = self.boundary_power() * 0.5 * dt;
         let g = self.params.gravity;
         let c = self.params.global_damping;
@@ -898,9 +885,9 @@ impl<'a> World<'a> {
         }
         // Bonds: compute from the nodes, then add in bond order.
         let nodes = &*self.nodes;
-        for b in self.bonds[..self.n_bonds].iter_mut() {
-            b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
-        }
+        executor.for_each(&mut self.bonds[..self.n_bonds], &|b| {
+            b.compute(&nodes[b.a as usize], &nodes[b.b as usize])
+        });
         let (mut strain, mut dis_bond, mut plastic) = (0.0, 0.0, 0.0);
         for b in self.bonds[..self.n_bonds].iter_mut() {
             if b.broken {
@@ -926,9 +913,14 @@ impl<'a> World<'a> {
             }
         }
         // Contacts: narrow phase and laws per pair, then add in pair order.
-        for k in 0..self.n_pairs {
-            self.narrow_phase(k, dt);
-        }
+        let narrow = Narrow {
+            nodes: &*self.nodes,
+            bonds: &*self.bonds,
+            shapes: &*self.shapes,
+            walls: &*self.walls,
+            laws: &self.laws,
+        };
+        executor.for_each(&mut self.pairs[..self.n_pairs], &|p| narrow.resolve(p, dt));
         let (mut c_strain, mut c_dis, mut active) = (0.0, 0.0, 0u32);
         for p in self.pairs[..self.n_pairs].iter() {
             c_dis += p.loads.dissipated;
@@ -964,9 +956,68 @@ impl<'a> World<'a> {
         e.boundary_work += boundary;
     }
 
-    /// Narrow phase and contact law of candidate pair `k`; writes its loads.
-    fn narrow_phase(&mut self, k: usize, dt: Real) {
-        let pair = self.pairs[k];
+    fn account(&mut self) {
+        let g = self.params.gravity;
+        let (mut ke, mut pe) = (0.0, 0.0);
+        for n in self.nodes[..self.n_nodes].iter() {
+            if n.is_free() {
+                ke += n.kinetic_energy();
+                pe -= n.mass * g.dot(n.pos);
+            } else if let Motion::Pinned = n.motion {
+                ke += 0.5 * n.inertia * n.angvel.length_squared();
+            }
+        }
+        self.energy.kinetic = ke;
+        self.energy.gravitational = pe;
+    }
+
+    // ----- digest -------------------------------------------------------------------------
+
+    /// 64-bit digest of the bits of the whole state: time, every node's position, velocity,
+    /// orientation and spin, every bond's state, every wall's position, every contact's
+    /// history.
+    pub fn digest(&self) -> u64 {
+        let mut d = Digest::new();
+        d.u64(self.steps);
+        d.real(self.time);
+        for n in self.nodes() {
+            d.vec3(n.pos);
+            d.vec3(n.vel);
+            d.quat(n.rot);
+            d.vec3(n.angvel);
+        }
+        for b in self.bonds() {
+            d.u32(b.broken as u32);
+            if let BondLaw::Brake(br) = b.law {
+                d.real(br.plastic_elongation);
+            }
+        }
+        for w in self.walls() {
+            d.vec3(w.point);
+        }
+        for p in self.pairs() {
+            d.u64(p.key());
+            d.u32(p.touching as u32);
+            d.vec3(p.history.tangential);
+            d.vec3(p.history.rolling);
+        }
+        d.finish()
+    }
+}
+
+/// What the narrow phase reads: the state after the drift, shared by all pairs.
+struct Narrow<'w> {
+    nodes: &'w [Node],
+    bonds: &'w [Bond],
+    shapes: &'w [Shape],
+    walls: &'w [Wall],
+    laws: &'w [[PairLaw; MAX_MATERIALS]; MAX_MATERIALS],
+}
+
+impl Narrow<'_> {
+    /// Narrow phase and contact law of a candidate pair; writes its loads and history.
+    fn resolve(&self, pair_slot: &mut ContactPair, dt: Real) {
+        let pair = *pair_slot;
         let mut out = pair;
         let point = match pair.kind {
             PairKind::Shapes => self.shape_contact(&pair, &mut out),
@@ -988,7 +1039,7 @@ impl<'a> World<'a> {
                 out.history = History::default();
             }
         }
-        self.pairs[k] = out;
+        *pair_slot = out;
     }
 
     fn shape_contact(
@@ -1086,53 +1137,37 @@ impl<'a> World<'a> {
             w.material,
         ))
     }
+}
 
-    fn account(&mut self) {
-        let g = self.params.gravity;
-        let (mut ke, mut pe) = (0.0, 0.0);
-        for n in self.nodes[..self.n_nodes].iter() {
-            if n.is_free() {
-                ke += n.kinetic_energy();
-                pe -= n.mass * g.dot(n.pos);
-            } else if let Motion::Pinned = n.motion {
-                ke += 0.5 * n.inertia * n.angvel.length_squared();
-            }
+/// First half kick and drift of one node (velocity Verlet).
+#[inline]
+fn drift_node(n: &mut Node, dt: Real) {
+    let half = 0.5 * dt;
+    match n.motion {
+        Motion::Free => {
+            n.vel += n.force * (half / n.mass);
+            n.angvel += n.torque * (half / n.inertia);
         }
-        self.energy.kinetic = ke;
-        self.energy.gravitational = pe;
+        Motion::Fixed => {
+            n.vel = Vec3::ZERO;
+            n.angvel = Vec3::ZERO;
+            return;
+        }
+        Motion::Pinned => {
+            n.vel = Vec3::ZERO;
+            n.angvel += n.torque * (half / n.inertia);
+        }
+        Motion::Prescribed {
+            velocity,
+            angular_velocity,
+        } => {
+            n.vel = Vec3::from_array(velocity);
+            n.angvel = Vec3::from_array(angular_velocity);
+        }
     }
-
-    // ----- digest -------------------------------------------------------------------------
-
-    /// 64-bit digest of the bits of the whole state: time, every node's position, velocity,
-    /// orientation and spin, every bond's state, every wall's position, every contact's
-    /// history.
-    pub fn digest(&self) -> u64 {
-        let mut d = Digest::new();
-        d.u64(self.steps);
-        d.real(self.time);
-        for n in self.nodes() {
-            d.vec3(n.pos);
-            d.vec3(n.vel);
-            d.quat(n.rot);
-            d.vec3(n.angvel);
-        }
-        for b in self.bonds() {
-            d.u32(b.broken as u32);
-            if let BondLaw::Brake(br) = b.law {
-                d.real(br.plastic_elongation);
-            }
-        }
-        for w in self.walls() {
-            d.vec3(w.point);
-        }
-        for p in self.pairs() {
-            d.u64(p.key());
-            d.u32(p.touching as u32);
-            d.vec3(p.history.tangential);
-            d.vec3(p.history.rolling);
-        }
-        d.finish()
+    n.pos += n.vel * dt;
+    if n.angvel != Vec3::ZERO {
+        n.rot = (quat_from_rotation_vector(n.angvel * dt) * n.rot).normalize();
     }
 }
 

@@ -16,6 +16,7 @@
 //! has engaged; 0.01 s for the barrier); then `repeats` timed runs of `steps` steps each, from the same warmed-up state
 //! (the digest printed is that of the state after one timed run, identical across repeats).
 
+use crate::parallel::Pool;
 use crate::storage::VecStorage;
 use anyhow::Result;
 use ringnet_core::model::flume::{self, capacity, RockfallParams};
@@ -30,6 +31,8 @@ use std::time::Instant;
 pub struct BenchResult {
     /// Scenario name.
     pub scenario: String,
+    /// Threads of the step stages.
+    pub threads: usize,
     /// Steps per second.
     pub steps_per_s: f64,
     /// Simulated seconds per wall second.
@@ -78,8 +81,9 @@ fn time_world(
     build: &dyn Fn(&mut World<'_>) -> Result<()>,
     warmup_s: f64,
     steps: u32,
-    repeats: usize,
+    opts: &BenchOptions,
 ) -> Result<BenchResult> {
+    let (repeats, pool) = (opts.repeats, &opts.pool);
     let mut secs = Vec::new();
     let mut contacts = Vec::new();
     let mut digest = 0;
@@ -93,13 +97,13 @@ fn time_world(
         p.dt = w.critical_dt();
         w.set_params(p);
         w.prepare().map_err(super::experiments::core_err)?;
-        w.run((warmup_s / p.dt).ceil() as u32)
+        w.run_with((warmup_s / p.dt).ceil() as u32, pool)
             .map_err(super::experiments::core_err)?;
         let mut active = 0u64;
         let t = Instant::now();
         for _ in 0..steps {
             active += w
-                .step()
+                .step_with(pool)
                 .map_err(super::experiments::core_err)?
                 .active_contacts as u64;
         }
@@ -115,6 +119,7 @@ fn time_world(
     let sps = steps as f64 / s;
     Ok(BenchResult {
         scenario: name.to_string(),
+        threads: pool.threads(),
         steps_per_s: sps,
         realtime_factor: sps * dt,
         node_steps_per_s: sps * nodes as f64,
@@ -243,8 +248,42 @@ fn sphere_pack(w: &mut World<'_>) -> Result<()> {
     Ok(())
 }
 
-/// Runs all benchmarks.
-pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
+/// How `ringnet bench` was asked to run.
+pub struct BenchOptions {
+    /// Timed repeats per scenario (the median is reported).
+    pub repeats: usize,
+    /// Short runs (a smoke test).
+    pub quick: bool,
+    /// Scenarios to run (empty: all).
+    pub only: Vec<String>,
+    /// Threads for the step stages.
+    pub pool: Pool,
+}
+
+/// Names of the benchmark scenarios, in the order they run.
+pub const SCENARIOS: [&str; 8] = [
+    "ring_chain_bonds",
+    "ring_chain_contacts",
+    "sphere_pack",
+    "peer_n12",
+    "peer_n24",
+    "peer_n36",
+    "rockfall_test2",
+    "large_net",
+];
+
+/// Runs the selected benchmarks (all by default).
+pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
+    for name in &opts.only {
+        if !SCENARIOS.contains(&name.as_str()) {
+            anyhow::bail!(
+                "unknown benchmark scenario {name:?}: choose from {}",
+                SCENARIOS.join(", ")
+            );
+        }
+    }
+    let wanted = |name: &str| opts.only.is_empty() || opts.only.iter().any(|o| o == name);
+    let quick = opts.quick;
     let rings = 40u32;
     let n = (rings * 24) as usize;
     let cap = Capacity {
@@ -255,39 +294,40 @@ pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
         pairs: 16 * n,
     };
     let steps = if quick { 2000 } else { 20_000 };
-    let mut out = vec![
-        time_world(
-            "ring_chain_bonds",
-            cap,
-            &|w| ring_chain(w, rings, false),
-            0.15,
+    let mut out = Vec::new();
+    for (name, capsules) in [("ring_chain_bonds", false), ("ring_chain_contacts", true)] {
+        if wanted(name) {
+            out.push(time_world(
+                name,
+                cap,
+                &|w| ring_chain(w, rings, capsules),
+                0.15,
+                steps,
+                opts,
+            )?);
+        }
+    }
+    if wanted("sphere_pack") {
+        out.push(time_world(
+            "sphere_pack",
+            Capacity {
+                nodes: 1000,
+                bonds: 0,
+                walls: 1,
+                shapes: 1000,
+                pairs: 16_000,
+            },
+            &sphere_pack,
+            0.0,
             steps,
-            repeats,
-        )?,
-        time_world(
-            "ring_chain_contacts",
-            cap,
-            &|w| ring_chain(w, rings, true),
-            0.15,
-            steps,
-            repeats,
-        )?,
-    ];
-    out.push(time_world(
-        "sphere_pack",
-        Capacity {
-            nodes: 1000,
-            bonds: 0,
-            walls: 1,
-            shapes: 1000,
-            pairs: 16_000,
-        },
-        &sphere_pack,
-        0.0,
-        steps,
-        repeats,
-    )?);
+            opts,
+        )?);
+    }
     for n in [12u32, 24, 36] {
+        let name = format!("peer_n{n}");
+        if !wanted(&name) {
+            continue;
+        }
         let nodes = (28 * n + 1) as usize;
         let cap = Capacity {
             nodes,
@@ -296,34 +336,116 @@ pub fn run_all(repeats: usize, quick: bool) -> Result<Vec<BenchResult>> {
             shapes: nodes,
             pairs: 16 * nodes,
         };
-        let steps = if quick { 2000 } else { 20_000 };
         out.push(time_world(
-            &format!("peer_n{n}"),
+            &name,
             cap,
             &|w| peer_model(w, n),
             0.0,
             steps,
-            repeats,
+            opts,
         )?);
     }
-    let p = RockfallParams::default();
-    let rs = if quick { 500 } else { 4000 };
-    out.push(time_world(
-        "rockfall_test2",
-        capacity(&p),
-        &|w| {
-            flume::build(w, &p).map_err(super::experiments::core_err)?;
-            let mut prm = *w.params();
-            prm.global_damping = p.procedure.settle_damping_per_s;
-            prm.max_contact_speed = 12.0;
-            w.set_params(prm);
-            Ok(())
-        },
-        0.01,
-        rs,
-        repeats,
-    )?);
+    if wanted("rockfall_test2") {
+        let p = RockfallParams::default();
+        let rs = if quick { 500 } else { 4000 };
+        out.push(time_world(
+            "rockfall_test2",
+            capacity(&p),
+            &|w| {
+                flume::build(w, &p).map_err(super::experiments::core_err)?;
+                let mut prm = *w.params();
+                prm.global_damping = p.procedure.settle_damping_per_s;
+                prm.max_contact_speed = 12.0;
+                w.set_params(prm);
+                Ok(())
+            },
+            0.01,
+            rs,
+            opts,
+        )?);
+    }
+    if wanted("large_net") {
+        let ls = if quick { 50 } else { 500 };
+        out.push(time_world(
+            "large_net",
+            large_net_capacity(),
+            &large_net,
+            0.0,
+            ls,
+            opts,
+        )?);
+    }
     Ok(out)
+}
+
+/// Rings a side of the large net.
+const LARGE_NET_RINGS: u32 = 20;
+/// Spheres of the granular block on the large net: columns × rows × layers.
+const LARGE_NET_BLOCK: (u32, u32, u32) = (50, 50, 4);
+
+fn large_net_capacity() -> Capacity {
+    let ring_nodes = (LARGE_NET_RINGS * LARGE_NET_RINGS * 12) as usize;
+    let (a, b, c) = LARGE_NET_BLOCK;
+    let nodes = ring_nodes + (a * b * c) as usize;
+    Capacity {
+        nodes,
+        bonds: ring_nodes,
+        walls: 0,
+        shapes: nodes,
+        pairs: 12 * nodes,
+    }
+}
+
+/// A 20 × 20 ring net (12 nodes a ring, the peer model's rings and pitch, the four corner
+/// rings held) under a block of 10,000 granite spheres (r = 5 cm, 50 × 50 × 4, pressed
+/// 0.2 µm into each other, so ~27,000 contacts touch from the start) released 5 mm above
+/// the net: the cost of a big model, bonds and granular contacts together.
+fn large_net(w: &mut World<'_>) -> Result<()> {
+    let steel = w
+        .add_material(Material::hertz(1.6e11, 0.3, 0.3, 0.6))
+        .map_err(super::experiments::core_err)?;
+    let granite = w
+        .add_material(Material::hertz(5.0e10, 0.25, 0.5, 0.6))
+        .map_err(super::experiments::core_err)?;
+    let ring = RingParams {
+        nodes: 12,
+        ..RingParams::default()
+    };
+    let side = LARGE_NET_RINGS;
+    let net = NetParams {
+        rows: side,
+        columns: side,
+        column_pitch_m: 0.25,
+        slack: 1.0 - 0.25 / 0.3,
+    };
+    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0)
+        .map_err(super::experiments::core_err)?;
+    for (row, col) in [(0, 0), (0, side - 1), (side - 1, 0), (side - 1, side - 1)] {
+        let r = idx.ring(idx.ring_id(row, col));
+        for k in 0..ring.nodes {
+            w.nodes_mut()[(r.first_node + k) as usize].motion = Motion::Fixed;
+        }
+    }
+    let (lo, hi) = (idx.center(0, 0), idx.center(side - 1, side - 1));
+    let r = 0.05;
+    let pitch = 2.0 * r - 2e-7;
+    let (nx, ny, nz) = LARGE_NET_BLOCK;
+    let span = Vec3::new(nx as f64 - 1.0, ny as f64 - 1.0, 0.0) * pitch;
+    let corner = (lo + hi) * 0.5 - span * 0.5
+        + Vec3::new(0.0, 0.0, r + ring.saddle_m + ring.capsule_radius() + 0.005);
+    for k in 0..nz {
+        for j in 0..ny {
+            for i in 0..nx {
+                let pos = corner + Vec3::new(i as f64, j as f64, k as f64) * pitch;
+                w.add_node(ringnet_core::Node::sphere(pos, r, 2650.0).with_material(granite))
+                    .map_err(super::experiments::core_err)?;
+            }
+        }
+    }
+    let mut p = *w.params();
+    p.max_contact_speed = 2.0;
+    w.set_params(p);
+    Ok(())
 }
 
 /// The per-interaction figures of the solver-core issue: ns per beam-bond step (ring chain

@@ -7,6 +7,7 @@ pub mod bench;
 pub mod experiments;
 pub mod instruments;
 pub mod output;
+pub mod parallel;
 pub mod record;
 pub mod run;
 pub mod scenario;

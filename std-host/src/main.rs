@@ -40,6 +40,9 @@ enum Command {
         /// Write into an existing, non-empty output folder.
         #[arg(long)]
         force: bool,
+        /// Threads for each step (the outputs are the same bits for any number).
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        threads: usize,
     },
     /// Check scenario files without running them.
     Check {
@@ -72,6 +75,14 @@ enum Command {
         /// Short runs (for a smoke test).
         #[arg(long)]
         quick: bool,
+        /// Threads for each step (the digests are the same for any number).
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        threads: usize,
+        /// Run only this scenario (repeatable): ring_chain_bonds, ring_chain_contacts,
+        /// sphere_pack, peer_n12, peer_n24, peer_n36, rockfall_test2, large_net.
+        #[arg(long = "scenario", value_name = "NAME",
+              value_parser = clap::builder::PossibleValuesParser::new(ringnet::bench::SCENARIOS))]
+        scenarios: Vec<String>,
     },
     /// Decode a binary instrument stream into one CSV file per sensor.
     Decode {
@@ -138,12 +149,14 @@ fn main() -> ExitCode {
             scenario,
             out,
             force,
+            threads,
         } => {
             install_ctrlc();
             let opts = run::RunOptions {
                 out_dir: out,
                 force,
                 progress,
+                threads,
             };
             match run::run_file(&scenario, &opts, &CANCEL) {
                 Ok(r) => {
@@ -242,7 +255,16 @@ fn main() -> ExitCode {
             json,
             repeats,
             quick,
-        } => match ringnet::bench::run_all(repeats.max(1), quick) {
+            threads,
+            scenarios,
+        } => match ringnet::parallel::Pool::new(threads).and_then(|pool| {
+            ringnet::bench::run_all(&ringnet::bench::BenchOptions {
+                repeats: repeats.max(1),
+                quick,
+                only: scenarios,
+                pool,
+            })
+        }) {
             Ok(results) => {
                 if json {
                     println!(
@@ -251,25 +273,27 @@ fn main() -> ExitCode {
                     );
                 } else {
                     println!(
-                        "{:<22} {:>12} {:>10} {:>14} {:>14} {:>14} {:>12} {:>8} {:>20}",
+                        "{:<20} {:>3} {:>10} {:>9} {:>12} {:>12} {:>12} {:>12} {:>10} {:>8} {:>20}",
                         "scenario",
+                        "thr",
                         "steps/s",
                         "realtime",
-                        "node-steps/s",
-                        "bond-steps/s",
+                        "node-st/s",
+                        "bond-st/s",
                         "contact-st/s",
+                        "interact/s",
                         "ns/step",
                         "contacts",
                         "digest"
                     );
                     for r in &results {
                         println!(
-                            "{:<22} {:>12.0} {:>10.4} {:>14.3e} {:>14.3e} {:>14.3e} {:>12.0} {:>8.1} {:>20}",
-                            r.scenario, r.steps_per_s, r.realtime_factor, r.node_steps_per_s, r.bond_steps_per_s, r.contact_steps_per_s, r.ns_per_step, r.active_contacts, r.digest
+                            "{:<20} {:>3} {:>10.0} {:>9.4} {:>12.3e} {:>12.3e} {:>12.3e} {:>12.3e} {:>10.0} {:>8.1} {:>20}",
+                            r.scenario, r.threads, r.steps_per_s, r.realtime_factor, r.node_steps_per_s, r.bond_steps_per_s, r.contact_steps_per_s, r.interaction_steps_per_s, r.ns_per_step, r.active_contacts, r.digest
                         );
                     }
                     if let Some((b, c)) = ringnet::bench::per_interaction(&results) {
-                        println!("per beam-bond step: {b:.1} ns (node integration included); per active contact step: {c:.1} ns (medians of {repeats} repeats, single thread, f64)");
+                        println!("per beam-bond step: {b:.1} ns (node integration included); per active contact step: {c:.1} ns (medians of {repeats} repeats, {threads} thread(s), f64)");
                     }
                     if let Some(r) = results.first() {
                         println!("peak RSS: {:.1} MB", r.peak_rss_bytes as f64 / 1e6);

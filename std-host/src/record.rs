@@ -151,6 +151,8 @@ pub struct Control<'a> {
     pub progress: &'a mut dyn FnMut(f64, f64),
     /// Set when the user asked to stop (Ctrl-C); the run returns what it has.
     pub cancel: &'a std::sync::atomic::AtomicBool,
+    /// Threads for the step stages (the bits do not depend on it).
+    pub executor: &'a crate::parallel::Pool,
 }
 
 impl Control<'_> {

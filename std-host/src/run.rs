@@ -7,6 +7,7 @@
 
 use crate::experiments;
 use crate::output::{self, RunMeta};
+use crate::parallel::Pool;
 use crate::record::{Control, RunOutput};
 use crate::scenario::{self, Scenario};
 use anyhow::{bail, Context};
@@ -25,6 +26,8 @@ pub struct RunOptions {
     pub force: bool,
     /// Show progress (a bar on a terminal, else a log line every [`PLAIN_PROGRESS_EVERY`]).
     pub progress: bool,
+    /// Threads for each step (1: serial; the results are the same bits for any number).
+    pub threads: usize,
 }
 
 /// What a finished run wrote.
@@ -149,8 +152,22 @@ pub fn simulate(
     progress: &mut dyn FnMut(f64, f64),
     cancel: &AtomicBool,
 ) -> anyhow::Result<(RunOutput, f64)> {
+    simulate_with(sc, &Pool::Serial, progress, cancel)
+}
+
+/// [`simulate`] with the step stages on `pool`'s threads.
+pub fn simulate_with(
+    sc: &Scenario,
+    pool: &Pool,
+    progress: &mut dyn FnMut(f64, f64),
+    cancel: &AtomicBool,
+) -> anyhow::Result<(RunOutput, f64)> {
     let start = Instant::now();
-    let mut ctl = Control { progress, cancel };
+    let mut ctl = Control {
+        progress,
+        cancel,
+        executor: pool,
+    };
     let out = experiments::run(&sc.model, &sc.run, sc.instruments.as_ref(), &mut ctl)
         .with_context(|| format!("scenario {:?} ({})", sc.meta.name, sc.file))?;
     Ok((out, start.elapsed().as_secs_f64()))
@@ -196,8 +213,9 @@ pub fn run_scenario(
         sc.file,
         sc.run.duration_s
     );
+    let pool = Pool::new(opts.threads)?;
     let mut progress = Progress::new(opts.progress);
-    let result = simulate(sc, &mut |t, t_end| progress.update(t, t_end), cancel);
+    let result = simulate_with(sc, &pool, &mut |t, t_end| progress.update(t, t_end), cancel);
     progress.finish();
     let (out, wall_s) = match result {
         Ok(r) => r,

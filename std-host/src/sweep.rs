@@ -533,9 +533,11 @@ fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -
     let dir = root.join(&pr.dir_name);
     let start = Instant::now();
     let mut progress = |_: f64, _: f64| {};
+    // A sweep runs its runs in parallel; each run steps on its own thread.
     let mut ctl = Control {
         progress: &mut progress,
         cancel,
+        executor: &crate::parallel::Pool::Serial,
     };
     let res = runner(&pr.scenario, &mut ctl).and_then(|out| {
         let wall_s = start.elapsed().as_secs_f64();

@@ -11,6 +11,7 @@ pub fn run_experiment(model: &ModelSection, settings: &RunSettings) -> RunOutput
     let mut ctl = Control {
         progress: &mut progress,
         cancel: &cancel,
+        executor: &ringnet::parallel::Pool::Serial,
     };
     run(model, settings, None, &mut ctl).expect("run")
 }

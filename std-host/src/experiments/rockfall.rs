@@ -280,7 +280,7 @@ pub fn run(
     let mut calm = 0;
     let boulder = layout.boulder as usize;
     while world.time() < proc_.settle_max_s {
-        world.step().map_err(core_err)?;
+        world.step_with(ctl.executor).map_err(core_err)?;
         if world.steps() % check_every == 0 {
             calm = if world.energy().kinetic < proc_.settle_kinetic_j {
                 calm + 1
@@ -429,7 +429,7 @@ pub fn run(
     let t_handoff = world.time();
     let mut k: u64 = 0;
     while world.time() - t_handoff < run.duration_s {
-        world.step().map_err(core_err)?;
+        world.step_with(ctl.executor).map_err(core_err)?;
         k += 1;
         let r = probe.read(&world);
         let t = world.time();

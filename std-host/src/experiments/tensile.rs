@@ -87,7 +87,7 @@ pub fn run_ring(
     let mut break_stress: f64 = 0.0;
     let total_steps = (run.duration_s / dt).ceil() as u64;
     for step in 1..=total_steps {
-        world.step().map_err(core_err)?;
+        world.step_with(ctl.executor).map_err(core_err)?;
         let nodes = world.nodes();
         let disp = nodes[top[0]].pos.y - y0;
         let force = -top.iter().map(|&i| nodes[i].force.y).sum::<f64>();
@@ -249,7 +249,7 @@ pub fn run_rope(
     let mut ticker = Ticker::new(2000);
     let mut out = RunOutput::default();
     for step in 1..=total_steps {
-        world.step().map_err(core_err)?;
+        world.step_with(ctl.executor).map_err(core_err)?;
         if step % every == 0 {
             let n = &world.nodes()[last];
             curve.push(vec![n.pos.x - x0, -n.force.x]);
