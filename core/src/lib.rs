@@ -47,5 +47,6 @@ pub use wall::Wall;
 pub use world::{BondSpec, Energy, Params, StepStats, World};
 
 pub mod demo;
+pub mod monitor;
 pub mod sensors;
 pub mod wire;

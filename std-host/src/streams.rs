@@ -507,6 +507,8 @@ pub fn decode_to_csv(stream_path: &Path, out_dir: &Path) -> Result<DecodeReport,
                 end = Some(e.clone());
                 None
             }
+            // A monitoring unit's report (hil-sim/firmware), not instrument data.
+            Frame::Event(_) => None,
         };
         if let Some((id, k)) = counter {
             let want = next_counter.get(&id).copied().unwrap_or(0);

@@ -18,6 +18,11 @@ pub const NAME_LEN: usize = 24;
 /// Capacity of a unit string in bytes (UTF-8).
 pub const UNIT_LEN: usize = 8;
 
+/// Most channels one [`EventReport`] carries: ten channels of 25 bytes at most each, with the
+/// report's other fields (62 bytes at most) and the CRC, fill 316 of the 320 bytes of
+/// [`crate::wire::MAX_PAYLOAD`].
+pub const MAX_REPORT_CHANNELS: usize = 10;
+
 /// Bounded sensor name.
 pub type Name = heapless::String<NAME_LEN>;
 /// Bounded unit string.
@@ -26,6 +31,8 @@ pub type Unit = heapless::String<UNIT_LEN>;
 pub type Targets = heapless::Vec<TargetObs, MAX_TARGETS>;
 /// The per-sensor counts of an [`EndOfStream`].
 pub type Counts = heapless::Vec<SensorCount, MAX_SENSORS>;
+/// The per-channel results of an [`EventReport`].
+pub type ChannelReports = heapless::Vec<ChannelReport, MAX_REPORT_CHANNELS>;
 
 /// Flag bits of a [`Sample`].
 pub mod sample_flags {
@@ -63,6 +70,9 @@ pub enum Frame {
     Trigger(TriggerEvent),
     /// Type 5: ends a stream.
     End(EndOfStream),
+    /// Type 6: a monitoring unit's report of one impact event (sent by the unit back to the
+    /// host, not by the instruments; see [`crate::monitor`]).
+    Event(EventReport),
 }
 
 /// Start of a stream.
@@ -231,4 +241,64 @@ pub struct EndOfStream {
     pub counts: Counts,
     /// Digest of the final simulation state.
     pub state_digest: u64,
+}
+
+/// One force channel's results in an [`EventReport`] (engineering units of the channel, N for
+/// tension links and load cells).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct ChannelReport {
+    /// Sensor id.
+    pub sensor: u16,
+    /// Baseline (the quiet level, tracked until the event started, then frozen).
+    pub baseline: f32,
+    /// Baseline drift when the event started (or at the end of the stream), units per s.
+    pub drift_per_s: f32,
+    /// Largest calibrated value of the stream (absolute, the baseline not subtracted).
+    pub peak: f32,
+    /// Timestamp of that sample, µs (saturates at `u32::MAX`, 71.6 minutes).
+    pub peak_t_us: u32,
+    /// Samples flagged `CLIPPED` or `OVER_CAPACITY`.
+    pub saturated: u32,
+}
+
+/// What a monitoring unit received: its frame decoder's counts and its receive queue's losses.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct RxCounts {
+    /// Frames decoded.
+    pub frames: u32,
+    /// Frames with invalid COBS.
+    pub cobs: u32,
+    /// Frames with a bad CRC.
+    pub crc: u32,
+    /// Frames with a good CRC that did not deserialise.
+    pub postcard: u32,
+    /// Overlong frames.
+    pub overlong: u32,
+    /// Bytes lost because the receive queue was full.
+    pub queue_overflow: u32,
+}
+
+/// A monitoring unit's report of one impact event.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub struct EventReport {
+    /// An onset was detected (if false, `onset_us`, `onset_sensor`, `end_us` and `duration_us`
+    /// are 0 and `ended` is false).
+    pub triggered: bool,
+    /// Onset: the earliest channel onset, µs of stream time.
+    pub onset_us: u64,
+    /// The channel of that onset.
+    pub onset_sensor: u16,
+    /// The event ended inside the stream (every channel quiet for the hold time).
+    pub ended: bool,
+    /// End of the event (the last loud sample), or the last sample if it did not end, µs.
+    pub end_us: u64,
+    /// `end_us − onset_us` (saturates at `u32::MAX`).
+    pub duration_us: u32,
+    /// Per force channel, in the order their `Sensor` frames arrived.
+    pub channels: ChannelReports,
+    /// Receive counts of the unit.
+    pub rx: RxCounts,
 }

@@ -321,13 +321,88 @@ mod tests {
                 orientation: [1.0; 4],
             }),
         });
-        for f in [end, cam, info] {
+        let mut channels = ChannelReports::new();
+        for i in 0..MAX_REPORT_CHANNELS {
+            channels
+                .push(ChannelReport {
+                    sensor: u16::MAX - i as u16,
+                    baseline: f32::MAX,
+                    drift_per_s: f32::MIN,
+                    peak: f32::MAX,
+                    peak_t_us: u32::MAX,
+                    saturated: u32::MAX,
+                })
+                .unwrap();
+        }
+        let report = Frame::Event(EventReport {
+            triggered: true,
+            onset_us: u64::MAX,
+            onset_sensor: u16::MAX,
+            ended: true,
+            end_us: u64::MAX,
+            duration_us: u32::MAX,
+            channels,
+            rx: RxCounts {
+                frames: u32::MAX,
+                cobs: u32::MAX,
+                crc: u32::MAX,
+                postcard: u32::MAX,
+                overlong: u32::MAX,
+                queue_overflow: u32::MAX,
+            },
+        });
+        let mut body = [0u8; MAX_PAYLOAD];
+        let n = postcard::to_slice(&report, &mut body).unwrap().len();
+        assert_eq!(n, 312, "largest event report body");
+        for f in [end, cam, info, report] {
             let mut out = [0u8; MAX_FRAME];
             let n = encode(&f, &mut out).unwrap();
             let mut d = FrameDecoder::new();
             let got: heapless::Vec<_, 2> = d.feed(&out[..n]).collect();
             assert_eq!(&got[..], &[Ok(f)]);
         }
+    }
+
+    /// The worked example of `docs/wire-format.md` (event report), byte for byte.
+    #[test]
+    fn event_report_example_bytes() {
+        let mut channels = ChannelReports::new();
+        channels
+            .push(ChannelReport {
+                sensor: 6,
+                baseline: 0.25,
+                drift_per_s: -0.5,
+                peak: 40000.0,
+                peak_t_us: 1_904_000,
+                saturated: 15,
+            })
+            .unwrap();
+        let f = Frame::Event(EventReport {
+            triggered: true,
+            onset_us: 1_810_000,
+            onset_sensor: 6,
+            ended: true,
+            end_us: 1_976_000,
+            duration_us: 166_000,
+            channels,
+            rx: RxCounts {
+                frames: 9937,
+                cobs: 1,
+                crc: 2,
+                ..RxCounts::default()
+            },
+        });
+        let mut out = [0u8; MAX_FRAME];
+        let n = encode(&f, &mut out).unwrap();
+        let wire = [
+            0x10, 0x06, 0x01, 0xd0, 0xbc, 0x6e, 0x06, 0x01, 0xc0, 0xcd, 0x78, 0xf0, 0x90, 0x0a,
+            0x01, 0x06, 0x01, 0x03, 0x80, 0x3e, 0x01, 0x01, 0x02, 0xbf, 0x0c, 0x40, 0x1c, 0x47,
+            0x80, 0x9b, 0x74, 0x0f, 0xd1, 0x4d, 0x01, 0x02, 0x01, 0x01, 0x05, 0xae, 0xe3, 0x1c,
+            0x88, 0x00,
+        ];
+        assert_eq!(&out[..n], &wire[..]);
+        let mut d = FrameDecoder::new();
+        assert_eq!(d.feed(&wire).next(), Some(Ok(f)));
     }
 
     #[test]
