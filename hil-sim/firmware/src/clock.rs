@@ -6,7 +6,7 @@
 
 use core::sync::atomic::{AtomicU32, Ordering};
 
-use cortex_m::peripheral::{syst::SystClkSource, SCB, SYST};
+use cortex_m::peripheral::{syst::SystClkSource, SYST};
 
 /// SysTick ticks (processor clock) per ms.
 pub const TICKS_PER_MS: u32 = 25_000;
@@ -32,18 +32,15 @@ pub fn now_ms() -> u32 {
     MS.load(Ordering::Relaxed)
 }
 
-/// Processor-clock ticks since [`init`], read with interrupts masked (inside a critical
-/// section): a counter wrap whose SysTick exception is still pending is added here. Exact for
-/// regions shorter than 1 ms.
-pub fn ticks_masked() -> u64 {
-    let p1 = SCB::is_pendst_pending();
-    let mut down = SYST::get_current();
-    let p2 = SCB::is_pendst_pending();
-    if p1 != p2 {
-        // Wrapped between the two reads: read the counter again, after the wrap.
-        down = SYST::get_current();
-    }
-    let ms = MS.load(Ordering::Relaxed) as u64 + p2 as u64;
-    let into = TICKS_PER_MS - 1 - down.min(TICKS_PER_MS - 1);
-    ms * TICKS_PER_MS as u64 + into as u64
+/// The SysTick counter now (counts down from `TICKS_PER_MS − 1`).
+pub fn counter() -> u32 {
+    SYST::get_current()
+}
+
+/// Ticks from counter value `start` to `end` of a region shorter than 1 ms (modulo 1 ms: a
+/// longer region reads short). Uses the counter only, not the millisecond count, so it needs
+/// no interrupt and is not misled by a wrap whose exception is still pending (under `-icount`
+/// QEMU reloads the counter before it pends the exception).
+pub fn elapsed(start: u32, end: u32) -> u32 {
+    (start + TICKS_PER_MS - end.min(TICKS_PER_MS - 1)) % TICKS_PER_MS
 }

@@ -125,12 +125,12 @@ fn main() -> ! {
             // A delimiter completes a frame: time its decoding and monitoring, with interrupts
             // masked so that the receive handler's work is not counted.
             let (notice, ticks) = critical_section::with(|_| {
-                let t0 = clock::ticks_masked();
+                let t0 = clock::counter();
                 let notice = match decoder.push(b) {
                     Some(Ok(frame)) => monitor.push(&frame),
                     _ => None,
                 };
-                (notice, clock::ticks_masked().saturating_sub(t0))
+                (notice, clock::elapsed(t0, clock::counter()) as u64)
             });
             worst_ticks = worst_ticks.max(ticks);
             total_ticks += ticks;
