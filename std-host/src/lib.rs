@@ -2,9 +2,11 @@
 //!
 //! Data flows one way: `scenario` (file → validated settings) → `experiments` (settings →
 //! core world → stepping → `record::RunOutput`) → `output` (CSV, JSON, PNG, ParaView, streams).
+//! `hil` plays a recorded or simulated instrument stream into a byte link (`ringnet hil`).
 
 pub mod bench;
 pub mod experiments;
+pub mod hil;
 pub mod instruments;
 pub mod output;
 pub mod parallel;

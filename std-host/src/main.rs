@@ -6,10 +6,11 @@
 
 use clap::{ArgAction, Parser, Subcommand};
 use ringnet::scenario::ScenarioError;
-use ringnet::{run, scenario, streams, sweep};
+use ringnet::{hil, run, scenario, streams, sweep};
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 #[derive(Parser)]
 #[command(
@@ -84,6 +85,47 @@ enum Command {
               value_parser = clap::builder::PossibleValuesParser::new(ringnet::bench::SCENARIOS))]
         scenarios: Vec<String>,
     },
+    /// Play an instrument stream into a byte link at its real rates (hardware in the loop).
+    ///
+    /// SOURCE is a recorded stream (`streams/instruments.bin` of `ringnet run`), replayed, or a
+    /// scenario (.toml): the simulation runs first (a rockfall run takes minutes, at about
+    /// 0.014× real time), then its instruments are streamed. Frames go out when their
+    /// timestamps fall due on the wall clock (or a faster virtual clock); pacing lateness,
+    /// fault statistics and any frames sent back (the monitoring firmware's Event report) are
+    /// printed. See docs/hil.md.
+    Hil {
+        /// Stream file, or a scenario file (.toml) to simulate first.
+        source: PathBuf,
+        /// stdout, tcp:HOST:PORT (e.g. QEMU's UART on a chardev socket server), listen:PORT
+        /// (serve one client on 127.0.0.1), unix:PATH, or pty (a new pseudo-terminal).
+        #[arg(long, value_name = "LINK", default_value = "stdout")]
+        link: ringnet_hil::LinkSpec,
+        /// realtime, a factor of real time (e.g. 20), or max (as fast as the link takes it).
+        #[arg(long, value_name = "SPEED", default_value = "realtime")]
+        speed: ringnet_hil::Speed,
+        /// all, transducers, cameras, or a list of sensor ids (1,2,11).
+        #[arg(long, value_name = "SEL", default_value = "all")]
+        sensors: ringnet_hil::SensorFilter,
+        /// Seeded link faults: drop=P,corrupt=P,flip=P,burst=P,burst_len=N,delay=P,delay_ms=MS,seed=S
+        /// (probabilities per byte, per bit for flip, per slot for delay), or none.
+        #[arg(long, value_name = "SPEC", default_value = "none")]
+        faults: ringnet_hil::FaultConfig,
+        /// Write a JSON report (pacing, faults, replies) to this file.
+        #[arg(long, value_name = "FILE")]
+        report: Option<PathBuf>,
+        /// Wait for the firmware's Event frame after the stream; fail if none comes.
+        #[arg(long)]
+        expect_reply: bool,
+        /// Seconds to wait for the reply.
+        #[arg(long, value_name = "S", default_value_t = 30.0, value_parser = positive_seconds)]
+        reply_timeout: f64,
+        /// Seconds to wait for the other end of the link (server, client, pty peer).
+        #[arg(long, value_name = "S", default_value_t = 30.0, value_parser = positive_seconds)]
+        connect_timeout: f64,
+        /// Microseconds of each wait spent yielding instead of sleeping (finer timing, more CPU).
+        #[arg(long, value_name = "US", default_value_t = 200)]
+        spin_us: u64,
+    },
     /// Decode a binary instrument stream into one CSV file per sensor.
     Decode {
         /// Stream file.
@@ -92,6 +134,16 @@ enum Command {
         #[arg(long, value_name = "DIR")]
         csv: PathBuf,
     },
+}
+
+/// A number of seconds above zero (at most a day).
+fn positive_seconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(x) if x > 0.0 && x <= 86_400.0 => Ok(x),
+        _ => Err(format!(
+            "{s:?} is not a number of seconds: give one from 0 to 86400"
+        )),
+    }
 }
 
 /// Set by Ctrl-C; runs return what they have.
@@ -303,6 +355,51 @@ fn main() -> ExitCode {
             }
             Err(e) => fail(&e),
         },
+        Command::Hil {
+            source,
+            link,
+            speed,
+            sensors,
+            faults,
+            report,
+            expect_reply,
+            reply_timeout,
+            connect_timeout,
+            spin_us,
+        } => {
+            install_ctrlc();
+            // The stream may be on stdout: every message goes to stderr then.
+            let to_stdout = link == ringnet_hil::LinkSpec::Stdout;
+            let opts = hil::HilOptions {
+                source,
+                link,
+                speed,
+                sensors,
+                faults: Some(faults),
+                report,
+                expect_reply,
+                reply_timeout: Duration::from_secs_f64(reply_timeout),
+                connect_timeout: Duration::from_secs_f64(connect_timeout),
+                spin: Duration::from_micros(spin_us),
+                progress,
+            };
+            let result = if to_stdout {
+                hil::run_hil(&opts, &CANCEL, &mut std::io::stderr())
+            } else {
+                hil::run_hil(&opts, &CANCEL, &mut std::io::stdout())
+            };
+            match result {
+                Ok(o) if o.play.stopped => ExitCode::from(130),
+                Ok(_) => ExitCode::SUCCESS,
+                Err(e) => match e.downcast_ref::<hil::HilInputError>() {
+                    Some(h) => {
+                        eprintln!("error: {h}");
+                        ExitCode::from(2)
+                    }
+                    None => fail(&e),
+                },
+            }
+        }
         Command::Decode { stream, csv } => match streams::decode_to_csv(&stream, &csv) {
             Ok(report) => {
                 println!("{report}");

@@ -1,0 +1,389 @@
+//! `ringnet hil`: play an instrument stream into a byte link at its real rates (or faster on a
+//! virtual clock), optionally through the seeded fault injector, and show what the monitoring
+//! firmware at the other end reports back. The library is `ringnet-hil` (`hil-sim/`);
+//! `docs/hil.md` describes the pipeline.
+//!
+//! The source is a recorded stream (`streams/instruments.bin` of `ringnet run`), replayed, or
+//! a scenario file: the simulation runs first (a rockfall run takes minutes, at about 0.014×
+//! real time) and its instrument stream is then played.
+
+use crate::instruments::STREAM_FILE;
+use crate::output::atomic;
+use crate::run::{self, Progress};
+use crate::scenario;
+use anyhow::{bail, Context};
+use ringnet_core::monitor::{Config as MonitorConfig, Monitor};
+use ringnet_core::wire::{DecodeStats, EventReport, Frame, RxCounts};
+use ringnet_hil::{
+    link, FaultConfig, Injector, LinkSpec, OpenOptions, PlayOptions, PlayReport, Received, Replies,
+    Schedule, SensorFilter, Speed, WallClock,
+};
+use serde_json::{json, Value};
+use std::collections::BTreeMap;
+use std::fmt;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::time::Duration;
+
+/// Invalid input to `ringnet hil` (exit status 2): names what was wrong and how to fix it.
+#[derive(Debug)]
+pub struct HilInputError(pub String);
+
+impl fmt::Display for HilInputError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+
+impl std::error::Error for HilInputError {}
+
+/// How `ringnet hil` was asked to run.
+#[derive(Clone, Debug)]
+pub struct HilOptions {
+    /// A stream file or a scenario (`.toml`).
+    pub source: PathBuf,
+    /// Where to send it.
+    pub link: LinkSpec,
+    /// How fast.
+    pub speed: Speed,
+    /// Which sensors.
+    pub sensors: SensorFilter,
+    /// Link faults (`None`: a clean link).
+    pub faults: Option<FaultConfig>,
+    /// JSON report file.
+    pub report: Option<PathBuf>,
+    /// Wait for the firmware's `Event` frame after the stream (failure if none comes).
+    pub expect_reply: bool,
+    /// How long to wait for it.
+    pub reply_timeout: Duration,
+    /// How long to wait for the other end of the link.
+    pub connect_timeout: Duration,
+    /// The part of each wait spent yielding (finer timing, more CPU).
+    pub spin: Duration,
+    /// Progress of a simulation.
+    pub progress: bool,
+}
+
+/// What `ringnet hil` did.
+#[derive(Clone, Debug)]
+pub struct HilOutcome {
+    /// The play.
+    pub play: PlayReport,
+    /// What came back (links that can reply).
+    pub received: Option<Received>,
+    /// The firmware's event report, if one came back.
+    pub event: Option<EventReport>,
+    /// The same monitor run here on the frames sent (clean link).
+    pub host_monitor: EventReport,
+    /// Largest calibrated value and its instant per sensor, over the samples sent.
+    pub host_peaks: BTreeMap<u16, (f64, u64)>,
+    /// The JSON report (also written to `--report`).
+    pub report: Value,
+}
+
+/// The stream bytes of `source`: read from a stream file, or recorded by simulating a
+/// scenario (`.toml`).
+pub fn load_stream(
+    source: &Path,
+    progress: bool,
+    cancel: &AtomicBool,
+    msg: &mut dyn Write,
+) -> anyhow::Result<Vec<u8>> {
+    let is_scenario = source
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("toml"));
+    if !is_scenario {
+        return std::fs::read(source)
+            .with_context(|| format!("cannot read stream file {}", source.display()));
+    }
+    let sc = scenario::load(source)?;
+    let _ = writeln!(
+        msg,
+        "simulating scenario {:?} first (up to {} s simulated; a rockfall run takes minutes at \
+         about 0.014× real time), then streaming its instruments",
+        sc.meta.name, sc.run.duration_s
+    );
+    let mut p = Progress::new(progress);
+    let result = run::simulate(&sc, &mut |t, e| p.update(t, e), cancel);
+    p.finish();
+    let (out, wall) = result?;
+    if out.interrupted {
+        bail!("interrupted during the simulation: nothing streamed");
+    }
+    let _ = writeln!(msg, "simulated in {wall:.1} s");
+    out.recording
+        .and_then(|r| r.streams.into_iter().find(|(n, _)| n == STREAM_FILE))
+        .map(|(_, b)| b)
+        .ok_or_else(|| {
+            HilInputError(format!(
+                "scenario {} records no instrument stream: only rockfall scenarios with \
+                 [instruments] enabled (the default) do; give one, or a recorded \
+                 streams/{STREAM_FILE}",
+                source.display()
+            ))
+            .into()
+        })
+}
+
+fn stats_json(s: &DecodeStats) -> Value {
+    json!({
+        "frames": s.frames, "cobs": s.cobs, "crc": s.crc, "postcard": s.postcard,
+        "overlong": s.overlong, "truncated": s.truncated, "bad": s.bad(),
+    })
+}
+
+/// The bad frames an [`EventReport`] counts.
+pub fn report_bad_frames(rx: &RxCounts) -> u32 {
+    rx.cobs + rx.crc + rx.postcard + rx.overlong
+}
+
+/// Runs `ringnet hil`; messages go to `msg`.
+pub fn run_hil(
+    opts: &HilOptions,
+    cancel: &'static AtomicBool,
+    msg: &mut dyn Write,
+) -> anyhow::Result<HilOutcome> {
+    if let Some(f) = &opts.faults {
+        f.validate()
+            .map_err(|e| HilInputError(format!("--faults: {e}")))?;
+    }
+    if opts.expect_reply && opts.link == LinkSpec::Stdout {
+        return Err(HilInputError(
+            "--expect-reply needs a link that can answer: use --link tcp:HOST:PORT, \
+             listen:PORT, unix:PATH or pty (stdout only sends)"
+                .into(),
+        )
+        .into());
+    }
+    let bytes = load_stream(&opts.source, opts.progress, cancel, msg)?;
+    let schedule = Schedule::from_stream_bytes(&bytes, &opts.sensors).map_err(|e| {
+        HilInputError(format!(
+            "{}: {e} (with --sensors {:?})",
+            opts.source.display(),
+            opts.sensors
+        ))
+    })?;
+    let host_peaks = ringnet_hil::sampled_peaks(&schedule.frames);
+    let mut mon = Monitor::new(MonitorConfig::DEFAULT);
+    for f in &schedule.frames {
+        mon.push(f);
+    }
+    let host_monitor = mon.report(RxCounts {
+        frames: schedule.frame_count() as u32,
+        ..RxCounts::default()
+    });
+    writeln!(
+        msg,
+        "{} frames ({} left out by --sensors), {} bytes, {:.3} s of stream from t = {:.6} s; \
+         link {}, {}",
+        schedule.frame_count(),
+        schedule.filtered_out,
+        schedule.byte_count(),
+        schedule.duration_us() as f64 * 1e-6,
+        schedule.t0_us as f64 * 1e-6,
+        opts.link,
+        opts.speed
+    )?;
+    msg.flush()?;
+
+    let mut link = link::open(
+        &opts.link,
+        &OpenOptions {
+            timeout: opts.connect_timeout,
+        },
+        &mut |m| {
+            let _ = writeln!(msg, "{m}");
+            let _ = msg.flush();
+        },
+    )
+    .with_context(|| format!("cannot open link {}", opts.link))?;
+    writeln!(msg, "connected: {}", link.description)?;
+    let replies = link.reader.take().map(Replies::spawn);
+    let mut injector = opts.faults.filter(|f| !f.is_clean()).map(Injector::new);
+    let popts = PlayOptions {
+        speed: opts.speed,
+        spin: opts.spin,
+        stop: Some(cancel),
+        ..PlayOptions::default()
+    };
+    let mut clock = WallClock::new(opts.spin);
+    let play = ringnet_hil::play(
+        &schedule,
+        &popts,
+        &mut clock,
+        &mut *link.writer,
+        injector.as_mut(),
+    )
+    .with_context(|| format!("writing to {}", link.description))?;
+    write!(msg, "{play}")?;
+    if play.stopped {
+        writeln!(msg, "interrupted: the stream was not sent to its end")?;
+    }
+
+    let is_event = |r: &Received| r.frames.iter().any(|f| matches!(f, Frame::Event(_)));
+    let received = replies.map(|r| {
+        let wait = if opts.expect_reply {
+            opts.reply_timeout
+        } else {
+            Duration::from_millis(200)
+        };
+        r.wait_until(wait, is_event);
+        r.snapshot()
+    });
+    let event = received.as_ref().and_then(|r| {
+        r.frames.iter().rev().find_map(|f| match f {
+            Frame::Event(e) => Some(e.clone()),
+            _ => None,
+        })
+    });
+    if let Some(r) = &received {
+        writeln!(
+            msg,
+            "received {} bytes: {} frames, {} bad{}",
+            r.bytes.len(),
+            r.stats.frames,
+            r.stats.bad(),
+            if r.closed { ", link closed" } else { "" }
+        )?;
+        for f in &r.frames {
+            if !matches!(f, Frame::Event(_)) {
+                writeln!(msg, "  {f:?}")?;
+            }
+        }
+    }
+    if let Some(e) = &event {
+        write_event(msg, e, &host_monitor, &host_peaks, play.accounting.as_ref())?;
+    } else {
+        writeln!(
+            msg,
+            "host monitor on the frames sent: onset {}",
+            if host_monitor.triggered {
+                format!(
+                    "{:.6} s on sensor {}",
+                    host_monitor.onset_us as f64 * 1e-6,
+                    host_monitor.onset_sensor
+                )
+            } else {
+                "none".into()
+            }
+        )?;
+    }
+
+    let report = json!({
+        "source": opts.source.display().to_string(),
+        "link": opts.link.to_string(),
+        "speed": play_speed_json(opts.speed),
+        "sensors": format!("{:?}", opts.sensors),
+        "schedule": {
+            "frames": schedule.frame_count(), "slots": schedule.slots.len(),
+            "bytes": schedule.byte_count(), "t0_us": schedule.t0_us,
+            "duration_s": schedule.duration_us() as f64 * 1e-6,
+            "filtered_out": schedule.filtered_out,
+        },
+        "play": serde_json::to_value(&play)?,
+        "fault_config": opts.faults.map(serde_json::to_value).transpose()?,
+        "received": received.as_ref().map(|r| json!({
+            "bytes": r.bytes.len(), "decoder": stats_json(&r.stats), "closed": r.closed,
+            "error": r.error,
+            "frames": r.frames.iter().filter(|f| !matches!(f, Frame::Event(_)))
+                .map(|f| format!("{f:?}")).collect::<Vec<_>>(),
+        })),
+        "event": event.as_ref().map(serde_json::to_value).transpose()?,
+        "host_monitor": serde_json::to_value(&host_monitor)?,
+        "host_peaks": host_peaks.iter().map(|(id, (p, t))| (id.to_string(), json!({
+            "peak": p, "t_us": t,
+        }))).collect::<serde_json::Map<_, _>>(),
+    });
+    if let Some(path) = &opts.report {
+        let text = serde_json::to_string_pretty(&report)? + "\n";
+        atomic::write_bytes(path, text.as_bytes())?;
+        writeln!(msg, "report written to {}", path.display())?;
+    }
+    if opts.expect_reply && event.is_none() {
+        bail!(
+            "no Event frame came back within {:?} (--expect-reply)",
+            opts.reply_timeout
+        );
+    }
+    Ok(HilOutcome {
+        play,
+        received,
+        event,
+        host_monitor,
+        host_peaks,
+        report,
+    })
+}
+
+fn play_speed_json(s: Speed) -> Value {
+    match s {
+        Speed::RealTime => json!(1.0),
+        Speed::Factor(f) => json!(f),
+        Speed::Max => json!("max"),
+    }
+}
+
+fn write_event(
+    msg: &mut dyn Write,
+    e: &EventReport,
+    host: &EventReport,
+    peaks: &BTreeMap<u16, (f64, u64)>,
+    acc: Option<&ringnet_hil::Accounting>,
+) -> std::io::Result<()> {
+    let us = |t: u64| format!("{:.6} s", t as f64 * 1e-6);
+    writeln!(msg, "firmware event report:")?;
+    if e.triggered {
+        writeln!(
+            msg,
+            "  onset {} on sensor {} (host monitor: {} on {}), end {}{}, duration {:.1} ms",
+            us(e.onset_us),
+            e.onset_sensor,
+            us(host.onset_us),
+            host.onset_sensor,
+            us(e.end_us),
+            if e.ended { "" } else { " (not ended)" },
+            e.duration_us as f64 * 1e-3
+        )?;
+    } else {
+        writeln!(msg, "  no event detected")?;
+    }
+    writeln!(
+        msg,
+        "  {:>6} {:>12} {:>12} {:>9} {:>10} {:>9}",
+        "sensor", "peak", "host peak", "diff %", "peak t", "saturated"
+    )?;
+    for c in &e.channels {
+        let hp = peaks.get(&c.sensor).map(|p| p.0).unwrap_or(f64::NAN);
+        writeln!(
+            msg,
+            "  {:>6} {:>12.1} {:>12.1} {:>9.4} {:>10} {:>9}",
+            c.sensor,
+            c.peak,
+            hp,
+            (c.peak as f64 - hp) / hp.abs() * 100.0,
+            us(c.peak_t_us as u64),
+            c.saturated
+        )?;
+    }
+    let rx = &e.rx;
+    writeln!(
+        msg,
+        "  received {} frames, {} bad ({} COBS, {} CRC, {} invalid, {} overlong), {} bytes lost \
+         to a full queue{}",
+        rx.frames,
+        report_bad_frames(rx),
+        rx.cobs,
+        rx.crc,
+        rx.postcard,
+        rx.overlong,
+        rx.queue_overflow,
+        match acc {
+            Some(a) => format!(
+                "; the injector predicted {} intact and {} bad",
+                a.intact, a.bad_frames
+            ),
+            None => String::new(),
+        }
+    )
+}
