@@ -84,6 +84,10 @@ pub struct BeamBond {
     pub k_carry: Real,
     /// Stiffness-proportional damping coefficient β (s).
     pub beta: Real,
+    /// `1 / A` of the full section, 1/m² (strength criteria).
+    pub inv_area: Real,
+    /// `r_b / I` of the full section, 1/m³ (strength criteria).
+    pub r_over_inertia: Real,
 }
 
 impl BeamBond {
@@ -103,6 +107,8 @@ impl BeamBond {
             k_direct: (4.0 + phi) * e * i / (l0 * (1.0 + phi)),
             k_carry: (2.0 - phi) * e * i / (l0 * (1.0 + phi)),
             beta: 2.0 * params.damping_ratio * m::sqrt(m_red / k_axial),
+            inv_area: 1.0 / a,
+            r_over_inertia: params.radius / params.inertia(),
         }
     }
 
@@ -120,18 +126,12 @@ impl BeamBond {
         )
     }
 
-    /// Local end loads for (u, θa, θb) at the current length.
-    #[inline]
-    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> [Vec3; 4] {
-        let (n, ga, gb) = self.gradients(u, ta, tb);
-        end_loads(n, ta, ga, tb, gb, length)
-    }
-
     /// Loads for a deformation and its rates (local frame).
     #[inline]
     pub(crate) fn loads(&self, def: &Deformation, rates: &Rates) -> LocalLoads {
         let (ta, tb) = (def.theta_a, def.theta_b);
-        let el = self.local(def.stretch, ta, tb, def.length);
+        let (n, ga, gb) = self.gradients(def.stretch, ta, tb);
+        let el = end_loads(n, ga, gb, def);
         let mut out = BondLoads {
             axial: el[0].x,
             shear: m::sqrt(el[0].y * el[0].y + el[0].z * el[0].z),
@@ -155,15 +155,15 @@ impl BeamBond {
             let b = self.beta;
             let (n, ga, gb) =
                 self.gradients(b * rates.stretch, rates.theta_a * b, rates.theta_b * b);
-            damping = end_loads(n, ta, ga, tb, gb, def.length);
+            damping = end_loads(n, ga, gb, def);
         }
         let p = &self.params;
-        let (area, inertia, r) = (p.area(), p.inertia(), p.radius);
+        let (inv_a, r_i) = (self.inv_area, self.r_over_inertia);
         out.breaks = if p.axial_failure_only {
-            out.axial / area >= p.tensile_strength
+            out.axial * inv_a >= p.tensile_strength
         } else {
-            let sigma = out.axial / area + r * out.bending_a.max(out.bending_b) / inertia;
-            let tau = out.twist.abs() * r / (2.0 * inertia) + 4.0 * out.shear / (3.0 * area);
+            let sigma = out.axial * inv_a + out.bending_a.max(out.bending_b) * r_i;
+            let tau = out.twist.abs() * (0.5 * r_i) + out.shear * (4.0 / 3.0 * inv_a);
             sigma >= p.tensile_strength || tau >= p.shear_strength
         };
         LocalLoads {

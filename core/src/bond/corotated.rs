@@ -28,12 +28,18 @@ pub struct Deformation {
     pub axis: Vec3,
     /// Current length, m.
     pub length: Real,
+    /// `1 / length`, 1/m.
+    pub inv_length: Real,
     /// Axial stretch `length − L0`, m.
     pub stretch: Real,
     /// Rotation of end a relative to the frame, local rotation vector, rad.
     pub theta_a: Vec3,
     /// Rotation of end b relative to the frame, local rotation vector, rad.
     pub theta_b: Vec3,
+    /// Gradient-to-moment map at end a ([`MomentMap`] of `theta_a`).
+    pub map_a: MomentMap,
+    /// Gradient-to-moment map at end b.
+    pub map_b: MomentMap,
 }
 
 /// Rates of the deformation (for bond damping), and the end velocities in the local frame.
@@ -71,36 +77,40 @@ pub fn rotation_vector(q: Quat) -> Vec3 {
     if s2 < 0.0625 * w * w {
         let iw = 1.0 / w;
         let t2 = s2 * iw * iw;
-        // atan(t)/t = Σ (−1)^k t^{2k}/(2k+1), k = 0..13, by Horner in t².
-        const C: [Real; 13] = [
-            1.0 / 25.0,
-            1.0 / 23.0,
-            1.0 / 21.0,
-            1.0 / 19.0,
-            1.0 / 17.0,
-            1.0 / 15.0,
-            1.0 / 13.0,
-            1.0 / 11.0,
-            1.0 / 9.0,
-            1.0 / 7.0,
-            1.0 / 5.0,
-            1.0 / 3.0,
-            1.0,
-        ];
-        // Below 5.7° (t² < 0.01) the terms past t¹⁴ are under 1e-17: start there.
-        let (mut acc, start): (Real, usize) = if t2 < 0.01 {
-            (1.0 / 17.0, 5)
-        } else {
-            (1.0 / 27.0, 0)
-        };
-        for c in &C[start..] {
-            acc = *c - t2 * acc;
-        }
-        v * (2.0 * acc * iw)
+        v * (2.0 * atan_over_t(t2) * iw)
     } else {
         let s = m::sqrt(s2);
         v * (2.0 * m::atan2(s, w) / s)
     }
+}
+
+/// `atan(t)/t` for `t² < 1/16`: its Taylor series `Σ (−1)^k t^{2k}/(2k+1)`, k = 0..13
+/// (truncation below 1e-17), evaluated by Estrin's scheme (independent products, so the
+/// processor overlaps them, instead of Horner's chain of 13 dependent steps); below
+/// `t² = 0.01` the terms from k = 8 on are under 1e-17 and are left out.
+#[inline]
+fn atan_over_t(x: Real) -> Real {
+    let c = |k: i32| -> Real {
+        let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+        sign / (2 * k + 1) as Real
+    };
+    let x2 = x * x;
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    // Pairs (c_k + c_{k+1}·x), then quadruples, then eights.
+    let p01 = c(0) + c(1) * x;
+    let p23 = c(2) + c(3) * x;
+    let p45 = c(4) + c(5) * x;
+    let p67 = c(6) + c(7) * x;
+    let low = (p01 + p23 * x2) + (p45 + p67 * x2) * x4;
+    if x < 0.01 {
+        return low;
+    }
+    let p89 = c(8) + c(9) * x;
+    let p1011 = c(10) + c(11) * x;
+    let p1213 = c(12) + c(13) * x;
+    let high = (p89 + p1011 * x2) + p1213 * x4;
+    low + high * x8
 }
 
 /// The unit quaternion of a rotation vector `r` (`exp(r/2)`): for |r| < 0.2 rad by the
@@ -159,7 +169,8 @@ pub fn make_reference(a: &Node, b: &Node) -> Option<(Quat, Quat, Real)> {
 pub fn deformation(a: &Node, b: &Node, ref_a: Quat, ref_b: Quat, l0: Real) -> Deformation {
     let d = b.pos - a.pos;
     let length = d.length();
-    let axis = d / length;
+    let inv_length = 1.0 / length;
+    let axis = d * inv_length;
     let fa = a.rot * ref_a;
     let mut fb = b.rot * ref_b;
     if fa.dot(fb) < 0.0 {
@@ -176,14 +187,19 @@ pub fn deformation(a: &Node, b: &Node, ref_a: Quat, ref_b: Quat, l0: Real) -> De
     // A product of unit quaternions is unit to rounding: no normalisation needed.
     let frame = rotation_arc(mean_x, axis) * mean;
     let inv = frame.conjugate();
+    let theta_a = rotation_vector(inv * fa);
+    let theta_b = rotation_vector(inv * fb);
     Deformation {
         frame,
         rot: Mat3::from_quat(frame),
         axis,
         length,
+        inv_length,
         stretch: length - l0,
-        theta_a: rotation_vector(inv * fa),
-        theta_b: rotation_vector(inv * fb),
+        theta_a,
+        theta_b,
+        map_a: MomentMap::new(theta_a),
+        map_b: MomentMap::new(theta_b),
     }
 }
 
@@ -195,7 +211,11 @@ pub fn rates(a: &Node, b: &Node, def: &Deformation) -> Rates {
     let dv = rt * (b.vel - a.vel);
     let (wa, wb) = (rt * a.angvel, rt * b.angvel);
     // Spin of the frame: the chord's swing x̂ × Δv / L plus the mean twist of the ends.
-    let spin = Vec3::new(0.5 * (wa.x + wb.x), -dv.z / def.length, dv.y / def.length);
+    let spin = Vec3::new(
+        0.5 * (wa.x + wb.x),
+        -dv.z * def.inv_length,
+        dv.y * def.inv_length,
+    );
     Rates {
         stretch: dv.x,
         theta_a: wa - spin,
@@ -242,44 +262,61 @@ mod tests {
 /// the node, `g + ½·θ×g + c(θ)·θ×(θ×g)` with `c = 1/θ² − (1+cos θ)/(2θ·sin θ)`.
 /// Without it the bond's loads are not the gradient of its energy once end rotations reach
 /// a few degrees, and the model gains or loses energy.
+///
+/// The map depends on `θ` alone, so a bond builds it once per end ([`Deformation::map_a`])
+/// and applies it to the elastic and the damping gradient.
+#[derive(Clone, Copy, Debug)]
+pub struct MomentMap {
+    theta: Vec3,
+    c: Real,
+}
+
+impl MomentMap {
+    /// The map at rotation vector `theta`.
+    #[inline]
+    pub fn new(theta: Vec3) -> Self {
+        let t2 = theta.length_squared();
+        let c = if t2 < 0.25 {
+            // Series of c(θ) to θ⁴ (error < 1e-8 for θ < 0.5).
+            1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+        } else {
+            let t = m::sqrt(t2);
+            1.0 / t2 - (1.0 + m::cos(t)) / (2.0 * t * m::sin(t))
+        };
+        MomentMap { theta, c }
+    }
+
+    /// The moment of gradient `g`.
+    #[inline]
+    pub fn apply(&self, g: Vec3) -> Vec3 {
+        let tg = self.theta.cross(g);
+        g + tg * 0.5 + self.theta.cross(tg) * self.c
+    }
+}
+
+/// [`MomentMap::apply`] of a one-off map.
 #[inline]
 pub fn moment_from_gradient(theta: Vec3, g: Vec3) -> Vec3 {
-    let t2 = theta.length_squared();
-    let c = if t2 < 0.25 {
-        // Series of c(θ) to θ⁴ (error < 1e-8 for θ < 0.5).
-        1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
-    } else {
-        let t = m::sqrt(t2);
-        1.0 / t2 - (1.0 + m::cos(t)) / (2.0 * t * m::sin(t))
-    };
-    let tg = theta.cross(g);
-    g + tg * 0.5 + theta.cross(tg) * c
+    MomentMap::new(theta).apply(g)
 }
 
 /// Local end loads `[F_a, M_a, F_b, M_b]` of a bond whose energy has axial derivative `n`
-/// (tension positive) and rotational gradients `g_a`, `g_b` (∂E/∂θ_a, ∂E/∂θ_b), at current
-/// length `length`.
+/// (tension positive) and rotational gradients `g_a`, `g_b` (∂E/∂θ_a, ∂E/∂θ_b), in the
+/// deformation `def` (its end rotations and current length).
 ///
-/// The gradients become physical moments through [`moment_from_gradient`]; the frame's twist
+/// The gradients become physical moments through [`MomentMap`]; the frame's twist
 /// follows the mean twist of the ends, so the twisting moments are balanced by removing half
 /// their sum from each; the transverse forces follow from the moments over the current
 /// chord, `F_b = (m_a + m_b) × x̂ / L`. The loads therefore balance exactly (ΣF = 0, ΣM = 0)
 /// and are the gradient of the energy to second order in the end rotations.
 #[inline]
-pub fn end_loads(
-    n: Real,
-    theta_a: Vec3,
-    g_a: Vec3,
-    theta_b: Vec3,
-    g_b: Vec3,
-    length: Real,
-) -> [Vec3; 4] {
-    let mut ma = moment_from_gradient(theta_a, g_a);
-    let mut mb = moment_from_gradient(theta_b, g_b);
+pub fn end_loads(n: Real, g_a: Vec3, g_b: Vec3, def: &Deformation) -> [Vec3; 4] {
+    let mut ma = def.map_a.apply(g_a);
+    let mut mb = def.map_b.apply(g_b);
     let excess = 0.5 * (ma.x + mb.x);
     ma.x -= excess;
     mb.x -= excess;
-    let fb = (ma + mb).cross(Vec3::X) / length;
+    let fb = (ma + mb).cross(Vec3::X) * def.inv_length;
     [
         Vec3::new(n, 0.0, 0.0) - fb,
         -ma,

@@ -91,16 +91,11 @@ impl ParallelBond {
         (kn * area * u, ga, gb, energy)
     }
 
-    #[inline]
-    fn local(&self, u: Real, ta: Vec3, tb: Vec3, length: Real) -> ([Vec3; 4], Real) {
-        let (n, ga, gb, energy) = self.gradients(u, ta, tb);
-        (end_loads(n, ta, ga, tb, gb, length), energy)
-    }
-
     /// Loads for a deformation and its rates (local frame).
     #[inline]
     pub(crate) fn loads(&self, def: &Deformation, rates: &Rates) -> LocalLoads {
-        let (el, energy) = self.local(def.stretch, def.theta_a, def.theta_b, def.length);
+        let (n, ga, gb, energy) = self.gradients(def.stretch, def.theta_a, def.theta_b);
+        let el = end_loads(n, ga, gb, def);
         let (area, i, j) = self.section();
         let rel = def.theta_b - def.theta_a;
         let sum = def.theta_a + def.theta_b;
@@ -121,7 +116,7 @@ impl ParallelBond {
             let b = self.beta;
             let (n, ga, gb, _) =
                 self.gradients(b * rates.stretch, rates.theta_a * b, rates.theta_b * b);
-            damping = end_loads(n, def.theta_a, ga, def.theta_b, gb, def.length);
+            damping = end_loads(n, ga, gb, def);
         }
         let p = &self.params;
         let sigma = out.axial / area + out.bending_a * self.radius / i;
