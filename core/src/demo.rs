@@ -1,88 +1,78 @@
 //! A small reference model that runs on every target, used to compare digests across them
-//! (host f32 against the Cortex-M4F firmware under QEMU) and as a golden-digest regression.
+//! (host f32 against the Cortex-M4F firmware under QEMU, where it is the monitoring unit's
+//! digital twin) and as a golden-digest regression.
 //!
-//! A closed ring of 12 beam-bonded wire nodes (capsule contact along its segments) lands on
-//! a Hertzian plane with friction while a steel ball lands on the wire, all within the first
-//! thousand steps: beam bonds, the co-rotated
-//! frame, sphere–segment, sphere–plane and node–plane contacts, friction history, damping and
-//! the broad phase all take part.
+//! A 2 × 2 ring net (four interlocked 12-node rings of the calibrated barrier ring, capsule
+//! contact along the wire) held at its four outer corners, hit at its centre by a falling
+//! steel ball, within the first thousand steps: beam bonds, the co-rotated frame, ring–ring
+//! (segment–segment) and ball–ring contacts with friction history, bond damping and the broad
+//! phase all take part.
 
-use crate::body::{flags, Node};
-use crate::bond::BeamParams;
+use crate::body::{Motion, Node};
 use crate::contact::Material;
 use crate::error::Result;
-use crate::real::{m, Real, Vec3, PI};
+use crate::model::net::add_net;
+use crate::model::{Axes, NetParams, RingParams};
+use crate::real::{Real, Vec3};
 use crate::storage::StaticStorage;
-use crate::wall::Wall;
-use crate::world::{BondSpec, Params, World};
+use crate::world::{Params, World};
 
-/// Nodes in the reference ring.
+/// Nodes in each ring of the reference net.
 pub const RING_NODES: usize = 12;
 
-/// Storage that fits the reference model.
-pub type DemoStorage = StaticStorage<16, 16, 2, 32, 128>;
+/// Storage that fits the reference model (4 rings, the ball, candidate pairs).
+pub type DemoStorage = StaticStorage<64, 64, 1, 64, 256>;
 
 /// Builds the reference model into `world` (empty).
 pub fn build(world: &mut World<'_>) -> Result<()> {
     let steel = world.add_material(Material::hertz(2.0e11, 0.3, 0.3, 0.6))?;
-    world.add_wall(Wall::plane(Vec3::ZERO, Vec3::Z).with_material(steel))?;
-    let radius: Real = 0.15;
-    let wire_mass: Real = 0.366;
-    let n = RING_NODES as u32;
-    let seg = 2.0 * radius * m::sin(PI / RING_NODES as Real);
-    let mass = wire_mass / RING_NODES as Real;
-    let inertia = mass * seg * seg / 12.0;
-    let first = world.nodes().len() as u32;
-    for k in 0..n {
-        let phi = 2.0 * PI * k as Real / n as Real;
-        // Tilted ring, falling at 1 m/s, 0.2 mm above the plane at its low side.
-        let p = Vec3::new(
-            radius * m::cos(phi),
-            radius * m::sin(phi),
-            0.0042 + 0.3 * radius * (1.0 + m::cos(phi)),
-        );
-        world.add_node(
-            Node::new(p, 0.004, mass, inertia)
-                .with_flags(flags::WALLS)
-                .with_material(steel)
-                .with_velocity(Vec3::new(0.0, 0.0, -1.0)),
-        )?;
+    let ring = RingParams {
+        nodes: RING_NODES as u32,
+        ..RingParams::default()
+    };
+    let net = NetParams {
+        rows: 2,
+        columns: 2,
+        column_pitch_m: 0.25,
+        slack: 1.0 - 0.25 / 0.3,
+    };
+    let idx = add_net(world, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0)?;
+    // Hold each ring by its node nearest the net's outer corner (φ = 225°, 315°, 135°, 45°).
+    for (row, col, eighth) in [(0u32, 0u32, 5u32), (0, 1, 7), (1, 0, 3), (1, 1, 1)] {
+        let r = idx.ring(idx.ring_id(row, col));
+        let k = (eighth * ring.nodes / 8) % ring.nodes;
+        world.nodes_mut()[(r.first_node + k) as usize].motion = Motion::Fixed;
     }
-    let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
-    beam.damping_ratio = 0.02;
-    for k in 0..n {
-        world.add_bond(
-            first + k,
-            first + (k + 1) % n,
-            BondSpec::Beam(beam),
-            0.004,
-            steel,
-        )?;
-    }
-    // A steel ball 1 mm above the wire near φ = −90°, falling at 2 m/s: its height is found
-    // by bisection on the clearance to the ring's segments.
-    let (ball_r, cap_r): (Real, Real) = (0.03, 0.004);
-    let clearance = |z: Real, nodes: &[Node]| {
-        let c = Vec3::new(0.01, -radius, z);
+    // A steel ball over the net's centre, 0.5 mm above the wire (the height found by
+    // bisection on the clearance to the net's segments), falling at 2 m/s.
+    let ball_r: Real = 0.08;
+    let cap_r = ring.capsule_radius();
+    let centre = (idx.center(0, 0) + idx.center(1, 1)) * 0.5;
+    let nodes = &world.nodes()[idx.nodes().start as usize..idx.nodes().end as usize];
+    let clearance = |z: Real| {
+        let c = Vec3::new(centre.x, centre.y, z);
         let mut d = Real::INFINITY;
-        for k in 0..RING_NODES {
-            let (a, b) = (nodes[k].pos, nodes[(k + 1) % RING_NODES].pos);
-            let s = crate::contact::geometry::closest_on_segment(c, a, b);
-            d = d.min((c - (a + (b - a) * s)).length());
+        for r in 0..4 {
+            let ring_nodes = &nodes[r * RING_NODES..(r + 1) * RING_NODES];
+            for k in 0..RING_NODES {
+                let (a, b) = (ring_nodes[k].pos, ring_nodes[(k + 1) % RING_NODES].pos);
+                let s = crate::contact::geometry::closest_on_segment(c, a, b);
+                d = d.min((c - (a + (b - a) * s)).length());
+            }
         }
         d - ball_r - cap_r
     };
-    let (mut lo, mut hi): (Real, Real) = (0.0, 0.3);
+    let (mut lo, mut hi): (Real, Real) = (centre.z, centre.z + 0.5);
     for _ in 0..40 {
         let mid = 0.5 * (lo + hi);
-        if clearance(mid, &world.nodes()[first as usize..]) < 0.001 {
+        if clearance(mid) < 0.0005 {
             lo = mid;
         } else {
             hi = mid;
         }
     }
     world.add_node(
-        Node::sphere(Vec3::new(0.01, -radius, hi), ball_r, 7850.0)
+        Node::sphere(Vec3::new(centre.x, centre.y, hi), ball_r, 7850.0)
             .with_velocity(Vec3::new(0.0, 0.0, -2.0))
             .with_material(steel),
     )?;

@@ -26,9 +26,10 @@ fn golden_digest() {
 
 /// The energy balance of the reference model closes: kinetic + strain + gravitational +
 /// dissipated (contact damping, friction, bond damping) stays equal to its start value. With
-/// velocity Verlet and trapezoidal work the balance error shrinks with dt (measured here:
-/// 1.4e-3, 4.7e-4, 1.8e-4 J at dt = 2, 1, 0.5 µs, against ~1.1 J dissipated); the bound is
-/// 1 % of the energy dissipated (f64, ~8× margin) and 3 % (f32).
+/// velocity Verlet and trapezoidal work the balance error shrinks with dt. Measured on the
+/// 2 × 2 net: 1.3e-4 J (f64) and 3.5e-2 J (f32, rounding of the stiff wire bonds' energy)
+/// against 2.4 J dissipated in 40,000 steps; the bound is 1 % of the energy dissipated in f64
+/// (~190× margin) and 3 % in f32 (2× margin: the f32 error is 1.5 %).
 #[test]
 fn energy_balance_closes() {
     let mut storage = rc::demo::DemoStorage::new();
@@ -44,4 +45,22 @@ fn energy_balance_closes() {
     let dissipated = w.energy().dissipated() as f64;
     assert!(dissipated > 0.01, "the run must dissipate something to be a test: {dissipated}");
     assert!(worst < tol(0.01, 0.03) * dissipated, "balance error {worst:e} J against {dissipated:e} J dissipated");
+}
+
+/// The reference model does what its doc promises within the firmware's 1000 steps: the
+/// ball reaches the net and touches the wire of at least two rings at once,
+/// and the net slows it (free fall would take it from −2 to −2.02 m/s).
+#[test]
+fn reference_model_exercises_contacts() {
+    let mut storage = rc::demo::DemoStorage::new();
+    let mut w = World::new(storage.buffers(), Params::new(rc::demo::DT)).unwrap();
+    rc::demo::build(&mut w).unwrap();
+    let ball = w.nodes().len() - 1;
+    let mut most = 0;
+    for _ in 0..1000 {
+        most = most.max(w.step().unwrap().active_contacts);
+    }
+    let vz = w.nodes()[ball].vel.z as f64;
+    assert!(most >= 2, "at most {most} contacts touched at once");
+    assert!(vz > -2.0, "the ball was not slowed by the net: vz = {vz} m/s");
 }
