@@ -2,7 +2,7 @@
 //! boot; [`used`] later finds the deepest word that no longer holds it.
 
 /// Bytes painted below the stack pointer at [`paint`] time.
-pub const WINDOW: usize = 64 * 1024;
+pub const WINDOW: usize = 512 * 1024;
 const PATTERN: u32 = 0xC0FF_EE55;
 /// Bytes left unpainted just below the stack pointer (this function's own use).
 const MARGIN: usize = 256;
