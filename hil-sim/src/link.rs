@@ -328,6 +328,8 @@ pub struct Received {
     pub bytes: Vec<u8>,
     /// The frames decoded, in order.
     pub frames: Vec<Frame>,
+    /// When each frame's last byte was read (same order as `frames`).
+    pub arrivals: Vec<Instant>,
     /// The decoder's counts.
     pub stats: DecodeStats,
     /// The link reached end of file (or failed: see `error`).
@@ -358,8 +360,10 @@ impl Replies {
                     Ok(0) => st.closed = true,
                     Ok(n) => {
                         st.bytes.extend_from_slice(&buf[..n]);
+                        let now = Instant::now();
                         for f in dec.feed(&buf[..n]).flatten() {
                             st.frames.push(f);
+                            st.arrivals.push(now);
                         }
                         st.stats = dec.stats();
                     }

@@ -183,9 +183,9 @@ impl Schedule {
                 Frame::Sample(s) => kept(s.sensor),
                 Frame::Camera(c) => kept(c.camera),
                 Frame::Trigger(t) => kept(t.sensor),
+                // (an Event report is a unit's answer, not instrument data: left out)
+                Frame::Event(_) => false,
                 Frame::Header(_) | Frame::End(_) => true,
-                #[allow(unreachable_patterns)]
-                _ => true,
             };
             if !keep {
                 filtered_out += 1;
