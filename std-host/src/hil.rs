@@ -24,7 +24,7 @@ use std::fmt;
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 /// Invalid input to `ringnet hil` (exit status 2): names what was wrong and how to fix it.
 #[derive(Debug)]
@@ -78,6 +78,8 @@ pub struct HilOutcome {
     pub host_monitor: EventReport,
     /// Largest calibrated value and its instant per sensor, over the samples sent.
     pub host_peaks: BTreeMap<u16, (f64, u64)>,
+    /// Seconds from the first byte to the arrival of the firmware's event report.
+    pub reply_after_s: Option<f64>,
     /// The JSON report (also written to `--report`).
     pub report: Value,
 }
@@ -208,6 +210,7 @@ pub fn run_hil(
         ..PlayOptions::default()
     };
     let mut clock = WallClock::new(opts.spin);
+    let started = Instant::now();
     let play = ringnet_hil::play(
         &schedule,
         &popts,
@@ -237,6 +240,23 @@ pub fn run_hil(
             _ => None,
         })
     });
+    // When the report arrived: the firmware sends it as soon as it has processed the End
+    // frame, so this is the end-to-end delivery time of the stream (socket buffers included).
+    let reply_after_s = received.as_ref().and_then(|r| {
+        r.frames
+            .iter()
+            .zip(&r.arrivals)
+            .find(|(f, _)| matches!(f, Frame::Event(_)))
+            .map(|(_, t)| t.duration_since(started).as_secs_f64())
+    });
+    if let Some(t) = reply_after_s {
+        writeln!(
+            msg,
+            "event report arrived {t:.3} s after the first byte: the stream reached the \
+             firmware at {:.2}× real time",
+            play.simulated_s / t
+        )?;
+    }
     if let Some(r) = &received {
         writeln!(
             msg,
@@ -290,6 +310,7 @@ pub fn run_hil(
                 .map(|f| format!("{f:?}")).collect::<Vec<_>>(),
         })),
         "event": event.as_ref().map(serde_json::to_value).transpose()?,
+        "reply_after_s": reply_after_s,
         "host_monitor": serde_json::to_value(&host_monitor)?,
         "host_peaks": host_peaks.iter().map(|(id, (p, t))| (id.to_string(), json!({
             "peak": p, "t_us": t,
@@ -312,6 +333,7 @@ pub fn run_hil(
         event,
         host_monitor,
         host_peaks,
+        reply_after_s,
         report,
     })
 }
