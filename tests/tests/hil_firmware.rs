@@ -31,8 +31,10 @@ const DEFMT_PRINT: &str = "defmt-print";
 /// QEMU's own limit (`timeout` in qemu-uart.sh): a run takes a few seconds; a hang is a
 /// failure, not a stuck test.
 const QEMU_TIMEOUT_S: &str = "120";
-/// Speed of the virtual clock: 20× real time (the 0.83 s window in ~40 ms of stream time;
-/// QEMU's TCP backpressure paces it further if the firmware is slower).
+/// Speed of the host's virtual clock: 20× real time (the 0.83 s window written in ~40 ms). The
+/// loopback socket buffers take it all at once; QEMU's UART then delivers it at its own pace,
+/// about 40 kB/s, i.e. ~0.25× real time (printed by each test; see the ignored test at the end).
+/// The firmware's results depend on the frames' timestamps only, not on their arrival times.
 const SPEED: f64 = 20.0;
 /// How long to wait for the report after the last byte (the firmware answers at once on the
 /// End frame; 1 s after the last byte without one).
@@ -250,6 +252,8 @@ struct Outcome {
     received: Received,
     log: String,
     wall_s: f64,
+    /// From the first byte written to the arrival of the report, s.
+    delivered_s: f64,
 }
 
 fn event_of(r: &Received) -> Option<EventReport> {
@@ -265,6 +269,7 @@ fn with_firmware(send: impl FnOnce(&mut dyn Write) -> PlayReport) -> Outcome {
     let mut qemu = Qemu::start(firmware());
     let mut link = qemu.connect();
     let replies = Replies::spawn(link.reader.take().expect("TCP replies"));
+    let sent = Instant::now();
     let play = send(&mut *link.writer);
     replies.wait_until(REPLY_TIMEOUT, |r| event_of(r).is_some());
     let (code, log) = qemu.wait();
@@ -282,12 +287,22 @@ fn with_firmware(send: impl FnOnce(&mut dyn Write) -> PlayReport) -> Outcome {
             received.stats
         )
     });
+    // The firmware answers as soon as it has processed the End frame: the stream's delivery
+    // time through QEMU (the host's writes only fill socket buffers).
+    let delivered_s = received
+        .frames
+        .iter()
+        .zip(&received.arrivals)
+        .find(|(f, _)| matches!(f, Frame::Event(_)))
+        .map(|(_, t)| t.duration_since(sent).as_secs_f64())
+        .unwrap_or(f64::NAN);
     Outcome {
         play,
         event,
         received,
         log,
         wall_s: start.elapsed().as_secs_f64(),
+        delivered_s,
     }
 }
 
@@ -310,10 +325,13 @@ fn play_test2(faults: Option<FaultConfig>) -> Outcome {
 
 fn summary(o: &Outcome) -> String {
     format!(
-        "{}event {:?}\nreceived {} bytes; {:.1} s wall in all",
+        "{}event {:?}\nreceived {} bytes; stream delivered to the firmware in {:.3} s \
+         ({:.2}× real time); {:.1} s wall in all",
         o.play,
         o.event,
         o.received.bytes.len(),
+        o.delivered_s,
+        o.play.simulated_s / o.delivered_s,
         o.wall_s
     )
 }
@@ -439,4 +457,20 @@ fn a_megabyte_of_random_bytes_neither_panics_nor_hangs() {
     assert_eq!(bad(&e.rx) as u64, acc.bad_frames, "{:?} vs {acc}", e.rx);
     assert_eq!(e.rx.frames, 1, "only the End frame is valid: {:?}", e.rx);
     assert!(!e.triggered);
+}
+
+/// The issue asks for the stream to reach the firmware faster than real time. The host paces
+/// it at 20×, but QEMU's UART model takes one byte per character-backend read (it accepts the
+/// next byte only after the firmware has read the previous one), about 40 kB/s here, against
+/// the 162 kB/s of the transducer stream at real time.
+#[test]
+#[ignore = "not met under QEMU: the UART takes ~40 kB/s, the stream reaches the firmware at 0.25x real time (0.13x with three QEMUs at once)"]
+fn stream_reaches_the_firmware_faster_than_real_time() {
+    let o = play_test2(None);
+    let speed = o.play.simulated_s / o.delivered_s;
+    assert!(
+        speed > 1.0,
+        "delivered at {speed:.2}× real time: {}",
+        summary(&o)
+    );
 }
