@@ -1,45 +1,53 @@
 //! The host's [`Executor`]: a step's per-node, per-bond and per-contact stages split over a
-//! fixed pool of rayon threads.
+//! fixed team of threads.
 //!
-//! Each stage's slice is cut into one contiguous chunk per thread (small slices stay on the
-//! calling thread, where a hand-off would cost more than the work). The core combines the
-//! per-item results in index order afterwards, so a run gives the same bits on any number of
-//! threads (`tests/tests/determinism.rs` checks 1 against 2).
+//! A step takes a few hundred microseconds and has three such stages, so handing work to
+//! threads must cost far less than that: the team's threads stay awake between stages,
+//! spinning on a shared epoch counter (then yielding, then napping once the run has been idle
+//! for a while), and each stage is cut into one contiguous chunk per thread, the calling
+//! thread doing the first. Small slices stay on the calling thread.
+//!
+//! The core combines the per-item results in index order afterwards, so a run gives the same
+//! bits on any number of threads (`tests/tests/threads.rs` checks 1, 2 and 3).
 
 use anyhow::{Context, Result};
-use rayon::prelude::*;
 use ringnet_core::Executor;
+use std::cell::UnsafeCell;
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
 
 /// Slices shorter than this run on the calling thread.
 const MIN_PARALLEL_ITEMS: usize = 128;
+/// A waiting team thread spins this long, then yields for as long again, then naps.
+const SPIN: Duration = Duration::from_micros(200);
+/// Nap length of an idle team thread.
+const NAP: Duration = Duration::from_micros(500);
 
-/// Runs step stages on the calling thread (1 thread) or on a rayon pool.
+/// Runs step stages on the calling thread alone, or on a team of threads.
 pub enum Pool {
     /// Everything on the calling thread.
     Serial,
-    /// A dedicated pool.
-    Threads(rayon::ThreadPool),
+    /// The calling thread and `threads − 1` team threads.
+    Threads(Team),
 }
 
 impl Pool {
-    /// A pool of `threads` threads (0 or 1: serial).
+    /// A pool of `threads` threads, the calling one included (0 or 1: serial).
     pub fn new(threads: usize) -> Result<Pool> {
         if threads <= 1 {
             return Ok(Pool::Serial);
         }
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .thread_name(|i| format!("ringnet-step-{i}"))
-            .build()
-            .context("cannot start the step threads")?;
-        Ok(Pool::Threads(pool))
+        Ok(Pool::Threads(Team::new(threads)?))
     }
 
     /// Number of threads a stage may use.
     pub fn threads(&self) -> usize {
         match self {
             Pool::Serial => 1,
-            Pool::Threads(p) => p.current_num_threads(),
+            Pool::Threads(t) => t.workers.len() + 1,
         }
     }
 }
@@ -47,16 +55,188 @@ impl Pool {
 impl Executor for Pool {
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
         match self {
-            Pool::Threads(pool) if items.len() >= MIN_PARALLEL_ITEMS => {
-                let chunk = items.len().div_ceil(pool.current_num_threads());
-                pool.install(|| {
-                    items
-                        .par_chunks_mut(chunk)
-                        .for_each(|c| c.iter_mut().for_each(f))
-                });
-            }
+            Pool::Threads(team) if items.len() >= MIN_PARALLEL_ITEMS => team.for_each(items, f),
             _ => items.iter_mut().for_each(f),
         }
+    }
+}
+
+/// The job of one stage as the team threads see it: run chunk `k` (1 ≤ k < threads).
+type Chunk<'a> = dyn Fn(usize) + Sync + 'a;
+
+/// What the calling thread and the team threads share.
+struct Shared {
+    /// Bumped by the calling thread to publish a job; the team threads wait for it to change.
+    epoch: AtomicU64,
+    /// Team threads that finished the current job.
+    done: AtomicUsize,
+    /// A team thread's chunk panicked.
+    panicked: AtomicBool,
+    /// Ends the team threads.
+    stop: AtomicBool,
+    /// The current job, valid from an `epoch` bump until `done` reaches the team size.
+    job: UnsafeCell<Option<*const Chunk<'static>>>,
+}
+
+// SAFETY: `job` is written only by the calling thread in `Team::for_each`, strictly before the
+// `epoch` store (Release) that publishes it and strictly after every team thread has
+// reported the previous job done (`done`, Acquire); team threads read it only after seeing
+// the new epoch (Acquire) and before reporting done (Release). So no read overlaps a write,
+// and all other fields are atomics.
+unsafe impl Sync for Shared {}
+// SAFETY: the raw pointer inside is only dereferenced under the protocol above; moving the
+// `Shared` (inside its `Arc`) to another thread moves no borrowed data.
+unsafe impl Send for Shared {}
+
+/// The calling thread plus team threads that wait, awake, for the next stage.
+pub struct Team {
+    shared: Arc<Shared>,
+    workers: Vec<JoinHandle<()>>,
+}
+
+impl Team {
+    fn new(threads: usize) -> Result<Team> {
+        let shared = Arc::new(Shared {
+            epoch: AtomicU64::new(0),
+            done: AtomicUsize::new(0),
+            panicked: AtomicBool::new(false),
+            stop: AtomicBool::new(false),
+            job: UnsafeCell::new(None),
+        });
+        let mut workers = Vec::new();
+        for k in 1..threads {
+            let sh = Arc::clone(&shared);
+            let handle = std::thread::Builder::new()
+                .name(format!("ringnet-step-{k}"))
+                .spawn(move || team_thread(&sh, k))
+                .context("cannot start the step threads")?;
+            workers.push(handle);
+        }
+        Ok(Team { shared, workers })
+    }
+
+    fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
+        let threads = self.workers.len() + 1;
+        let len = items.len();
+        let chunk = len.div_ceil(threads);
+        let base = SendPtr(items.as_mut_ptr());
+        let run = move |k: usize| {
+            let start = (k * chunk).min(len);
+            let end = ((k + 1) * chunk).min(len);
+            // SAFETY: chunks [k·chunk, (k+1)·chunk) ∩ [0, len) of different k are disjoint
+            // and inside `items`, which `for_each` borrows mutably until every chunk has run
+            // (it waits for all team threads below); `T: Send` lets another thread have the
+            // `&mut T`s of its chunk.
+            let part =
+                unsafe { std::slice::from_raw_parts_mut(base.get().add(start), end - start) };
+            part.iter_mut().for_each(f);
+        };
+        let job: &Chunk<'_> = &run;
+        let sh = &*self.shared;
+        sh.done.store(0, Ordering::Relaxed);
+        // SAFETY: erases the lifetime of `job`; the team threads use it only until they
+        // report done, and this function does not return (so `run`, `items` and `f` stay
+        // alive) before they all have. See `Shared`'s Sync comment for why the write is
+        // not concurrent with any read.
+        unsafe {
+            *sh.job.get() = Some(
+                std::mem::transmute::<*const Chunk<'_>, *const Chunk<'static>>(job as *const _),
+            );
+        }
+        sh.epoch.fetch_add(1, Ordering::Release);
+        let mine = catch_unwind(AssertUnwindSafe(|| run(0)));
+        let team = self.workers.len();
+        let mut wait = Waiter::new();
+        while sh.done.load(Ordering::Acquire) < team {
+            wait.pause();
+        }
+        if let Err(p) = mine {
+            std::panic::resume_unwind(p);
+        }
+        if sh.panicked.swap(false, Ordering::Relaxed) {
+            panic!("a step thread panicked");
+        }
+    }
+}
+
+impl Drop for Team {
+    fn drop(&mut self) {
+        self.shared.stop.store(true, Ordering::Release);
+        self.shared.epoch.fetch_add(1, Ordering::Release);
+        for w in self.workers.drain(..) {
+            let _ = w.join();
+        }
+    }
+}
+
+/// A raw pointer that may cross threads (the chunks it points into are disjoint).
+struct SendPtr<T>(*mut T);
+impl<T> Clone for SendPtr<T> {
+    fn clone(&self) -> Self {
+        *self
+    }
+}
+impl<T> Copy for SendPtr<T> {}
+impl<T> SendPtr<T> {
+    /// The pointer (a method, so that closures capture the whole `SendPtr`).
+    fn get(self) -> *mut T {
+        self.0
+    }
+}
+// SAFETY: only used to form disjoint `&mut [T]` chunks for `T: Send` (see `Team::for_each`).
+unsafe impl<T: Send> Send for SendPtr<T> {}
+// SAFETY: as above; sharing the pointer value itself is harmless.
+unsafe impl<T: Send> Sync for SendPtr<T> {}
+
+/// Spin, then yield, then nap: the wait of a thread that expects work within microseconds
+/// while a run steps, and none once it has stopped.
+struct Waiter {
+    since: Instant,
+}
+
+impl Waiter {
+    fn new() -> Self {
+        Waiter {
+            since: Instant::now(),
+        }
+    }
+    fn pause(&mut self) {
+        let waited = self.since.elapsed();
+        if waited < SPIN {
+            std::hint::spin_loop();
+        } else if waited < 2 * SPIN {
+            std::thread::yield_now();
+        } else {
+            std::thread::sleep(NAP);
+        }
+    }
+}
+
+fn team_thread(sh: &Shared, k: usize) {
+    let mut seen = 0u64;
+    loop {
+        let mut wait = Waiter::new();
+        let epoch = loop {
+            let e = sh.epoch.load(Ordering::Acquire);
+            if e != seen {
+                break e;
+            }
+            wait.pause();
+        };
+        seen = epoch;
+        if sh.stop.load(Ordering::Acquire) {
+            return;
+        }
+        // SAFETY: the epoch changed, so `job` holds the current job (see `Shared`), which
+        // stays alive until this thread reports done below.
+        if let Some(job) = unsafe { *sh.job.get() } {
+            // SAFETY: as above: the job is alive until `done` is bumped.
+            let job = unsafe { &*job };
+            if catch_unwind(AssertUnwindSafe(|| job(k))).is_err() {
+                sh.panicked.store(true, Ordering::Relaxed);
+            }
+        }
+        sh.done.fetch_add(1, Ordering::Release);
     }
 }
 
@@ -68,11 +248,27 @@ mod tests {
     fn every_item_once() {
         for threads in [1, 2, 3] {
             let pool = Pool::new(threads).unwrap();
-            for n in [0usize, 5, 127, 128, 1001] {
-                let mut v: Vec<u64> = (0..n as u64).collect();
-                pool.for_each(&mut v, &|x| *x = *x * 2 + 1);
-                assert!(v.iter().enumerate().all(|(i, &x)| x == 2 * i as u64 + 1));
+            assert_eq!(pool.threads(), threads);
+            for n in [0usize, 5, 127, 128, 1001, 1002, 1003] {
+                for _ in 0..50 {
+                    let mut v: Vec<u64> = (0..n as u64).collect();
+                    pool.for_each(&mut v, &|x| *x = *x * 2 + 1);
+                    assert!(v.iter().enumerate().all(|(i, &x)| x == 2 * i as u64 + 1));
+                }
             }
         }
+    }
+
+    #[test]
+    fn a_panicking_item_panics_the_caller() {
+        let pool = Pool::new(2).unwrap();
+        let mut v: Vec<u32> = (0..1000).collect();
+        let r = catch_unwind(AssertUnwindSafe(|| {
+            pool.for_each(&mut v, &|x| assert!(*x != 999, "item 999"))
+        }));
+        assert!(r.is_err());
+        // The team still works afterwards.
+        pool.for_each(&mut v, &|x| *x += 1);
+        assert_eq!(v[999], 1000);
     }
 }
