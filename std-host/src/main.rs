@@ -347,8 +347,8 @@ fn main() -> ExitCode {
                     if let Some((b, c)) = ringnet::bench::per_interaction(&results) {
                         println!("per beam-bond step: {b:.1} ns (node integration included); per active contact step: {c:.1} ns (medians of {repeats} repeats, {threads} thread(s), f64)");
                     }
-                    if let Some(r) = results.first() {
-                        println!("peak RSS: {:.1} MB", r.peak_rss_bytes as f64 / 1e6);
+                    if let Some(r) = results.iter().map(|r| r.peak_rss_bytes).max() {
+                        println!("peak RSS of the process: {:.1} MB", r as f64 / 1e6);
                     }
                 }
                 ExitCode::SUCCESS
