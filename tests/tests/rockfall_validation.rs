@@ -73,7 +73,7 @@ fn test1_no_broken_bonds() {
 }
 
 #[test]
-#[ignore = "not met: two ring bonds break at links in test 2 (SPEC: none)"]
+#[ignore = "not met: three ring bonds break at a link in test 2 (SPEC: none)"]
 fn test2_no_broken_bonds() {
     assert_eq!(
         num(test2(), "bonds_broken"),
@@ -84,14 +84,14 @@ fn test2_no_broken_bonds() {
 }
 
 #[test]
-#[ignore = "not met: largest transducer peak 26.0 kN against 7.86 kN measured"]
+#[ignore = "not met: largest transducer peak 27.7 kN against 7.86 kN measured"]
 fn test1_largest_transducer_peak() {
     let f = num(test1(), "peak_transducer_force_n");
     assert!(within(f, 7860.0, 0.30), "test 1: {f} N vs 7.86 kN ± 30 %");
 }
 
 #[test]
-#[ignore = "not met: largest transducer peak 47.6 kN against 28.05 kN measured"]
+#[ignore = "not met: largest transducer peak 44.1 kN against 28.05 kN measured"]
 fn test2_largest_transducer_peak() {
     let f = num(test2(), "peak_transducer_force_n");
     assert!(within(f, 28050.0, 0.30), "test 2: {f} N vs 28.05 kN ± 30 %");
