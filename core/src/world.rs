@@ -90,7 +90,7 @@ pub struct Energy {
     pub dissipated_bond: Real,
     /// Dissipated by global damping (cumulative).
     pub dissipated_global: Real,
-    /// Dissipated by plastic flow of brakes (cumulative).
+    /// Dissipated by plastic flow of brakes and beam hinges (cumulative).
     pub dissipated_plastic: Real,
     /// Work done on the model by prescribed nodes, moving walls and applied loads (cumulative).
     pub boundary_work: Real,

@@ -187,6 +187,12 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["global_damping", "got -1.0"],
     ),
     (
+        "ring_negative_plastic_moment.toml",
+        "model.ring.plastic_moment_nm",
+        12,
+        &["plastic_moment_nm", "got -5.0", ">= 0; 0 = elastic"],
+    ),
+    (
         "ring_unknown_group.toml",
         "model.group",
         10,

@@ -10,6 +10,14 @@
 //!
 //! Breakage at either end δ: tension `σ_T ≤ F_x/A + r_b·|M_bend|/I`, shear
 //! `τ ≤ |M_x|·r_b/(2I) + 4·|F_shear|/(3A)`.
+//!
+//! SPEC §3's bond is linear elastic until it breaks, and that is the default. An optional
+//! plastic moment `M_p` turns an end into an elastic–perfectly plastic hinge in bending: the
+//! energy is `E(θ − θ_p)` with a plastic end rotation `θ_p` (local y and z), and when the
+//! bending moment `∂E/∂θ` at an end exceeds `M_p`, `θ_p` grows along it until the moment is
+//! `M_p` again (a return mapping with the other end held, alternated over the two ends a fixed
+//! number of times). Unloading is elastic and leaves the plastic set; the work `M_p·|Δθ_p|` is
+//! reported as plastic work, so the energy balance closes.
 
 use super::corotated::{end_loads, Deformation, Rates};
 use super::{BondLoads, LocalLoads};
@@ -40,6 +48,9 @@ pub struct BeamParams {
     /// an axial force; its wires bend individually and the beam's bending stress does not
     /// apply to them.
     pub axial_failure_only: bool,
+    /// Plastic moment M_p of the section in bending, N·m: the bending moment at which an end
+    /// yields as a hinge (`Real::INFINITY`: elastic until it breaks, SPEC §3).
+    pub plastic_moment: Real,
 }
 
 impl BeamParams {
@@ -55,6 +66,7 @@ impl BeamParams {
             damping_ratio: 0.0,
             bending_scale: 1.0,
             axial_failure_only: false,
+            plastic_moment: Real::INFINITY,
         }
     }
     /// Section area, m².
@@ -88,6 +100,10 @@ pub struct BeamBond {
     pub inv_area: Real,
     /// `r_b / I` of the full section, 1/m³ (strength criteria).
     pub r_over_inertia: Real,
+    /// Plastic bending rotation of end a, local (x is always 0), rad.
+    pub plastic_a: Vec3,
+    /// Plastic bending rotation of end b, local, rad.
+    pub plastic_b: Vec3,
 }
 
 impl BeamBond {
@@ -109,6 +125,8 @@ impl BeamBond {
             beta: 2.0 * params.damping_ratio * m::sqrt(m_red / k_axial),
             inv_area: 1.0 / a,
             r_over_inertia: params.radius / params.inertia(),
+            plastic_a: Vec3::ZERO,
+            plastic_b: Vec3::ZERO,
         }
     }
 
@@ -126,10 +144,57 @@ impl BeamBond {
         )
     }
 
-    /// Loads for a deformation and its rates (local frame).
+    /// Plastic flow at the hinges: returns the elastic end rotations after the flow and the
+    /// energy it dissipated (J). `ta`, `tb` are the trial elastic rotations.
+    ///
+    /// The dissipation is the yield moment times the plastic increment, `M_p·|Δθ_p|`, the
+    /// work of perfect plasticity. (The strain energy the return releases, `(M_trial² −
+    /// M_p²)/2k_d`, is larger by half the overshoot; velocity Verlet's trapezoid of the end
+    /// moments, `½(M_n + M_p)·Δθ`, matches `M_p·|Δθ_p|` while an end keeps flowing, so booking
+    /// the released energy instead would drift the balance by O(dt).)
+    fn flow(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
+        let mp = self.params.plastic_moment;
+        let (kd, ko) = (self.k_direct, self.k_carry);
+        let mut work = 0.0;
+        // Each return leaves its end at M_p and moves the other end's moment by k_o/k_d
+        // (|k_o/k_d| ≤ 1/2) of the excess it removed; two rounds over both ends leave at most
+        // a small part of an excess, which the next step's return takes up.
+        for _ in 0..2 {
+            let mut flowed = false;
+            let ma = Vec3::new(0.0, kd * ta.y + ko * tb.y, kd * ta.z + ko * tb.z);
+            let na = ma.length();
+            if na > mp {
+                let d = ma * ((na - mp) / (na * kd));
+                self.plastic_a += d;
+                ta -= d;
+                work += mp * ((na - mp) / kd);
+                flowed = true;
+            }
+            let mb = Vec3::new(0.0, ko * ta.y + kd * tb.y, ko * ta.z + kd * tb.z);
+            let nb = mb.length();
+            if nb > mp {
+                let d = mb * ((nb - mp) / (nb * kd));
+                self.plastic_b += d;
+                tb -= d;
+                work += mp * ((nb - mp) / kd);
+                flowed = true;
+            }
+            if !flowed {
+                break;
+            }
+        }
+        (ta, tb, work)
+    }
+
+    /// Loads for a deformation and its rates (local frame); advances the plastic state of the
+    /// hinges, if the bond has them (call once per step).
     #[inline]
-    pub(crate) fn loads(&self, def: &Deformation, rates: &Rates) -> LocalLoads {
-        let (ta, tb) = (def.theta_a, def.theta_b);
+    pub(crate) fn loads(&mut self, def: &Deformation, rates: &Rates) -> LocalLoads {
+        let (mut ta, mut tb) = (def.theta_a, def.theta_b);
+        let mut plastic_work = 0.0;
+        if self.params.plastic_moment < Real::INFINITY {
+            (ta, tb, plastic_work) = self.flow(ta - self.plastic_a, tb - self.plastic_b);
+        }
         let (n, ga, gb) = self.gradients(def.stretch, ta, tb);
         let el = end_loads(n, ga, gb, def);
         let mut out = BondLoads {
@@ -138,6 +203,7 @@ impl BeamBond {
             twist: el[1].x,
             bending_a: m::sqrt(el[1].y * el[1].y + el[1].z * el[1].z),
             bending_b: m::sqrt(el[3].y * el[3].y + el[3].z * el[3].z),
+            plastic_work,
             ..BondLoads::default()
         };
         let dtw = tb.x - ta.x;

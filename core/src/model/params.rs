@@ -105,6 +105,10 @@ pub struct RingParams {
     /// Contact capsule radius of the wire bundle, m; 0 = `r_w·√n_w` (the radius of a circle of
     /// the bundle's wire area: 3.97 mm for 7 × 3 mm).
     pub capsule_radius_m: Real,
+    /// Plastic moment of the bundle in bending, N·m: a bond end bending beyond it yields as a
+    /// hinge ([`crate::bond::BeamParams::plastic_moment`]). 0 = elastic until it breaks, as
+    /// SPEC §3's bond and the calibration of SPEC §4 (the default).
+    pub plastic_moment_nm: Real,
 }
 
 impl Default for RingParams {
@@ -123,6 +127,7 @@ impl Default for RingParams {
             bond_damping_ratio: 0.02,
             saddle_m: 0.035,
             capsule_radius_m: 0.0,
+            plastic_moment_nm: 0.0,
         }
     }
 }

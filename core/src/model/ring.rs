@@ -47,12 +47,15 @@ pub fn beam(p: &RingParams) -> BeamParams {
     b.tensile_strength = p.tensile_strength_pa;
     b.shear_strength = p.shear_strength_pa;
     b.damping_ratio = p.bond_damping_ratio;
+    if p.plastic_moment_nm > 0.0 {
+        b.plastic_moment = p.plastic_moment_nm;
+    }
     b
 }
 
 /// Checks ring parameters.
 pub fn check(p: &RingParams) -> Result<()> {
-    let checks: [(&'static str, Real, bool); 6] = [
+    let checks: [(&'static str, Real, bool); 7] = [
         (
             "ring.nodes (6 to 1000)",
             p.nodes as Real,
@@ -67,6 +70,11 @@ pub fn check(p: &RingParams) -> Result<()> {
         ("ring.bond_radius_m", p.bond_radius_m, p.bond_radius_m > 0.0),
         ("ring.bond_young_pa", p.bond_young_pa, p.bond_young_pa > 0.0),
         ("ring.windings", p.windings as Real, p.windings >= 1),
+        (
+            "ring.plastic_moment_nm (>= 0; 0 = elastic)",
+            p.plastic_moment_nm,
+            p.plastic_moment_nm >= 0.0,
+        ),
     ];
     for (name, value, ok) in checks {
         if !ok || !value.is_finite() {

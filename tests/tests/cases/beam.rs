@@ -212,3 +212,133 @@ fn beam_end_loads_balance() {
         assert!(sum_m < tol(1e-11, 1e-4) * mscale, "ΣM = {sum_m:e} of {mscale:e}");
     }
 }
+
+/// The plastic hinge against its closed form, at the bond level. One bond of length L along x,
+/// end a held, end b turned about z by θ with the chord fixed: the trial end rotations are
+/// θ_a = 0, θ_b = θ, so the trial moments are M_b = k_d·θ and M_a = k_o·θ, with k_d and k_o
+/// the direct and carry-over bending stiffness of SPEC §3. With M_p = 0.6·k_d·θ₁:
+/// * loading to θ₁ yields end b only (k_o/k_d < 1/2, so M_a stays below M_p): its plastic
+///   rotation is θ₁ − M_p/k_d, and the flow dissipates M_p·(θ₁ − M_p/k_d);
+/// * turning back to θ = 0 is elastic (|M_b| = k_d·0.4·θ₁ < M_p) and leaves that set;
+/// * turning on to −0.7·θ₁ yields end b the other way (trial −1.1·k_d·θ₁; end a's trial
+///   k_o·1.1·θ₁ stays below M_p), to a plastic rotation −0.7·θ₁ + M_p/k_d.
+///
+/// Tolerances: the plastic rotations and the released energy are the same arithmetic as the
+/// closed form up to rounding (1e-12 relative; f32 1e-5); the reported end moment passes
+/// through the SO(3) moment map, which differs from the gradient by O(θ²/12) ≈ 1e-5 at
+/// θ_el = 0.012 rad, hence 1e-4.
+#[test]
+fn plastic_hinge_return_mapping_closed_form() {
+    let (l, theta1) = (0.04f64, 0.02f64);
+    let elastic = BeamParams::elastic(1.6e11, NU as Real, R_B as Real);
+    // Closed-form stiffness (Timoshenko, SPEC §3), computed here independently of the core.
+    let (e, g) = (1.6e11f64, 1.6e11 / (2.0 * (1.0 + NU)));
+    let (a, i) = (std::f64::consts::PI * R_B * R_B, std::f64::consts::PI * R_B.powi(4) / 4.0);
+    let kappa = 6.0 * (1.0 + NU) / (7.0 + 6.0 * NU);
+    let phi = 12.0 * e * i / (kappa * g * a * l * l);
+    let kd = (4.0 + phi) * e * i / (l * (1.0 + phi));
+    let ko = (2.0 - phi) * e * i / (l * (1.0 + phi));
+    let mp = 0.6 * kd * theta1;
+    let mut beam = elastic;
+    beam.plastic_moment = mp as Real;
+
+    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
+    chain(&mut w, 1, l, 0.01, 1e-5, beam);
+    let mut bond = w.bonds()[0];
+    let (na, mut nb) = (w.nodes()[0], w.nodes()[1]);
+    let hinge_b = |b: &rc::Bond| match b.law {
+        rc::bond::BondLaw::Beam(bb) => (bb.plastic_a.z as f64, bb.plastic_b.z as f64),
+        _ => unreachable!(),
+    };
+    let t = tol(1e-12, 1e-5);
+
+    // Load to θ₁: end b yields.
+    nb.rot = Quat::from_rotation_z(theta1 as Real);
+    bond.compute(&na, &nb);
+    let (pa, pb) = hinge_b(&bond);
+    let set = theta1 - mp / kd;
+    assert!(pa == 0.0, "end a must not yield (M_a = k_o θ₁ = {:e} < M_p = {mp:e}): {pa:e}", ko * theta1);
+    assert!(rel(pb, set) < t, "plastic rotation {pb:e}, closed form {set:e}");
+    let dissipated = mp * set;
+    let work = bond.loads.plastic_work as f64;
+    assert!(rel(work, dissipated) < tol(1e-10, 1e-4), "plastic work {work:e}, closed form {dissipated:e}");
+    let mb = bond.loads.bending_b as f64;
+    assert!(rel(mb, mp) < 1e-4, "moment at the hinge {mb:e}, M_p {mp:e}");
+    let ma = bond.loads.bending_a as f64;
+    assert!(rel(ma, ko * (mp / kd)) < 1e-4, "carry-over moment {ma:e}, closed form {:e}", ko * mp / kd);
+
+    // Back to θ = 0: elastic unloading, the set stays, a residual moment k_d·set remains.
+    nb.rot = Quat::IDENTITY;
+    bond.compute(&na, &nb);
+    assert!(bond.loads.plastic_work == 0.0, "unloading flowed: {:e}", bond.loads.plastic_work);
+    assert!(rel(hinge_b(&bond).1, set) < t, "set changed on unloading: {:e}", hinge_b(&bond).1);
+    let residual = bond.loads.bending_b as f64;
+    assert!(rel(residual, kd * set) < 1e-4, "residual moment {residual:e}, closed form {:e}", kd * set);
+
+    // On to −0.7·θ₁: reverse yield.
+    nb.rot = Quat::from_rotation_z((-0.7 * theta1) as Real);
+    bond.compute(&na, &nb);
+    assert!(hinge_b(&bond).0 == 0.0, "end a yielded in reverse: {:e}", hinge_b(&bond).0);
+    let back = -0.7 * theta1 + mp / kd;
+    assert!(rel(hinge_b(&bond).1, back) < t, "reverse plastic rotation {:e}, closed form {back:e}", hinge_b(&bond).1);
+    assert!(rel(bond.loads.bending_b as f64, mp) < 1e-4, "reverse moment {:e}", bond.loads.bending_b);
+
+    // Without a plastic moment the same bond stays elastic: M_b = k_d·θ₁.
+    let mut st2 = VecStorage::new(2, 1, 0, 0, 0);
+    let mut w2 = World::new(st2.buffers(), params_no_gravity(1e-6)).unwrap();
+    chain(&mut w2, 1, l, 0.01, 1e-5, elastic);
+    let mut bond2 = w2.bonds()[0];
+    nb.rot = Quat::from_rotation_z(theta1 as Real);
+    bond2.compute(&na, &nb);
+    assert!(rel(bond2.loads.bending_b as f64, kd * theta1) < 1e-4, "elastic moment {:e}", bond2.loads.bending_b);
+    assert!(bond2.loads.plastic_work == 0.0);
+}
+
+/// A two-bond cantilever with hinges, tip struck sideways at 2 m/s, no damping: the hinges
+/// yield (the tip's kinetic energy, 20 mJ, is several times the elastic energy the beam can
+/// hold at M_p = 1 N·m), leave a permanent set, and the energy balance closes: the plastic
+/// work `M_p·|Δθ_p|` is what velocity Verlet's trapezoid of the end moments takes out of the
+/// motion while an end flows. Only a step in which an end starts to yield (its moment crosses
+/// M_p inside the step) books up to ½(M_p − M_n)·Δθ_p too much, a first-order error in dt;
+/// so the test runs the same motion (4 ms) at two time steps and asserts that the error is
+/// below 2e-4 of the kinetic energy and halves with dt (ratio < 0.7). f32: rounding of the
+/// rotations (1e-7 of ~1e-2 rad increments) dominates, bound 5e-3 as for the pendulum.
+#[test]
+fn plastic_hinge_dissipates_and_the_energy_balance_closes() {
+    let run = |fraction: f64| -> (f64, f64, f64, f64) {
+        let mut beam = BeamParams::elastic(1.6e11, NU as Real, R_B as Real);
+        beam.plastic_moment = 1.0;
+        let (l, m): (f64, f64) = (0.04, 0.01);
+        let mut st = VecStorage::new(3, 2, 0, 0, 0);
+        let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
+        let tip = chain(&mut w, 2, l, m, m * l * l / 12.0, beam);
+        w.nodes_mut()[tip as usize].vel = Vec3::new(0.0, 2.0, 0.0);
+        let dt = fraction * w.critical_dt() as f64;
+        w.set_params(params_no_gravity(dt));
+        w.prepare().unwrap();
+        let e0 = w.energy().balance() as f64;
+        let ke0 = w.energy().kinetic as f64;
+        let mut worst: f64 = 0.0;
+        let steps = (4e-3 / dt).round() as u32;
+        for _ in 0..steps {
+            w.step().unwrap();
+            worst = worst.max((w.energy().balance() as f64 - e0).abs());
+        }
+        let set = match w.bonds()[0].law {
+            rc::bond::BondLaw::Beam(bb) => bb.plastic_a.length() as f64,
+            _ => unreachable!(),
+        };
+        (worst, ke0, w.energy().dissipated_plastic as f64, set)
+    };
+    let (err1, ke0, plastic, set) = run(0.25);
+    assert!(plastic > 0.1 * ke0, "hinges did not yield: plastic work {plastic:e} of {ke0:e}");
+    assert!(set > 1e-3, "no permanent set at the root: {set:e} rad");
+    if IS_F32 {
+        assert!(err1 < 5e-3 * ke0, "energy balance off by {err1:e} of {ke0:e}");
+    } else {
+        let (err2, _, _, _) = run(0.125);
+        assert!(err1 < 2e-4 * ke0, "energy balance off by {err1:e} of {ke0:e}");
+        assert!(err2 < 0.7 * err1, "balance error does not fall with dt: {err1:e} at dt, {err2:e} at dt/2");
+    }
+}
