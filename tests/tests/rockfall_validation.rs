@@ -122,3 +122,31 @@ fn summary_has_the_named_fields() {
         assert!(t["id"].is_u64() && t["peak_n"].is_f64() && t["peak_time_s"].is_f64());
     }
 }
+
+/// Test 2 with the optional plastic hinges in the ring bonds (`ring.plastic_moment_nm`,
+/// 47.25 N·m: 7 wires of 3 mm at a 1.5 GPa yield stress, docs/barrier-model.md). Capping the
+/// bending moment at a kink takes away the mesh-made breakage at the links: the net must
+/// hold (no broken bond), stop the boulder (maximum elongation below 1 m; the nets that let
+/// the boulder through in the sweeps reached 2 to 156 m) and still lift it at maximum
+/// elongation. Measured
+/// on this model: 0 breaks, 0.60 m, +1.5 m/s. Its transducer peak (90 kN) is no closer to the
+/// published one, so only these three are asserted.
+#[test]
+fn test2_with_plastic_hinges_holds_and_lifts_the_boulder() {
+    let (mut model, settings) = shipped_scenario("rockfall_test2");
+    match &mut model {
+        ringnet::experiments::ModelSection::Rockfall(p) => p.ring.plastic_moment_nm = 47.25,
+        _ => panic!("rockfall_test2 is not a rockfall scenario"),
+    }
+    let out = run_experiment(&model, &settings);
+    assert_eq!(
+        num(&out, "bonds_broken"),
+        0.0,
+        "{:?}",
+        out.summary["broken_bonds"]
+    );
+    let el = num(&out, "max_elongation_m");
+    assert!(el < 1.0, "the boulder was not stopped: elongation {el} m");
+    let vz = num(&out, "boulder_vz_at_max_elongation_mps");
+    assert!(vz > 0.0, "boulder vz {vz} m/s at maximum elongation");
+}
