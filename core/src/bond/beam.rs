@@ -153,33 +153,34 @@ impl BeamBond {
     /// moments, `½(M_n + M_p)·Δθ`, matches `M_p·|Δθ_p|` while an end keeps flowing, so booking
     /// the released energy instead would drift the balance by O(dt).)
     fn flow(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
-        let mp = self.params.plastic_moment;
-        let (kd, ko) = (self.k_direct, self.k_carry);
+        let (mp, kd) = (self.params.plastic_moment, self.k_direct);
+        // The plastic increment that brings an end's bending moment (the y, z of its energy
+        // gradient) back to M_p, with the other end held, if the moment exceeds M_p.
+        let hinge_return = |g: Vec3| {
+            let bending = Vec3::new(0.0, g.y, g.z);
+            let excess = bending.length() - mp;
+            (excess > 0.0).then(|| bending * (excess / (bending.length() * kd)))
+        };
         let mut work = 0.0;
         // Each return leaves its end at M_p and moves the other end's moment by k_o/k_d
         // (|k_o/k_d| ≤ 1/2) of the excess it removed; two rounds over both ends leave at most
         // a small part of an excess, which the next step's return takes up.
         for _ in 0..2 {
-            let mut flowed = false;
-            let ma = Vec3::new(0.0, kd * ta.y + ko * tb.y, kd * ta.z + ko * tb.z);
-            let na = ma.length();
-            if na > mp {
-                let d = ma * ((na - mp) / (na * kd));
+            let (_, ga, _) = self.gradients(0.0, ta, tb);
+            let da = hinge_return(ga);
+            if let Some(d) = da {
                 self.plastic_a += d;
                 ta -= d;
-                work += mp * ((na - mp) / kd);
-                flowed = true;
+                work += mp * d.length();
             }
-            let mb = Vec3::new(0.0, ko * ta.y + kd * tb.y, ko * ta.z + kd * tb.z);
-            let nb = mb.length();
-            if nb > mp {
-                let d = mb * ((nb - mp) / (nb * kd));
+            let (_, _, gb) = self.gradients(0.0, ta, tb);
+            let db = hinge_return(gb);
+            if let Some(d) = db {
                 self.plastic_b += d;
                 tb -= d;
-                work += mp * ((nb - mp) / kd);
-                flowed = true;
+                work += mp * d.length();
             }
-            if !flowed {
+            if da.is_none() && db.is_none() {
                 break;
             }
         }
