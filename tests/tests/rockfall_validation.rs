@@ -128,9 +128,8 @@ fn summary_has_the_named_fields() {
 /// bending moment at a kink takes away the mesh-made breakage at the links: the net must
 /// hold (no broken bond), stop the boulder (maximum elongation below 1 m; the nets that let
 /// the boulder through in the sweeps reached 2 to 156 m) and still lift it at maximum
-/// elongation. Measured
-/// on this model: 0 breaks, 0.60 m, +1.5 m/s. Its transducer peak (90 kN) is no closer to the
-/// published one, so only these three are asserted.
+/// elongation. Measured on this model: 0 breaks, 0.60 m, +1.5 m/s. Its transducer peak
+/// (90 kN) is no closer to the published one, so only these three are asserted.
 #[test]
 fn test2_with_plastic_hinges_holds_and_lifts_the_boulder() {
     let (mut model, settings) = shipped_scenario("rockfall_test2");

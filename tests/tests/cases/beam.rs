@@ -223,7 +223,7 @@ fn beam_end_loads_balance() {
 /// * turning on to −0.7·θ₁ yields end b the other way (trial −1.1·k_d·θ₁; end a's trial
 ///   k_o·1.1·θ₁ stays below M_p), to a plastic rotation −0.7·θ₁ + M_p/k_d.
 ///
-/// Tolerances: the plastic rotations and the released energy are the same arithmetic as the
+/// Tolerances: the plastic rotations and the dissipated work are the same arithmetic as the
 /// closed form up to rounding (1e-12 relative; f32 1e-5); the reported end moment passes
 /// through the SO(3) moment map, which differs from the gradient by O(θ²/12) ≈ 1e-5 at
 /// θ_el = 0.012 rad, hence 1e-4.
