@@ -193,6 +193,28 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["plastic_moment_nm", "got -5.0", ">= 0; 0 = elastic"],
     ),
     (
+        "rockfall_post_frame_too_narrow.toml",
+        "model.flume.post_frame_width_m",
+        13,
+        &[
+            "post_frame_width_m",
+            "got 1.0",
+            "at least the width",
+            "1.87 m",
+        ],
+    ),
+    (
+        "rockfall_rope_through_shackle.toml",
+        "model",
+        10,
+        &[
+            "shackle of ring 21",
+            "the rope",
+            "inside each other",
+            "post_frame_height_m",
+        ],
+    ),
+    (
         "ring_unknown_group.toml",
         "model.group",
         10,

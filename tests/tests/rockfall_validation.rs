@@ -73,7 +73,7 @@ fn test1_no_broken_bonds() {
 }
 
 #[test]
-#[ignore = "not met: three ring bonds break at a link in test 2 (SPEC: none)"]
+#[ignore = "not met: a bond of the top-row ring 24 breaks in test 2 (SPEC: none)"]
 fn test2_no_broken_bonds() {
     assert_eq!(
         num(test2(), "bonds_broken"),
@@ -84,14 +84,14 @@ fn test2_no_broken_bonds() {
 }
 
 #[test]
-#[ignore = "not met: largest transducer peak 27.7 kN against 7.86 kN measured"]
+#[ignore = "not met: largest transducer peak 11.8 kN against 7.86 kN measured (+50 %)"]
 fn test1_largest_transducer_peak() {
     let f = num(test1(), "peak_transducer_force_n");
     assert!(within(f, 7860.0, 0.30), "test 1: {f} N vs 7.86 kN ± 30 %");
 }
 
 #[test]
-#[ignore = "not met: largest transducer peak 44.1 kN against 28.05 kN measured"]
+#[ignore = "not met: largest transducer peak 36.7 kN against 28.05 kN measured (+31 %; 44.1 kN with the rope straight round the net)"]
 fn test2_largest_transducer_peak() {
     let f = num(test2(), "peak_transducer_force_n");
     assert!(within(f, 28050.0, 0.30), "test 2: {f} N vs 28.05 kN ± 30 %");
@@ -125,13 +125,15 @@ fn summary_has_the_named_fields() {
 
 /// Test 2 with the optional plastic hinges in the ring bonds (`ring.plastic_moment_nm`,
 /// 47.25 N·m: 7 wires of 3 mm at a 1.5 GPa yield stress, docs/barrier-model.md). Capping the
-/// bending moment at a kink takes away the mesh-made breakage at the links: the net must
-/// hold (no broken bond), stop the boulder (maximum elongation below 1 m; the nets that let
-/// the boulder through in the sweeps reached 2 to 156 m) and still lift it at maximum
-/// elongation. Measured on this model: 0 breaks, 0.60 m, +1.5 m/s. Its transducer peak
-/// (90 kN) is no closer to the published one, so only these three are asserted.
+/// bending moment at a kink takes away the mesh-made breakage at the links. On the default
+/// post frame this variant meets all four of test 2's criteria, each with the band of the
+/// elastic tests above: no broken bond, the transducer peak within ±30 % of 28.05 kN, the
+/// time to maximum elongation within ±25 % of 0.126 s, the boulder moving up. Measured: 0
+/// breaks, 35.0 kN (the band ends at 36.5 kN), 0.130 s, +2.4 m/s; elongation 0.84 m (below
+/// 1 m, also asserted: the nets that let the boulder through in the sweeps reached 2 to
+/// 156 m).
 #[test]
-fn test2_with_plastic_hinges_holds_and_lifts_the_boulder() {
+fn test2_with_plastic_hinges_meets_every_criterion() {
     let (mut model, settings) = shipped_scenario("rockfall_test2");
     match &mut model {
         ringnet::experiments::ModelSection::Rockfall(p) => p.ring.plastic_moment_nm = 47.25,
@@ -148,4 +150,14 @@ fn test2_with_plastic_hinges_holds_and_lifts_the_boulder() {
     assert!(el < 1.0, "the boulder was not stopped: elongation {el} m");
     let vz = num(&out, "boulder_vz_at_max_elongation_mps");
     assert!(vz > 0.0, "boulder vz {vz} m/s at maximum elongation");
+    let f = num(&out, "peak_transducer_force_n");
+    assert!(
+        within(f, 28050.0, 0.30),
+        "hinged test 2: {f} N vs 28.05 kN ± 30 %"
+    );
+    let t = num(&out, "max_elongation_time_s");
+    assert!(
+        within(t, 0.126, 0.25),
+        "hinged test 2: {t} s vs 0.126 s ± 25 %"
+    );
 }

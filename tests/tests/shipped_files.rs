@@ -10,7 +10,13 @@ fn root() -> PathBuf {
 
 #[test]
 fn shipped_scenarios_are_valid() {
-    for name in ["rockfall_test1", "rockfall_test2", "ring_tensile"] {
+    for name in [
+        "rockfall_test1",
+        "rockfall_test2",
+        "rockfall_test1_straight_rope",
+        "rockfall_test2_straight_rope",
+        "ring_tensile",
+    ] {
         let path = root().join(format!("examples/scenarios/{name}.toml"));
         ringnet::scenario::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
     }

@@ -7,13 +7,16 @@
 //! measured on the upslope side (90°: normal to the slope; 90° − slope: vertical).
 //!
 //! Layout (what SPEC leaves open, and why):
-//! * The rope runs straight along all four sides of a rectangle through the perimeter rings'
-//!   shackles, and turns at its corners in four fixed hoops: the rings of SPEC §4 that attach
-//!   it to the posts and let it slide and turn. The posts (2.48 m apart) and their arms to the
-//!   hoops are rigid, so they are not modelled beyond fixing the hoops. Linked 300 mm rings
-//!   at 0.25 m pitch with their shackles span 1.9 m × 0.9–1.0 m (ψ = 0.35–0.5): SPEC's
-//!   2.48 m × 1.48 m is the post frame around it. A rope that zigzags out to the posts would
-//!   hold 0.4 m of slack that the net could take up unopposed.
+//! * The rope runs through the perimeter rings' shackles and turns at four fixed hoops on
+//!   the posts: the rings of SPEC §4 that attach it to the posts and let it slide and turn.
+//!   The posts and their arms to the hoops are rigid, so only the hoops are modelled. SPEC
+//!   gives the net with its rope as 2.48 m × 1.48 m, but linked 300 mm rings at 0.25 m pitch
+//!   with their shackles span only 1.87 m × 0.90 m (ψ = 0.4). So the hoops stand on SPEC's
+//!   frame (`post_frame_width_m`, `post_frame_height_m`), the rope runs straight along each
+//!   side's shackles and diagonally out to the hoops, making a hairpin in each, and
+//!   holds slack (1.15 m, `RockfallLayout::rope_slack_m`). A frame of 0 puts the hoops at
+//!   the rectangle's corners: the rope runs straight, without slack (the layout before
+//!   2026-12-15). What either gives: docs/barrier-model.md.
 //! * One shackle per perimeter ring (18 for 7 × 4): top row at the ring's top, bottom row at
 //!   its bottom, side rings at their outer side.
 //! * The bottom rope lies `bottom_rope_height_m` above the base plate.
@@ -159,6 +162,10 @@ pub struct RockfallLayout {
     pub hoops: [LoopIndex; 4],
     /// The rope.
     pub rope: RopeIndex,
+    /// The rope's slack: over its four sides, how much longer its path through the shackles
+    /// is than the straight line between the side's two corner hoops, m (0 for the default
+    /// layout; the net can bag out this much before the rope must stretch).
+    pub rope_slack_m: Real,
     /// The boulder node (parked: fixed at its release point until released).
     pub boulder: u32,
     /// Transducers: (id, ring a, ring b) by ring number.
@@ -191,8 +198,11 @@ pub fn capacity(p: &RockfallParams) -> Capacity {
     let perimeter = perimeter_count(&p.net);
     let loops = (perimeter + 4) * 8;
     // Rope: perimeter legs plus the corner legs, generously.
-    let w = p.net.columns as Real * p.net.column_pitch_m + 1.0;
-    let h = p.net.rows as Real * p.ring.diameter_m + 1.0;
+    let w = (p.net.columns as Real * p.net.column_pitch_m)
+        .max(p.flume.post_frame_width_m.min(100.0))
+        + 1.0;
+    let h =
+        (p.net.rows as Real * p.ring.diameter_m).max(p.flume.post_frame_height_m.min(100.0)) + 1.0;
     let rope = (2.0 * (w + h) / p.rope.segment_m.max(1e-3)).min(1e6) as usize + perimeter + 16;
     let nodes = ring_nodes + loops + rope + 1;
     let bonds = ring_nodes + loops + rope;
@@ -332,6 +342,54 @@ pub fn check(p: &RockfallParams) -> Result<()> {
     Ok(())
 }
 
+/// How far the corner hoops sit outside the rope's rectangle round the net (half width
+/// `half_w`, height `height`): across, and (top hoops) upwards, m.
+fn post_offsets(f: &FlumeParams, half_w: Real, height: Real) -> Result<(Real, Real)> {
+    let offset = |frame: Real, rect: Real, name: &'static str| {
+        if frame == 0.0 {
+            Ok(0.0)
+        } else if frame >= rect - 1e-9 && frame <= 20.0 {
+            Ok((frame - rect).max(0.0))
+        } else {
+            // The message names the smallest frame that fits round this net.
+            Err(Error::InvalidParameter { name, value: frame })
+        }
+    };
+    Ok((
+        0.5 * offset(
+            f.post_frame_width_m,
+            2.0 * half_w,
+            "flume.post_frame_width_m (0, or at least the width of the rope's rectangle round the net: 1.87 m for the default 4 × 7 net; up to 20)",
+        )?,
+        offset(
+            f.post_frame_height_m,
+            height,
+            "flume.post_frame_height_m (0, or at least the height of the rope's rectangle round the net: 0.90 m for the default 4 × 7 net; up to 20)",
+        )?,
+    ))
+}
+
+/// Over the sides of a closed rope path (`waypoints`, which pass through the `corners`), the
+/// length of the path between consecutive corners less the straight distance between them, m.
+fn rope_slack(waypoints: &[Vec3], corners: &[Vec3; 4]) -> Real {
+    let n = waypoints.len();
+    let Some(start) = waypoints.iter().position(|q| corners.contains(q)) else {
+        return 0.0;
+    };
+    let at = |k: usize| waypoints[(start + k) % n];
+    let mut slack: Real = 0.0;
+    let (mut path, mut from) = (0.0, at(0));
+    for k in 1..=n {
+        path += (at(k) - at(k - 1)).length();
+        if corners.contains(&at(k)) {
+            slack += (path - (at(k) - from).length()).max(0.0);
+            path = 0.0;
+            from = at(k);
+        }
+    }
+    slack
+}
+
 /// Builds the whole rockfall model into an empty `world`.
 pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout> {
     check(p)?;
@@ -354,11 +412,12 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
     let half_w = 0.5 * (cols - 1) as Real * pitch + r + offset;
     let y_bottom = p.flume.bottom_rope_height_m;
     let y_top = row0 + (rows - 1) as Real * net.row_pitch + r + offset;
+    let (post, rise) = post_offsets(&p.flume, half_w, y_top - y_bottom)?;
     let corners = [
-        ax.at(-half_w, y_bottom, 0.0),
-        ax.at(half_w, y_bottom, 0.0),
-        ax.at(half_w, y_top, 0.0),
-        ax.at(-half_w, y_top, 0.0),
+        ax.at(-half_w - post, y_bottom, 0.0),
+        ax.at(half_w + post, y_bottom, 0.0),
+        ax.at(half_w + post, y_top + rise, 0.0),
+        ax.at(-half_w - post, y_top + rise, 0.0),
     ];
     let full = |_| Error::CapacityFull {
         store: Store::Buffer,
@@ -407,13 +466,21 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
     for row in (1..rows - 1).rev() {
         shackle(world, &mut waypoints, row, 0, 180.0, -ax.x)?;
     }
-    // Corner hoops, their axes along the rope's mean direction through the corner.
+    // Corner hoops. At a corner where the rope turns by 90° (the straight layout) the hoop's
+    // axis is along the rope's mean direction and the rope crosses it obliquely. On a wide
+    // post frame the rope makes a hairpin in the top (and bottom) hoops: its two legs meet at
+    // a sharp angle, and the rope's own segments next to the corner would start inside each
+    // other. There it runs through the hoop along the hoop's axis, across the hairpin, for
+    // two segments and turns down into its legs at both ends; pulled towards the net it bears
+    // on the hoop's inner side, as a rope in a ring at a post does.
     let mut hoops = [LoopIndex {
         first_node: 0,
         count: 0,
     }; 4];
     let n = waypoints.len();
+    let mut path = heapless::Vec::<Vec3, MAX_WAYPOINTS>::new();
     let mut corner_slot = 0;
+    let free = 0.5 * p.rope.diameter_m + p.shackle.rod_radius_m + super::rope::CLEARANCE_M + 0.005;
     for k in 0..n {
         if corner_slot < 4 && waypoints[k] == corners[corner_slot] {
             let prev = waypoints[(k + n - 1) % n];
@@ -422,13 +489,36 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
                 (waypoints[k] - prev).normalize(),
                 (next - waypoints[k]).normalize(),
             );
-            let axis = (d_in + d_out).normalize();
-            // The rope crosses the hoop's plane at its centre at angle β to its axis; its
-            // closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon), which must
-            // leave the rope and rod radii plus 5 mm free.
-            let cos_beta = d_in.dot(axis).max(0.2);
-            let free =
-                0.5 * p.rope.diameter_m + p.shackle.rod_radius_m + super::rope::CLEARANCE_M + 0.005;
+            // Half the angle between the two legs; a node a (short, ≥ half nominal) segment
+            // down each leg must stay two rope radii plus clearance from the other leg.
+            let half_open = 0.5 * m::acos((-d_in.dot(d_out)).clamp(-1.0, 1.0));
+            let hairpin = p.rope.segment_m * m::sin(half_open)
+                < p.rope.diameter_m + 2.0 * super::rope::CLEARANCE_M;
+            let (axis, cos_beta) = if hairpin {
+                // Across the hairpin, in the plane of its legs.
+                ((d_in + d_out).normalize(), 1.0)
+            } else {
+                // The rope crosses the hoop's plane at its centre at angle β to its axis;
+                // its closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon),
+                // which must leave the rope and rod radii plus 5 mm free.
+                let axis = (d_in + d_out).normalize();
+                (axis, d_in.dot(axis).max(0.2))
+            };
+            if hairpin {
+                // Half the run along the axis: a full rope segment, so that the hairpin's
+                // segments are no shorter (and stiffer, for dt) than the rest of the rope,
+                // and at least `free`, so that the legs leave the hoop clear of its rod.
+                let half = free.max(p.rope.segment_m);
+                for q in [
+                    waypoints[k] - axis * half,
+                    waypoints[k],
+                    waypoints[k] + axis * half,
+                ] {
+                    path.push(q).map_err(full)?;
+                }
+            } else {
+                path.push(waypoints[k]).map_err(full)?;
+            }
             let hoop_r = free / (cos_beta * m::cos(crate::real::PI / 8.0));
             hoops[corner_slot] = add_corner_hoop(
                 world,
@@ -440,9 +530,13 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
                 tags::HOOP + corner_slot as u32,
             )?;
             corner_slot += 1;
+        } else {
+            path.push(waypoints[k]).map_err(full)?;
         }
     }
+    let waypoints = path;
     let rope = add_rope(world, &waypoints, true, &p.rope, steel, tags::ROPE)?;
+    let rope_slack_m = rope_slack(&waypoints, &corners);
     let boulder =
         world.add_node(boulder_node(&p.boulder, &frame, granite).with_motion(Motion::Fixed))?;
 
@@ -469,6 +563,7 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
         shackles,
         hoops,
         rope,
+        rope_slack_m,
         boulder,
         transducers,
         steel,

@@ -261,6 +261,15 @@ pub struct FlumeParams {
     pub bottom_rope_height_m: Real,
     /// The side walls end this far upslope of the barrier, m (they must not cut the net).
     pub side_wall_gap_m: Real,
+    /// Distance across the flume between the corner hoops on the posts, which the rope turns
+    /// in, m (SPEC §4: the net with its rope is 2.48 m wide). Wider than the rope's
+    /// rectangle round the net (1.87 m × 0.90 m at the defaults), so the rope runs
+    /// diagonally from each hoop to the nearest shackles and holds slack (`rope_slack_m` in
+    /// the summary). 0: the hoops sit at the rectangle's corners and the rope runs straight.
+    pub post_frame_width_m: Real,
+    /// Height of the two top corner hoops above the two bottom ones (which are level with
+    /// the bottom rope), m (SPEC §4: 1.48 m; 0: level with the top rope).
+    pub post_frame_height_m: Real,
 }
 
 impl Default for FlumeParams {
@@ -271,6 +280,8 @@ impl Default for FlumeParams {
             barrier_angle_deg: 90.0,
             bottom_rope_height_m: 0.05,
             side_wall_gap_m: 0.6,
+            post_frame_width_m: 2.48,
+            post_frame_height_m: 1.48,
         }
     }
 }

@@ -39,14 +39,16 @@ fn params(damping: f64) -> Params {
     p
 }
 
-/// Builds the model in scratch storage and checks it (parameters, capacity, time step).
+/// Builds the model in scratch storage and checks it (parameters, capacity, time step, and
+/// one step to see that no parts were built into each other).
 pub fn check(p: &RockfallParams, run: &RunSettings) -> Result<()> {
     let mut storage = VecStorage::new(capacity(p));
     let mut world = World::new(storage.buffers(), params(p.procedure.settle_damping_per_s))
         .map_err(core_err)?;
     flume::build(&mut world, p).map_err(core_err)?;
     set_time_step(&mut world, params(p.procedure.settle_damping_per_s), run)?;
-    Ok(())
+    world.step().map_err(core_err)?;
+    refuse_initial_overlap(&world)
 }
 
 /// Per-step measurements of the impact.
@@ -104,6 +106,53 @@ impl Probe {
             elongation,
         }
     }
+}
+
+/// Largest contact force the parts of the model may press on each other with at its first
+/// step, N. The hanging net starts at rest and clear of itself, so its first-step contact
+/// forces are those of its weight (below 100 N); parts built into each other push apart with
+/// 100 kN and more and would blow the net apart in the settle phase.
+const INITIAL_CONTACT_LIMIT_N: f64 = 1000.0;
+
+/// Which part of the rockfall model a node belongs to, for messages.
+fn part_name(tag: u32) -> String {
+    match tag {
+        t if t >= tags::BOULDER => "the boulder".into(),
+        t if t >= tags::ROPE => "the rope".into(),
+        t if t >= tags::HOOP => format!("corner hoop {}", t - tags::HOOP),
+        t if t >= tags::SHACKLE => format!("the shackle of ring {}", t - tags::SHACKLE),
+        t => format!("ring {t}"),
+    }
+}
+
+/// Refuses a model whose parts were built into each other (after its first step).
+fn refuse_initial_overlap(world: &World<'_>) -> Result<()> {
+    let (nodes, shapes) = (world.nodes(), world.shapes());
+    let worst = world
+        .pairs()
+        .iter()
+        .filter(|q| q.touching && q.kind == PairKind::Shapes)
+        .max_by(|a, b| a.loads.normal_force.total_cmp(&b.loads.normal_force));
+    if let Some(q) = worst {
+        if q.loads.normal_force > INITIAL_CONTACT_LIMIT_N {
+            let a = nodes[shapes[q.i as usize].a as usize].tag;
+            let b = nodes[shapes[q.j as usize].a as usize].tag;
+            anyhow::bail!(
+                concat!(
+                    "the model starts with {} and {} inside each other ({:.0} kN of contact ",
+                    "force at the first step, limit {:.0} kN): the layout puts them there. On ",
+                    "a wide post frame (model.flume.post_frame_width_m, post_frame_height_m) ",
+                    "the rope's legs from the corner hoops can pass through a corner ring's ",
+                    "shackle: use SPEC's frame (2.48 × 1.48) or 0 (straight rope)"
+                ),
+                part_name(a),
+                part_name(b),
+                q.loads.normal_force / 1e3,
+                INITIAL_CONTACT_LIMIT_N / 1e3,
+            );
+        }
+    }
+    Ok(())
 }
 
 /// Rolls the boulder down the flume alone until it is `gap` from the nearest of `targets`
@@ -281,6 +330,9 @@ pub fn run(
     let boulder = layout.boulder as usize;
     while world.time() < proc_.settle_max_s {
         world.step_with(ctl.executor).map_err(core_err)?;
+        if world.steps() == 1 {
+            refuse_initial_overlap(&world)?;
+        }
         if world.steps() % check_every == 0 {
             calm = if world.energy().kinetic < proc_.settle_kinetic_j {
                 calm + 1
@@ -410,6 +462,7 @@ pub fn run(
         "gravitational_j",
         "dissipated_j",
         "energy_balance_j",
+        "bonds_broken",
     ] {
         cols.push(c.to_string());
     }
@@ -498,6 +551,7 @@ pub fn run(
                 e.gravitational,
                 e.dissipated(),
                 e.balance(),
+                world.bonds_broken() as f64,
             ]);
             series.push(row);
         }
@@ -558,6 +612,7 @@ pub fn run(
     s.insert("max_elongation_time_s".into(), json!(max_el_t));
     s.insert("boulder_vz_at_max_elongation_mps".into(), json!(vz_at_max));
     s.insert("peak_rope_tension_n".into(), json!(peak_rope));
+    s.insert("rope_slack_m".into(), json!(layout.rope_slack_m));
     s.insert("bonds_broken".into(), json!(world.bonds_broken()));
     let part = |tag: u32| match tag {
         t if t >= tags::BOULDER => "boulder",
