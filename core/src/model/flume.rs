@@ -163,8 +163,8 @@ pub struct RockfallLayout {
     /// The rope.
     pub rope: RopeIndex,
     /// The rope's slack: over its four sides, how much longer its path through the shackles
-    /// is than the straight line between the side's two corner hoops, m (0 for the default
-    /// layout; the net can bag out this much before the rope must stretch).
+    /// is than the straight line between the side's two corner hoops, m (0 for a straight
+    /// rope; the net can bag out this much before the rope must stretch).
     pub rope_slack_m: Real,
     /// The boulder node (parked: fixed at its release point until released).
     pub boulder: u32,
@@ -351,7 +351,6 @@ fn post_offsets(f: &FlumeParams, half_w: Real, height: Real) -> Result<(Real, Re
         } else if frame >= rect - 1e-9 && frame <= 20.0 {
             Ok((frame - rect).max(0.0))
         } else {
-            // The message names the smallest frame that fits round this net.
             Err(Error::InvalidParameter { name, value: frame })
         }
     };
@@ -494,17 +493,9 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
             let half_open = 0.5 * m::acos((-d_in.dot(d_out)).clamp(-1.0, 1.0));
             let hairpin = p.rope.segment_m * m::sin(half_open)
                 < p.rope.diameter_m + 2.0 * super::rope::CLEARANCE_M;
-            let (axis, cos_beta) = if hairpin {
-                // Across the hairpin, in the plane of its legs.
-                ((d_in + d_out).normalize(), 1.0)
-            } else {
-                // The rope crosses the hoop's plane at its centre at angle β to its axis;
-                // its closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon),
-                // which must leave the rope and rod radii plus 5 mm free.
-                let axis = (d_in + d_out).normalize();
-                (axis, d_in.dot(axis).max(0.2))
-            };
-            if hairpin {
+            // Across the hairpin, or the rope's mean direction through the corner.
+            let axis = (d_in + d_out).normalize();
+            let cos_beta = if hairpin {
                 // Half the run along the axis: a full rope segment, so that the hairpin's
                 // segments are no shorter (and stiffer, for dt) than the rest of the rope,
                 // and at least `free`, so that the legs leave the hoop clear of its rod.
@@ -516,9 +507,14 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
                 ] {
                     path.push(q).map_err(full)?;
                 }
+                1.0
             } else {
                 path.push(waypoints[k]).map_err(full)?;
-            }
+                // The rope crosses the hoop's plane at its centre at angle β to its axis;
+                // its closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon),
+                // which must leave the rope and rod radii plus 5 mm free.
+                d_in.dot(axis).max(0.2)
+            };
             let hoop_r = free / (cos_beta * m::cos(crate::real::PI / 8.0));
             hoops[corner_slot] = add_corner_hoop(
                 world,

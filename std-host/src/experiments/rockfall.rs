@@ -114,14 +114,25 @@ impl Probe {
 /// 100 kN and more and would blow the net apart in the settle phase.
 const INITIAL_CONTACT_LIMIT_N: f64 = 1000.0;
 
-/// Which part of the rockfall model a node belongs to, for messages.
+/// Which part of the rockfall model a node belongs to, and its number (ring or hoop).
+fn part_of(tag: u32) -> (&'static str, u32) {
+    let kind = match tag {
+        t if t >= tags::BOULDER => "boulder",
+        t if t >= tags::ROPE => "rope",
+        t if t >= tags::HOOP => "hoop",
+        t if t >= tags::SHACKLE => "shackle",
+        _ => "ring",
+    };
+    (kind, tag % (1 << 20))
+}
+
+/// The part a node belongs to, for messages.
 fn part_name(tag: u32) -> String {
-    match tag {
-        t if t >= tags::BOULDER => "the boulder".into(),
-        t if t >= tags::ROPE => "the rope".into(),
-        t if t >= tags::HOOP => format!("corner hoop {}", t - tags::HOOP),
-        t if t >= tags::SHACKLE => format!("the shackle of ring {}", t - tags::SHACKLE),
-        t => format!("ring {t}"),
+    match part_of(tag) {
+        ("ring", n) => format!("ring {n}"),
+        ("hoop", n) => format!("corner hoop {n}"),
+        ("shackle", n) => format!("the shackle of ring {n}"),
+        (kind, _) => format!("the {kind}"),
     }
 }
 
@@ -328,11 +339,11 @@ pub fn run(
     let check_every = (0.01 / dt).round().max(1.0) as u64;
     let mut calm = 0;
     let boulder = layout.boulder as usize;
+    // The first step shows whether parts were built into each other.
+    world.step_with(ctl.executor).map_err(core_err)?;
+    refuse_initial_overlap(&world)?;
     while world.time() < proc_.settle_max_s {
         world.step_with(ctl.executor).map_err(core_err)?;
-        if world.steps() == 1 {
-            refuse_initial_overlap(&world)?;
-        }
         if world.steps() % check_every == 0 {
             calm = if world.energy().kinetic < proc_.settle_kinetic_j {
                 calm + 1
@@ -614,19 +625,15 @@ pub fn run(
     s.insert("peak_rope_tension_n".into(), json!(peak_rope));
     s.insert("rope_slack_m".into(), json!(layout.rope_slack_m));
     s.insert("bonds_broken".into(), json!(world.bonds_broken()));
-    let part = |tag: u32| match tag {
-        t if t >= tags::BOULDER => "boulder",
-        t if t >= tags::ROPE => "rope",
-        t if t >= tags::HOOP => "hoop",
-        t if t >= tags::SHACKLE => "shackle",
-        _ => "ring",
-    };
     let broken: Vec<Value> = world
         .bonds()
         .iter()
         .enumerate()
         .filter(|(_, b)| b.broken)
-        .map(|(i, b)| json!({"bond": i, "part": part(world.nodes()[b.a as usize].tag), "tag": world.nodes()[b.a as usize].tag % (1 << 20)}))
+        .map(|(i, b)| {
+            let (part, tag) = part_of(world.nodes()[b.a as usize].tag);
+            json!({"bond": i, "part": part, "tag": tag})
+        })
         .collect();
     s.insert("broken_bonds".into(), Value::Array(broken));
     s.insert("nodes".into(), json!(world.nodes().len()));
