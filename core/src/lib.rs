@@ -30,6 +30,7 @@ pub mod contact;
 pub mod digest;
 pub mod error;
 pub mod executor;
+mod lanes;
 pub mod model;
 pub mod real;
 pub mod storage;

@@ -10,6 +10,7 @@
 //! 5. **energy**: kinetic, strain, gravitational, dissipated and boundary work.
 
 use crate::body::{flags, Motion, Node};
+use crate::bond::batch;
 use crate::bond::corotated::quat_from_rotation_vector;
 use crate::bond::{
     BeamBond, BeamParams, Bond, BondLaw, BrakeBond, BrakeParams, ParallelBond, ParallelParams,
@@ -885,9 +886,12 @@ impl<'a> World<'a> {
         }
         // Bonds: compute from the nodes, then add in bond order.
         let nodes = &*self.nodes;
-        executor.for_each(&mut self.bonds[..self.n_bonds], &|b| {
-            b.compute(&nodes[b.a as usize], &nodes[b.b as usize])
-        });
+        // In groups of four (the same bits as one at a time, faster), the tail one by one.
+        let (groups, tail) = self.bonds[..self.n_bonds].as_chunks_mut::<{ batch::LANES }>();
+        executor.for_each(groups, &|g| batch::compute(g, nodes));
+        for b in tail.iter_mut() {
+            b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
+        }
         let (mut strain, mut dis_bond, mut plastic) = (0.0, 0.0, 0.0);
         for b in self.bonds[..self.n_bonds].iter_mut() {
             if b.broken {

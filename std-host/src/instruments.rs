@@ -406,7 +406,7 @@ impl InstrumentSettings {
             bad("trigger.post_s", format!("{} must be > 0", g.post_s));
         }
         let w = self.tracking.velocity_window_frames;
-        if w < 3 || w % 2 == 0 {
+        if w < 3 || w.is_multiple_of(2) {
             bad(
                 "tracking.velocity_window_frames",
                 format!("{w} must be odd and at least 3"),

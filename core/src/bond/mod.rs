@@ -2,13 +2,15 @@
 //!
 //! * [`beam`]: the Timoshenko beam bond of the Edinburgh Bonded Particle Model (SPEC §3);
 //! * [`parallel`]: the parallel bond of Potyondy and Cundall;
-//! * [`brake`]: a brake element, axial with piecewise-linear plasticity.
+//! * [`brake`]: a brake element, axial with piecewise-linear plasticity;
+//! * [`batch`]: elastic beam bonds four at a time, bit for bit the scalar update.
 //!
 //! All three measure their deformation in the co-rotated frame of [`corotated`]. A bond's
 //! update is a pure function of its two nodes ([`Bond::compute`]) that writes the loads on its
 //! ends into the bond; a second pass adds them to the nodes in bond order, so the update can be
 //! split over threads without changing a bit.
 
+pub mod batch;
 pub mod beam;
 pub mod brake;
 pub mod corotated;

@@ -139,7 +139,7 @@ impl Ticker {
     }
     pub(crate) fn tick(&mut self, ctl: &mut Control<'_>, t: f64, end: f64) -> bool {
         self.count += 1;
-        if self.count % self.every == 0 {
+        if self.count.is_multiple_of(self.every) {
             (ctl.progress)(t, end);
             return ctl.cancelled();
         }

@@ -540,7 +540,7 @@ pub fn run(
                 impact_force_n: r.impact_force,
             })?;
         }
-        if k % every == 0 {
+        if k.is_multiple_of(every) {
             let e = world.energy();
             let mut row = vec![
                 t - release_time,
@@ -567,7 +567,7 @@ pub fn run(
             series.push(row);
         }
         if let Some(fe) = frame_every {
-            if k % fe == 0 {
+            if k.is_multiple_of(fe) {
                 out.frames.push(frame(&world, &layout));
             }
         }
