@@ -44,6 +44,13 @@ impl R {
     }
     #[inline(always)]
     pub(crate) fn sqrt(self) -> R {
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2", not(feature = "f32")))]
+        {
+            let [a, b, c, d] = self.0;
+            let ([a, b], [c, d]) = (crate::real::x86::sqrt2(a, b), crate::real::x86::sqrt2(c, d));
+            return R([a, b, c, d]);
+        }
+        #[allow(unreachable_code)]
         self.map(m::sqrt)
     }
     #[inline(always)]

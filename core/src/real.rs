@@ -61,9 +61,15 @@ pub mod m {
         };
     }
 
-    /// Square root (IEEE exact, same on every target).
+    /// Square root (IEEE exact, same on every target). On x86-64 in f64 it is the SSE2
+    /// instruction by its intrinsic ([`super::x86::sqrt`]); `libm` issues the same
+    /// instruction, but from inline assembly, which the optimiser can neither schedule
+    /// around nor pair into two-lane square roots.
     #[inline]
     pub fn sqrt(x: Real) -> Real {
+        #[cfg(all(target_arch = "x86_64", target_feature = "sse2", not(feature = "f32")))]
+        return super::x86::sqrt(x);
+        #[allow(unreachable_code)]
         imp::sqrt(x)
     }
     /// Sine.
@@ -110,6 +116,83 @@ pub mod m {
     #[inline]
     pub fn pow(x: Real, y: Real) -> Real {
         imp::pow(x, y)
+    }
+}
+
+/// Square roots by the SSE2 instructions (x86-64, f64): the IEEE square root, correctly
+/// rounded, so the bits are those of `libm::sqrt` and of every other target's.
+#[cfg(all(target_arch = "x86_64", target_feature = "sse2", not(feature = "f32")))]
+#[allow(unsafe_code)]
+pub(crate) mod x86 {
+    use core::arch::x86_64::{
+        _mm_cvtsd_f64, _mm_set_pd, _mm_set_sd, _mm_sqrt_pd, _mm_sqrt_sd, _mm_unpackhi_pd,
+    };
+
+    /// `√x`.
+    #[inline(always)]
+    pub fn sqrt(x: f64) -> f64 {
+        // SAFETY: these intrinsics are `unsafe` only because the processor might lack SSE2;
+        // this module is compiled only when `target_feature = "sse2"` is enabled for the whole
+        // build (it is part of the x86-64 baseline), so every processor the code runs on has
+        // it. They take and return values, no pointers.
+        unsafe {
+            let v = _mm_set_sd(x);
+            _mm_cvtsd_f64(_mm_sqrt_sd(v, v))
+        }
+    }
+
+    /// `[√a, √b]` in one instruction.
+    #[inline(always)]
+    pub fn sqrt2(a: f64, b: f64) -> [f64; 2] {
+        // SAFETY: as in `sqrt`.
+        unsafe {
+            let r = _mm_sqrt_pd(_mm_set_pd(b, a));
+            [_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r))]
+        }
+    }
+}
+
+#[cfg(all(
+    test,
+    target_arch = "x86_64",
+    target_feature = "sse2",
+    not(feature = "f32")
+))]
+mod x86_tests {
+    /// The intrinsics give `libm::sqrt`'s bits on normal, subnormal, huge, zero, negative,
+    /// infinite and NaN inputs.
+    #[test]
+    fn sse2_square_roots_are_libm_square_roots() {
+        let mut seed: u64 = 7;
+        let mut inputs = [
+            0.0,
+            -0.0,
+            1.0,
+            2.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            f64::MAX,
+            -1.0,
+        ]
+        .to_vec();
+        inputs.extend([f64::INFINITY, f64::NEG_INFINITY, f64::NAN]);
+        for _ in 0..100_000 {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            inputs.push(f64::from_bits(seed >> 1)); // any non-negative bit pattern
+        }
+        // NaN payloads may differ between instructions; any NaN matches a NaN.
+        let same = |g: f64, w: f64| g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan());
+        for pair in inputs.chunks(2) {
+            let (a, b) = (pair[0], pair[pair.len() - 1]);
+            let [ga, gb] = super::x86::sqrt2(a, b);
+            assert!(same(super::x86::sqrt(a), libm::sqrt(a)), "sqrt({a:e})");
+            assert!(
+                same(ga, libm::sqrt(a)) && same(gb, libm::sqrt(b)),
+                "sqrt2({a:e}, {b:e})"
+            );
+        }
     }
 }
 
