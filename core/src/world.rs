@@ -1020,37 +1020,35 @@ struct Narrow<'w> {
 
 impl Narrow<'_> {
     /// Narrow phase and contact law of a candidate pair; writes its loads and history.
-    fn resolve(&self, pair_slot: &mut ContactPair, dt: Real) {
-        let pair = *pair_slot;
-        let mut out = pair;
+    fn resolve(&self, pair: &mut ContactPair, dt: Real) {
         let point = match pair.kind {
-            PairKind::Shapes => self.shape_contact(&pair, &mut out),
-            PairKind::NodeWall => self.wall_contact(&pair),
+            PairKind::Shapes => self.shape_contact(pair).map(|(cp, mi, mj, s, t)| {
+                (pair.s, pair.t) = (s, t);
+                (cp, mi, mj)
+            }),
+            PairKind::NodeWall => self.wall_contact(pair),
         };
         match point {
             Some((cp, mi, mj)) => {
                 let law = &self.laws[mi as usize][mj as usize];
-                out.loads = resolve(law, &cp, &mut out.history, dt);
-                out.touching = true;
+                pair.loads = resolve(law, &cp, &mut pair.history, dt);
+                pair.touching = true;
             }
             None => {
                 // Separation: whatever the springs still held is lost with the history.
-                out.loads = ContactLoads {
+                pair.loads = ContactLoads {
                     dissipated: pair.history.energy,
                     ..ContactLoads::default()
                 };
-                out.touching = false;
-                out.history = History::default();
+                pair.touching = false;
+                pair.history = History::default();
             }
         }
-        *pair_slot = out;
     }
 
-    fn shape_contact(
-        &self,
-        pair: &ContactPair,
-        out: &mut ContactPair,
-    ) -> Option<(ContactPoint, u8, u8)> {
+    /// The contact point of a shape pair, its materials and the axis positions `s`, `t` of the
+    /// point on each shape.
+    fn shape_contact(&self, pair: &ContactPair) -> Option<(ContactPoint, u8, u8, Real, Real)> {
         let (i, j) = (pair.i, pair.j);
         let (si, sj) = (&self.shapes[i as usize], &self.shapes[j as usize]);
         if (si.is_segment() && self.bonds[si.bond as usize].broken)
@@ -1099,8 +1097,6 @@ impl Narrow<'_> {
         let w2 = ib0.angvel * (1.0 - t) + ib1.angvel * t;
         let v1 = ia0.vel * (1.0 - s) + ia1.vel * s + w1.cross(lever_1);
         let v2 = ib0.vel * (1.0 - t) + ib1.vel * t + w2.cross(lever_2);
-        out.s = s;
-        out.t = t;
         Some((
             ContactPoint {
                 normal,
@@ -1114,6 +1110,8 @@ impl Narrow<'_> {
             },
             si.material,
             sj.material,
+            s,
+            t,
         ))
     }
 
