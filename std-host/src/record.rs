@@ -108,8 +108,8 @@ pub struct RunOutput {
 pub struct GroundTruth<'a> {
     /// Simulated time since the boulder's release, s.
     pub time_s: f64,
-    /// Each transducer's true link force (sum of normal contact forces between its two
-    /// rings), `(id, force_n)`.
+    /// Each transducer's true link force (magnitude of the resultant of the normal contact
+    /// forces between its two rings), `(id, force_n)`.
     pub transducers: &'a [(u32, f64)],
     /// Boulder centre, m.
     pub boulder: [f64; 3],

@@ -83,15 +83,18 @@ fn test2_no_broken_bonds() {
     );
 }
 
+/// The transducer reads the resultant of the normal contact forces between its two rings
+/// (docs/barrier-model.md, "What a transducer reads"). Measured: 6.34 kN (−19 %); the sum of
+/// the contact forces' magnitudes, the reading before, gave 11.8 kN (+50 %).
 #[test]
-#[ignore = "not met: largest transducer peak 11.8 kN against 7.86 kN measured (+50 %)"]
 fn test1_largest_transducer_peak() {
     let f = num(test1(), "peak_transducer_force_n");
     assert!(within(f, 7860.0, 0.30), "test 1: {f} N vs 7.86 kN ± 30 %");
 }
 
+/// As test 1's. Measured: 25.4 kN (−9 %), in the millisecond in which ring 24 loses a bond;
+/// the sum of magnitudes gave 36.7 kN (+31 %).
 #[test]
-#[ignore = "not met: largest transducer peak 36.7 kN against 28.05 kN measured (+31 %; 44.1 kN with the rope straight round the net)"]
 fn test2_largest_transducer_peak() {
     let f = num(test2(), "peak_transducer_force_n");
     assert!(within(f, 28050.0, 0.30), "test 2: {f} N vs 28.05 kN ± 30 %");
@@ -129,7 +132,8 @@ fn summary_has_the_named_fields() {
 /// post frame this variant meets all four of test 2's criteria, each with the band of the
 /// elastic tests above: no broken bond, the transducer peak within ±30 % of 28.05 kN, the
 /// time to maximum elongation within ±25 % of 0.126 s, the boulder moving up. Measured: 0
-/// breaks, 35.0 kN (the band ends at 36.5 kN), 0.130 s, +2.4 m/s; elongation 0.84 m (below
+/// breaks, 24.4 kN (−13 %; 35.0 kN with the earlier sum-of-magnitudes reading), 0.130 s,
+/// +2.4 m/s; elongation 0.84 m (below
 /// 1 m, also asserted: the nets that let the boulder through in the sweeps reached 2 to
 /// 156 m).
 #[test]

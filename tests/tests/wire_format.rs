@@ -282,7 +282,11 @@ mod faults {
         for i in 0..1_000_000u32 {
             // Zero bytes at a realistic rate (~1 in 40) so that chunks reach COBS/CRC/postcard.
             let x = r.next_u64();
-            let b = if x.is_multiple_of(40) { 0 } else { (x >> 8) as u8 };
+            let b = if x.is_multiple_of(40) {
+                0
+            } else {
+                (x >> 8) as u8
+            };
             if let Some(Ok(_)) = d.push(b) {
                 good += 1;
             }

@@ -13,8 +13,11 @@
 //! 3. **Impact**: the boulder's state is handed to the full model, which runs on for
 //!    `procedure.after_contact_s` after the first contact.
 //!
-//! Ground truth: the force a transducer reads is the sum of the normal contact forces between
-//! the two rings it links (SPEC §4); the impact force is the magnitude of the sum of all
+//! Ground truth: the force a transducer reads is the normal contact force between the two
+//! rings it links (SPEC §4), taken as the magnitude of the resultant of their normal contact
+//! forces, since a load link in series between two rings carries the resultant; where one
+//! ring's wire is pinched between two segments of the other, the opposing forces cancel
+//! instead of adding (docs/barrier-model.md). The impact force is the magnitude of the sum of all
 //! contact forces of barrier parts on the boulder; the elongation is the largest displacement
 //! of a ring node along the flume (downslope) from its settled position.
 
@@ -25,11 +28,11 @@ use crate::record::{
 };
 use crate::storage::VecStorage;
 use anyhow::Result;
-use ringnet_core::contact::PairKind;
+use ringnet_core::contact::{ContactPair, PairKind, Shape};
 use ringnet_core::model::flume::{
     self, add_flume, add_materials, boulder_node, capacity, tags, RockfallLayout, RockfallParams,
 };
-use ringnet_core::{Capacity, Motion, Params, Vec3, World};
+use ringnet_core::{Capacity, Motion, Node, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 
 fn params(damping: f64) -> Params {
@@ -70,7 +73,8 @@ struct Reading {
 impl Probe {
     fn read(&self, w: &World<'_>) -> Reading {
         let mut force = Vec3::ZERO;
-        let mut tf = vec![0.0; self.transducers.len()];
+        // Per transducer: the resultant of the normal contact forces ring b exerts on ring a.
+        let mut link = vec![Vec3::ZERO; self.transducers.len()];
         let nodes = w.nodes();
         let shapes = w.shapes();
         for p in w.pairs() {
@@ -91,11 +95,13 @@ impl Probe {
                 continue;
             }
             for (k, &(_, a, b)) in self.transducers.iter().enumerate() {
-                if (ta, tb) == (a, b) || (ta, tb) == (b, a) {
-                    tf[k] += p.loads.normal_force;
+                let normal = || contact_normal(nodes, shapes, p);
+                if let Some(f) = link_share((a, b), (ta, tb), normal, p.loads.normal_force) {
+                    link[k] += f;
                 }
             }
         }
+        let tf = link.iter().map(|f| f.length()).collect();
         let mut elongation: f64 = 0.0;
         for (k, n) in nodes[self.net_nodes.clone()].iter().enumerate() {
             elongation = elongation.max((n.pos - self.settled[k]).dot(self.downslope));
@@ -106,6 +112,37 @@ impl Probe {
             elongation,
         }
     }
+}
+
+/// What one contact between rings `rings` (its first and second shape's ring) adds to the
+/// link force of transducer site `site` (ring a, ring b): the normal force on ring a, or
+/// `None` if the contact is not between the site's two rings. `normal` is the contact's unit
+/// normal on its first shape.
+fn link_share(
+    site: (u32, u32),
+    rings: (u32, u32),
+    normal: impl Fn() -> Vec3,
+    normal_force: f64,
+) -> Option<Vec3> {
+    let sign = if rings == site {
+        1.0
+    } else if rings == (site.1, site.0) {
+        -1.0
+    } else {
+        return None;
+    };
+    Some(normal() * (sign * normal_force))
+}
+
+/// Unit normal of a touching shape pair, from its second shape's contact point to its first's
+/// (the direction of the normal force on the first shape).
+fn contact_normal(nodes: &[Node], shapes: &[Shape], p: &ContactPair) -> Vec3 {
+    let at = |shape: &Shape, u: f64| {
+        let (a, b) = (nodes[shape.a as usize].pos, nodes[shape.b as usize].pos);
+        a + (b - a) * u
+    };
+    let d = at(&shapes[p.i as usize], p.s) - at(&shapes[p.j as usize], p.t);
+    d.normalize_or_zero()
 }
 
 /// Largest contact force the parts of the model may press on each other with at its first
@@ -699,4 +736,33 @@ pub fn run(
     });
     out.tables.push(series);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The link force of a transducer between rings 3 and 10 from its contacts' shares.
+    fn link(contacts: &[((u32, u32), Vec3, f64)]) -> f64 {
+        let mut f = Vec3::ZERO;
+        for &(rings, n, fn_) in contacts {
+            f += link_share((3, 10), rings, || n, fn_).unwrap_or(Vec3::ZERO);
+        }
+        f.length()
+    }
+
+    /// A pinch (ring 10's wire pressed from both sides by ring 3) transmits nothing and reads
+    /// nothing; two contacts pulling the same way add; a contact listed with the rings the
+    /// other way round counts with its force on ring 3; contacts with other rings are left out.
+    #[test]
+    fn a_transducer_reads_the_resultant_of_its_rings_normal_forces() {
+        let up = Vec3::Z;
+        assert_eq!(link(&[((3, 10), up, 500.0), ((3, 10), -up, 500.0)]), 0.0);
+        assert_eq!(link(&[((3, 10), up, 500.0), ((10, 3), -up, 300.0)]), 800.0);
+        let tilted = Vec3::new(0.6, 0.0, 0.8);
+        let mirrored = Vec3::new(-0.6, 0.0, 0.8);
+        let f = link(&[((3, 10), tilted, 1000.0), ((3, 10), mirrored, 1000.0)]);
+        assert!((f - 1600.0).abs() < 1e-9, "{f}");
+        assert_eq!(link(&[((3, 4), up, 900.0), ((10, 17), up, 900.0)]), 0.0);
+    }
 }
