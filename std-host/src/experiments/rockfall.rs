@@ -21,18 +21,18 @@
 //! contact forces of barrier parts on the boulder; the elongation is the largest displacement
 //! of a ring node along the flume (downslope) from its settled position.
 
-use super::{core_err, set_time_step, RunSettings, Ticker};
+use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
 use crate::instruments::{InstrumentSettings, Recorder};
 use crate::record::{
     Control, Curve, Frame, GroundTruth, PlotSpec, PolyBody, RigGeometry, RunOutput, Table,
 };
 use crate::storage::VecStorage;
 use anyhow::Result;
-use ringnet_core::contact::{ContactPair, PairKind, Shape};
+use ringnet_core::contact::PairKind;
 use ringnet_core::model::flume::{
     self, add_flume, add_materials, boulder_node, capacity, tags, RockfallLayout, RockfallParams,
 };
-use ringnet_core::{Capacity, Motion, Node, Params, Vec3, World};
+use ringnet_core::{Capacity, Motion, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 
 fn params(damping: f64) -> Params {
@@ -132,17 +132,6 @@ fn link_share(
         return None;
     };
     Some(normal() * (sign * normal_force))
-}
-
-/// Unit normal of a touching shape pair, from its second shape's contact point to its first's
-/// (the direction of the normal force on the first shape).
-fn contact_normal(nodes: &[Node], shapes: &[Shape], p: &ContactPair) -> Vec3 {
-    let at = |shape: &Shape, u: f64| {
-        let (a, b) = (nodes[shape.a as usize].pos, nodes[shape.b as usize].pos);
-        a + (b - a) * u
-    };
-    let d = at(&shapes[p.i as usize], p.s) - at(&shapes[p.j as usize], p.t);
-    d.normalize_or_zero()
 }
 
 /// Largest contact force the parts of the model may press on each other with at its first

@@ -1,15 +1,18 @@
 //! The quasi-static calibration tests: a ring (or a group of rings) pulled between two bars,
 //! and a rope pulled at one end (SPEC §4). Writes the force–displacement curve.
 
-use super::{core_err, set_time_step, RunSettings, Ticker};
+use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use crate::storage::VecStorage;
 use anyhow::Result;
+use ringnet_core::contact::PairKind;
+use ringnet_core::model::net::NetIndex;
 use ringnet_core::model::tensile::{
     build_ring_test, build_rope_test, ring_capacity, RingTensileParams, RopeTensileParams,
 };
 use ringnet_core::{BondLaw, Capacity, Params, Vec3, World};
 use serde_json::{json, Map, Value};
+use std::collections::BTreeMap;
 
 fn params(damping: f64) -> Params {
     let mut p = Params::new(1e-6);
@@ -85,6 +88,8 @@ pub fn run_ring(
     let (mut peak, mut peak_disp, mut max_ratio) = (0.0f64, 0.0f64, 0.0f64);
     let mut broke: Option<(f64, f64, f64)> = None;
     let mut break_stress: f64 = 0.0;
+    // The links at the highest bar force before any bond broke, and that force.
+    let (mut links_at_peak, mut link_peak): (Vec<LinkForces>, f64) = (Vec::new(), 0.0);
     let total_steps = (run.duration_s / dt).ceil() as u64;
     for step in 1..=total_steps {
         world.step_with(ctl.executor).map_err(core_err)?;
@@ -94,6 +99,10 @@ pub fn run_ring(
         if force > peak {
             peak = force;
             peak_disp = disp;
+            if broke.is_none() && layout.net.rings() > 1 {
+                links_at_peak = link_forces(&world, &layout.net);
+                link_peak = force;
+            }
         }
         let e = world.energy();
         if world.stats().bonds_broken > 0 && broke.is_none() {
@@ -189,6 +198,19 @@ pub fn run_ring(
         },
     );
     s.insert("max_kinetic_to_strain".into(), json!(max_ratio));
+    let links: Vec<Value> = links_at_peak
+        .iter()
+        .map(|l| {
+            json!({
+                "rings": [l.rings.0, l.rings.1],
+                "normal_resultant_n": l.normal_resultant,
+                "total_resultant_n": l.total_resultant,
+                "normal_sum_n": l.normal_sum,
+            })
+        })
+        .collect();
+    s.insert("links_at_peak".into(), Value::Array(links));
+    s.insert("links_at_peak_force_n".into(), json!(link_peak));
     out.summary = s;
     out.plots.push(PlotSpec {
         file: "force_displacement.png".into(),
@@ -205,6 +227,56 @@ pub fn run_ring(
     out.tables.push(curve);
     out.tables.push(series);
     Ok(out)
+}
+
+/// The forces between two linked rings of a group at one step: what a transducer reads (the
+/// magnitude of the resultant of their normal contact forces), the magnitude of the resultant
+/// of their whole contact forces (normal and friction: in quasi-static equilibrium the force
+/// the link transmits), and the plain sum of the normal forces' magnitudes.
+#[derive(Clone, Copy, Debug)]
+struct LinkForces {
+    rings: (u32, u32),
+    normal_resultant: f64,
+    total_resultant: f64,
+    normal_sum: f64,
+}
+
+/// [`LinkForces`] of every pair of rings in contact, in ring order.
+fn link_forces(world: &World<'_>, net: &NetIndex) -> Vec<LinkForces> {
+    let (nodes, shapes) = (world.nodes(), world.shapes());
+    let ring_of = |shape: u32| {
+        let node = shapes[shape as usize].a;
+        net.nodes()
+            .contains(&node)
+            .then(|| (node - net.first_node) / net.nodes_per_ring)
+    };
+    let mut links: BTreeMap<(u32, u32), (Vec3, Vec3, f64)> = BTreeMap::new();
+    for p in world.pairs() {
+        if !p.touching || p.kind != PairKind::Shapes {
+            continue;
+        }
+        let (Some(ra), Some(rb)) = (ring_of(p.i), ring_of(p.j)) else {
+            continue;
+        };
+        if ra == rb {
+            continue;
+        }
+        // Forces on the lower-numbered ring.
+        let sign = if ra < rb { 1.0 } else { -1.0 };
+        let e = links.entry((ra.min(rb), ra.max(rb))).or_default();
+        e.0 += contact_normal(nodes, shapes, p) * (sign * p.loads.normal_force);
+        e.1 += p.loads.force * sign;
+        e.2 += p.loads.normal_force;
+    }
+    links
+        .into_iter()
+        .map(|(rings, (n, t, sum))| LinkForces {
+            rings,
+            normal_resultant: n.length(),
+            total_resultant: t.length(),
+            normal_sum: sum,
+        })
+        .collect()
 }
 
 fn rope_capacity(p: &RopeTensileParams) -> Capacity {
