@@ -5,6 +5,7 @@
 //! and the inertia `m·L²/12` of that wire piece across its axis (SPEC §3): a small sphere's own
 //! `2/5·m·r²` would make rotation the stiffest mode of the model.
 
+use crate::gather::Incidence;
 use crate::real::{Quat, Real, Vec3};
 
 /// How a node moves.
@@ -76,6 +77,12 @@ pub struct Node {
     /// Gershgorin bounds of (translational, rotational) ω² from bonds, 1/s²; scratch of
     /// [`crate::World::critical_dt`].
     pub(crate) stiffness: [Real; 2],
+    /// Where this node's bonds and contacts are in the incidence lists ([`crate::gather`]).
+    pub(crate) incidence: Incidence,
+    /// Energy global damping has taken from this node since the start, J.
+    pub(crate) damping_work: Real,
+    /// Work this node's prescribed motion and applied loads have done since the start, J.
+    pub(crate) boundary_work: Real,
 }
 
 impl Node {
@@ -99,6 +106,9 @@ impl Node {
         applied_torque: Vec3::ZERO,
         anchor: Vec3::ZERO,
         stiffness: [0.0; 2],
+        incidence: Incidence::EMPTY,
+        damping_work: 0.0,
+        boundary_work: 0.0,
     };
 
     /// A free node at rest.

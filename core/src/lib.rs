@@ -9,8 +9,9 @@
 //!   run and on every target (x86_64 host, `thumbv7em-none-eabihf`).
 //! * Only IEEE basic operations and `libm` (through [`real::m`]); no `mul_add`, no SIMD
 //!   reductions (glam's `scalar-math`), no hash-map order: every loop runs in index order.
-//! * Work that may run in parallel on the host writes per-item results that are summed in a
-//!   fixed order, so the thread count cannot change a bit.
+//! * Work that may run in parallel on the host writes per-item results; what combines items
+//!   is exact (maxima, flags, counts) or runs in index order on the calling thread, so the
+//!   thread count cannot change a bit.
 //! * [`World::digest`] hashes the bits of the whole state; golden digests are pinned in tests.
 //!
 //! ## Memory
@@ -30,6 +31,7 @@ pub mod contact;
 pub mod digest;
 pub mod error;
 pub mod executor;
+mod gather;
 mod lanes;
 pub mod model;
 pub mod real;
@@ -41,7 +43,7 @@ pub use body::{flags, Motion, Node};
 pub use bond::{BeamParams, Bond, BondLaw, BrakeParams, ParallelParams};
 pub use contact::{Material, NormalLaw, PairOverride};
 pub use error::{Error, Result, Store};
-pub use executor::{Executor, Serial};
+pub use executor::{Executor, Reduce, Serial};
 pub use real::{Quat, Real, Vec3};
 pub use storage::{Buffers, Capacity, StaticStorage};
 pub use wall::Wall;

@@ -9,6 +9,11 @@ use crate::broadphase::{BondKey, SweepEntry};
 use crate::contact::{ContactPair, Shape};
 use crate::wall::Wall;
 
+/// Entries of [`Buffers::bond_incidence`] per bond (one per end).
+pub const INCIDENCE_PER_BOND: usize = 2;
+/// Entries of [`Buffers::contact_incidence`] per candidate pair (at most two nodes a side).
+pub const INCIDENCE_PER_PAIR: usize = 4;
+
 /// Capacities of a model's stores.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Capacity {
@@ -42,6 +47,12 @@ pub struct Buffers<'a> {
     pub sweep: &'a mut [SweepEntry],
     /// Bonded-pair index; at least as long as `bonds`.
     pub bond_keys: &'a mut [BondKey],
+    /// Each node's bonds (the per-node gather of bond loads); at least
+    /// [`INCIDENCE_PER_BOND`] entries per bond.
+    pub bond_incidence: &'a mut [u32],
+    /// Each node's contact pair ends (the per-node gather of contact loads); at least
+    /// [`INCIDENCE_PER_PAIR`] entries per candidate pair.
+    pub contact_incidence: &'a mut [u32],
 }
 
 /// Storage with its capacities in the type, for `static` use on firmware:
@@ -61,6 +72,8 @@ pub struct StaticStorage<
     pairs_scratch: [ContactPair; P],
     sweep: [SweepEntry; S],
     bond_keys: [BondKey; B],
+    bond_incidence: [[u32; INCIDENCE_PER_BOND]; B],
+    contact_incidence: [[u32; INCIDENCE_PER_PAIR]; P],
 }
 
 impl<const N: usize, const B: usize, const W: usize, const S: usize, const P: usize> Default
@@ -85,6 +98,8 @@ impl<const N: usize, const B: usize, const W: usize, const S: usize, const P: us
             pairs_scratch: [ContactPair::EMPTY; P],
             sweep: [SweepEntry::EMPTY; S],
             bond_keys: [BondKey::EMPTY; B],
+            bond_incidence: [[0; INCIDENCE_PER_BOND]; B],
+            contact_incidence: [[0; INCIDENCE_PER_PAIR]; P],
         }
     }
 
@@ -99,6 +114,8 @@ impl<const N: usize, const B: usize, const W: usize, const S: usize, const P: us
             pairs_scratch: &mut self.pairs_scratch,
             sweep: &mut self.sweep,
             bond_keys: &mut self.bond_keys,
+            bond_incidence: self.bond_incidence.as_flattened_mut(),
+            contact_incidence: self.contact_incidence.as_flattened_mut(),
         }
     }
 }

@@ -4,10 +4,15 @@
 //! 1. **kick–drift**: half a velocity step from the last forces, then a full position step
 //!    (velocity Verlet; rotations by the exact quaternion exponential);
 //! 2. **neighbour list**: rebuilt by the broad phase when something moved past half the skin;
-//! 3. **forces**: gravity and global damping, bonds (compute, then add in bond order),
-//!    contacts (narrow phase and laws, then add in pair order);
-//! 4. **kick**: the second half velocity step;
-//! 5. **energy**: kinetic, strain, gravitational, dissipated and boundary work.
+//! 3. **bonds**: each bond's loads from its two nodes; breaks are applied in bond order;
+//! 4. **contacts**: narrow phase and law of each candidate pair;
+//! 5. **nodes**: each node gathers gravity, global damping, its bonds' loads (in bond order)
+//!    and its contacts' loads (in pair order) and takes the second half velocity step
+//!    ([`crate::gather`]).
+//!
+//! Stages 1 and 3–5 run item by item on an [`Executor`] (threads on the host); every item
+//! keeps its own dissipation and boundary work, and [`World::energy`] sums them in index
+//! order when asked.
 
 use crate::body::{flags, Motion, Node};
 use crate::bond::batch;
@@ -21,9 +26,10 @@ use crate::contact::law::{resolve, ContactLoads, ContactPoint, History};
 use crate::contact::{ContactPair, Material, PairKind, PairLaw, PairOverride, Shape};
 use crate::digest::Digest;
 use crate::error::{Error, Result, Store};
-use crate::executor::{Executor, Serial};
+use crate::executor::{Executor, Reduce, Serial};
+use crate::gather::{self, NodePass, NonFinite};
 use crate::real::{m, Real, Vec3};
-use crate::storage::Buffers;
+use crate::storage::{Buffers, INCIDENCE_PER_BOND, INCIDENCE_PER_PAIR};
 use crate::wall::Wall;
 
 /// Most contact materials a world can hold.
@@ -137,18 +143,25 @@ pub struct World<'a> {
     scratch: &'a mut [ContactPair],
     sweep: &'a mut [SweepEntry],
     bond_keys: &'a mut [BondKey],
+    bond_incidence: &'a mut [u32],
+    contact_incidence: &'a mut [u32],
     n_nodes: usize,
     n_bonds: usize,
     n_walls: usize,
     n_shapes: usize,
     n_pairs: usize,
+    /// Pairs `[0, n_shape_pairs)` are shape pairs, the rest node–wall pairs.
+    n_shape_pairs: usize,
     materials: heapless::Vec<Material, MAX_MATERIALS>,
     overrides: heapless::Vec<PairOverride, MAX_OVERRIDES>,
     laws: [[PairLaw; MAX_MATERIALS]; MAX_MATERIALS],
     params: Params,
     time: Real,
     steps: u64,
-    energy: Energy,
+    /// Work the walls' prescribed motion has done since the start, J.
+    wall_work: Real,
+    /// Energy dissipated by contact pairs that have left the neighbour list, J.
+    contact_work_banked: Real,
     stats: StepStats,
     prepared: bool,
     rebuild: bool,
@@ -175,6 +188,18 @@ impl<'a> World<'a> {
         if buffers.bond_keys.len() < buffers.bonds.len() {
             return Err(full(Store::Bonds, buffers.bond_keys.len()));
         }
+        if buffers.bond_incidence.len() < INCIDENCE_PER_BOND * buffers.bonds.len() {
+            return Err(full(
+                Store::Bonds,
+                buffers.bond_incidence.len() / INCIDENCE_PER_BOND,
+            ));
+        }
+        if buffers.contact_incidence.len() < INCIDENCE_PER_PAIR * buffers.pairs.len() {
+            return Err(full(
+                Store::ContactPairs,
+                buffers.contact_incidence.len() / INCIDENCE_PER_PAIR,
+            ));
+        }
         Ok(World {
             nodes: buffers.nodes,
             bonds: buffers.bonds,
@@ -184,18 +209,22 @@ impl<'a> World<'a> {
             scratch: buffers.pairs_scratch,
             sweep: buffers.sweep,
             bond_keys: buffers.bond_keys,
+            bond_incidence: buffers.bond_incidence,
+            contact_incidence: buffers.contact_incidence,
             n_nodes: 0,
             n_bonds: 0,
             n_walls: 0,
             n_shapes: 0,
             n_pairs: 0,
+            n_shape_pairs: 0,
             materials: heapless::Vec::new(),
             overrides: heapless::Vec::new(),
             laws: [[PairLaw::EMPTY; MAX_MATERIALS]; MAX_MATERIALS],
             params,
             time: 0.0,
             steps: 0,
-            energy: Energy::default(),
+            wall_work: 0.0,
+            contact_work_banked: 0.0,
             stats: StepStats::default(),
             prepared: false,
             rebuild: true,
@@ -340,6 +369,8 @@ impl<'a> World<'a> {
             material,
             broken: false,
             loads: Default::default(),
+            damping_work: 0.0,
+            plastic_work: 0.0,
         };
         self.n_bonds += 1;
         self.prepared = false;
@@ -405,8 +436,40 @@ impl<'a> World<'a> {
         self.steps
     }
     /// Energy bookkeeping after the last step.
+    ///
+    /// Summed over nodes, bonds and pairs in index order when called (an O(n) pass); each
+    /// item keeps its own running totals of dissipation and boundary work.
     pub fn energy(&self) -> Energy {
-        self.energy
+        let g = self.params.gravity;
+        let mut e = Energy {
+            boundary_work: self.wall_work,
+            dissipated_contact: self.contact_work_banked,
+            ..Energy::default()
+        };
+        for n in self.nodes() {
+            if n.is_free() {
+                e.kinetic += n.kinetic_energy();
+                e.gravitational -= n.mass * g.dot(n.pos);
+            } else if let Motion::Pinned = n.motion {
+                e.kinetic += 0.5 * n.inertia * n.angvel.length_squared();
+            }
+            e.dissipated_global += n.damping_work;
+            e.boundary_work += n.boundary_work;
+        }
+        for b in self.bonds() {
+            // A bond broken in an earlier step has zero loads; one that broke in the last
+            // step still counts that step's strain.
+            e.bond_strain += b.loads.strain_energy;
+            e.dissipated_bond += b.damping_work;
+            e.dissipated_plastic += b.plastic_work;
+        }
+        for p in self.pairs() {
+            e.dissipated_contact += p.dissipated;
+            if p.touching {
+                e.contact_strain += p.loads.energy;
+            }
+        }
+        e
     }
     /// Statistics of the last step.
     pub fn stats(&self) -> StepStats {
@@ -453,6 +516,11 @@ impl<'a> World<'a> {
         self.build_laws();
         self.build_shapes()?;
         self.build_bond_keys();
+        gather::build_bond_incidence(
+            &mut self.nodes[..self.n_nodes],
+            &self.bonds[..self.n_bonds],
+            self.bond_incidence,
+        );
         let crit = self.critical_dt();
         if p.dt > crit {
             return Err(Error::TimeStepTooLarge {
@@ -460,10 +528,12 @@ impl<'a> World<'a> {
                 critical: crit,
             });
         }
+        for p in self.pairs[..self.n_pairs].iter() {
+            self.contact_work_banked += p.dissipated;
+        }
         self.n_pairs = 0;
         self.rebuild_pairs()?;
-        self.force_pass(0.0, &Serial);
-        self.account();
+        self.force_pass(0.0, &Serial, false)?;
         self.prepared = true;
         Ok(())
     }
@@ -660,15 +730,13 @@ impl<'a> World<'a> {
             self.prepare()?;
         }
         let dt = self.params.dt;
-        self.kick_drift(dt, executor);
         self.stats = StepStats::default();
-        if self.rebuild || self.moved_past_skin() {
+        let moved_sq = self.kick_drift(dt, executor);
+        if self.rebuild || self.moved_past_skin(moved_sq) {
             self.rebuild_pairs()?;
             self.stats.rebuilt = true;
         }
-        self.force_pass(dt, executor);
-        self.kick(dt)?;
-        self.account();
+        self.force_pass(dt, executor, true)?;
         self.time += dt;
         self.steps += 1;
         Ok(self.stats)
@@ -690,39 +758,26 @@ impl<'a> World<'a> {
         Ok(())
     }
 
-    fn kick_drift<E: Executor>(&mut self, dt: Real, executor: &E) {
-        executor.for_each(&mut self.nodes[..self.n_nodes], &|n| drift_node(n, dt));
+    /// First half kick and drift of every node and wall; returns the largest squared distance
+    /// a node has moved from its neighbour-list anchor.
+    fn kick_drift<E: Executor>(&mut self, dt: Real, executor: &E) -> Real {
+        let moved: Farthest = executor.reduce(&mut self.nodes[..self.n_nodes], &|n, far| {
+            drift_node(n, dt);
+            far.0 = far.0.max((n.pos - n.anchor).length_squared());
+        });
         for w in self.walls[..self.n_walls].iter_mut() {
             w.point += w.velocity * dt;
         }
+        moved.0
     }
 
-    fn kick(&mut self, dt: Real) -> Result<()> {
-        let half = 0.5 * dt;
-        for (i, n) in self.nodes[..self.n_nodes].iter_mut().enumerate() {
-            if n.is_free() {
-                n.vel += n.force * (half / n.mass);
-            }
-            if n.rotates() {
-                n.angvel += n.torque * (half / n.inertia);
-                if !(n.pos.is_finite() && n.vel.is_finite() && n.angvel.is_finite()) {
-                    return Err(Error::NonFinite { node: i as u32 });
-                }
-            }
-        }
-        Ok(())
-    }
-
-    fn moved_past_skin(&self) -> bool {
-        let mut dn: Real = 0.0;
-        for n in self.nodes[..self.n_nodes].iter() {
-            dn = dn.max((n.pos - n.anchor).length_squared());
-        }
+    /// The neighbour list is stale: a node moved `√moved_sq` from its anchor.
+    fn moved_past_skin(&self, moved_sq: Real) -> bool {
         let mut dw: Real = 0.0;
         for w in self.walls[..self.n_walls].iter() {
             dw = dw.max((w.point - w.anchor).length_squared());
         }
-        let (dn, dw) = (m::sqrt(dn), m::sqrt(dw));
+        let (dn, dw) = (m::sqrt(moved_sq), m::sqrt(dw));
         let skin = self.params.skin;
         2.0 * dn > skin || dn + dw > skin
     }
@@ -792,20 +847,38 @@ impl<'a> World<'a> {
             }
         }
         self.scratch[..np].sort_unstable_by_key(|p| p.key());
-        // Carry history over: both lists are sorted by key.
+        // Node–wall pairs sort after shape pairs (the kind is the key's top bit).
+        self.n_shape_pairs = self.scratch[..np]
+            .iter()
+            .position(|p| p.kind == PairKind::NodeWall)
+            .unwrap_or(np);
+        // Carry history over (both lists are sorted by key); bank what dropped pairs
+        // dissipated.
         let mut o = 0usize;
         for k in 0..np {
             let key = self.scratch[k].key();
             while o < self.n_pairs && self.pairs[o].key() < key {
+                self.contact_work_banked += self.pairs[o].dissipated;
                 o += 1;
             }
             if o < self.n_pairs && self.pairs[o].key() == key {
                 self.scratch[k].history = self.pairs[o].history;
                 self.scratch[k].touching = self.pairs[o].touching;
+                self.scratch[k].dissipated = self.pairs[o].dissipated;
+                o += 1;
             }
+        }
+        for p in self.pairs[o..self.n_pairs].iter() {
+            self.contact_work_banked += p.dissipated;
         }
         core::mem::swap(&mut self.pairs, &mut self.scratch);
         self.n_pairs = np;
+        gather::build_contact_incidence(
+            &mut self.nodes[..self.n_nodes],
+            &self.pairs[..np],
+            &self.shapes[..self.n_shapes],
+            self.contact_incidence,
+        );
         for n in self.nodes[..self.n_nodes].iter_mut() {
             n.anchor = n.pos;
         }
@@ -838,85 +911,35 @@ impl<'a> World<'a> {
         false
     }
 
-    /// Power of prescribed nodes, moving walls and applied loads at the current forces.
-    fn boundary_power(&self) -> Real {
-        let mut p: Real = 0.0;
-        for n in self.nodes[..self.n_nodes].iter() {
-            match n.motion {
-                Motion::Prescribed { .. } => p -= n.force.dot(n.vel) + n.torque.dot(n.angvel),
-                Motion::Free => p += n.applied_force.dot(n.vel) + n.applied_torque.dot(n.angvel),
-                Motion::Pinned => p += n.applied_torque.dot(n.angvel),
-                Motion::Fixed => {}
-            }
-        }
-        for w in self.walls[..self.n_walls].iter() {
-            p -= w.force.dot(w.velocity);
-        }
-        p
-    }
-
-    fn force_pass<E: Executor>(&mut self, dt: Real, executor: &E) {
-        let mut boundary = self.boundary_power() * 0.5 * dt;
-        let g = self.params.gravity;
-        let c = self.params.global_damping;
-        let mut dis_global: Real = 0.0;
-        for n in self.nodes[..self.n_nodes].iter_mut() {
-            if n.is_free() {
-                n.force = g * n.mass + n.applied_force;
-                n.torque = n.applied_torque;
-                if c > 0.0 {
-                    n.force -= n.vel * (c * n.mass);
-                    n.torque -= n.angvel * (c * n.inertia);
-                    dis_global += 2.0 * c * n.kinetic_energy() * dt;
-                }
-            } else if let Motion::Pinned = n.motion {
-                n.force = Vec3::ZERO;
-                n.torque = n.applied_torque;
-                if c > 0.0 {
-                    n.torque -= n.angvel * (c * n.inertia);
-                    dis_global += c * n.inertia * n.angvel.length_squared() * dt;
-                }
-            } else {
-                n.force = Vec3::ZERO;
-                n.torque = Vec3::ZERO;
-            }
-        }
-        for w in self.walls[..self.n_walls].iter_mut() {
-            w.force = Vec3::ZERO;
-        }
-        // Bonds: compute from the nodes, then add in bond order.
+    /// Forces of the step: bonds (on `executor`), breaks in bond order, contacts (on
+    /// `executor`), then every node's pass (on `executor`: its loads gathered in bond and
+    /// pair order, the second half kick if `kick`), and the walls' forces in pair order.
+    /// Every item adds its dissipation and boundary work to its own running total
+    /// ([`World::energy`] sums them).
+    fn force_pass<E: Executor>(&mut self, dt: Real, executor: &E, kick: bool) -> Result<()> {
+        // Bonds: compute from the nodes, in groups of four (the same bits as one at a time,
+        // faster), the tail one by one.
         let nodes = &*self.nodes;
-        // In groups of four (the same bits as one at a time, faster), the tail one by one.
         let (groups, tail) = self.bonds[..self.n_bonds].as_chunks_mut::<{ batch::LANES }>();
-        executor.for_each(groups, &|g| batch::compute(g, nodes));
+        let mut breaks: Breaks = executor.reduce(groups, &|g, breaks| {
+            batch::compute(g, nodes);
+            g.iter_mut().for_each(|b| breaks.account(b, dt));
+        });
         for b in tail.iter_mut() {
             b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
+            breaks.account(b, dt);
         }
-        let (mut strain, mut dis_bond, mut plastic) = (0.0, 0.0, 0.0);
-        for b in self.bonds[..self.n_bonds].iter_mut() {
-            if b.broken {
-                continue;
-            }
-            let l = b.loads;
-            {
-                let na = &mut self.nodes[b.a as usize];
-                na.force += l.force_a;
-                na.torque += l.torque_a;
-            }
-            let nb = &mut self.nodes[b.b as usize];
-            nb.force += l.force_b;
-            nb.torque += l.torque_b;
-            strain += l.strain_energy;
-            dis_bond += l.damping_power * dt;
-            plastic += l.plastic_work;
-            if l.breaks {
-                b.broken = true;
-                self.bonds_broken += 1;
-                self.stats.bonds_broken += 1;
-                self.rebuild = true;
+        if breaks.0 {
+            for b in self.bonds[..self.n_bonds].iter_mut() {
+                if !b.broken && b.loads.breaks {
+                    b.broken = true;
+                    self.bonds_broken += 1;
+                    self.stats.bonds_broken += 1;
+                    self.rebuild = true;
+                }
             }
         }
-        // Contacts: narrow phase and laws per pair, then add in pair order.
+        // Contacts: narrow phase and laws per pair (a segment whose bond broke above is gone).
         let narrow = Narrow {
             nodes: &*self.nodes,
             bonds: &*self.bonds,
@@ -924,55 +947,48 @@ impl<'a> World<'a> {
             walls: &*self.walls,
             laws: &self.laws,
         };
-        executor.for_each(&mut self.pairs[..self.n_pairs], &|p| narrow.resolve(p, dt));
-        let (mut c_strain, mut c_dis, mut active) = (0.0, 0.0, 0u32);
-        for p in self.pairs[..self.n_pairs].iter() {
-            c_dis += p.loads.dissipated;
-            if !p.touching {
-                continue;
-            }
-            active += 1;
-            let l = &p.loads;
-            c_strain += l.energy;
-            match p.kind {
-                PairKind::Shapes => {
-                    let (si, sj) = (self.shapes[p.i as usize], self.shapes[p.j as usize]);
-                    scatter(self.nodes, si, p.s, l.force, l.torque_1);
-                    scatter(self.nodes, sj, p.t, -l.force, l.torque_2);
-                }
-                PairKind::NodeWall => {
-                    let n = &mut self.nodes[p.i as usize];
-                    n.force += l.force;
-                    n.torque += l.torque_1;
-                    self.walls[p.j as usize].force -= l.force;
-                }
+        let active: Count = executor.reduce(&mut self.pairs[..self.n_pairs], &|p, active| {
+            narrow.resolve(p, dt);
+            p.dissipated += p.loads.dissipated;
+            active.0 += p.touching as u32;
+        });
+        self.stats.active_contacts = active.0;
+        // Nodes: each gathers its loads and takes its kick.
+        let pass = NodePass {
+            bonds: &*self.bonds,
+            bond_incidence: &*self.bond_incidence,
+            pairs: &*self.pairs,
+            contact_incidence: &*self.contact_incidence,
+            gravity: self.params.gravity,
+            damping: self.params.global_damping,
+            dt,
+            kick,
+        };
+        let non_finite: NonFinite =
+            executor.reduce(&mut self.nodes[..self.n_nodes], &|n, bad| pass.run(n, bad));
+        // Walls: power at their old forces, their new forces in pair order, power at those.
+        let (mut before, mut after): (Real, Real) = (0.0, 0.0);
+        for w in self.walls[..self.n_walls].iter_mut() {
+            before -= w.force.dot(w.velocity);
+            w.force = Vec3::ZERO;
+        }
+        for p in self.pairs[self.n_shape_pairs..self.n_pairs].iter() {
+            if p.touching {
+                self.walls[p.j as usize].force -= p.loads.force;
             }
         }
-        boundary += self.boundary_power() * 0.5 * dt;
-        self.stats.active_contacts = active;
-        let e = &mut self.energy;
-        e.bond_strain = strain;
-        e.contact_strain = c_strain;
-        e.dissipated_bond += dis_bond;
-        e.dissipated_plastic += plastic;
-        e.dissipated_contact += c_dis;
-        e.dissipated_global += dis_global;
-        e.boundary_work += boundary;
-    }
-
-    fn account(&mut self) {
-        let g = self.params.gravity;
-        let (mut ke, mut pe) = (0.0, 0.0);
-        for n in self.nodes[..self.n_nodes].iter() {
-            if n.is_free() {
-                ke += n.kinetic_energy();
-                pe -= n.mass * g.dot(n.pos);
-            } else if let Motion::Pinned = n.motion {
-                ke += 0.5 * n.inertia * n.angvel.length_squared();
-            }
+        for w in self.walls[..self.n_walls].iter() {
+            after -= w.force.dot(w.velocity);
         }
-        self.energy.kinetic = ke;
-        self.energy.gravitational = pe;
+        self.wall_work += before * (0.5 * dt) + after * (0.5 * dt);
+        if non_finite.0 {
+            let node = self.nodes[..self.n_nodes]
+                .iter()
+                .position(gather::is_non_finite)
+                .unwrap_or(0);
+            return Err(Error::NonFinite { node: node as u32 });
+        }
+        Ok(())
     }
 
     // ----- digest -------------------------------------------------------------------------
@@ -1006,6 +1022,49 @@ impl<'a> World<'a> {
             d.vec3(p.history.rolling);
         }
         d.finish()
+    }
+}
+
+/// The farthest a node moved from its anchor (squared), over a stage's nodes.
+#[derive(Clone, Copy, Debug, Default)]
+struct Farthest(Real);
+
+impl Reduce for Farthest {
+    fn merge(&mut self, other: Self) {
+        self.0 = self.0.max(other.0);
+    }
+}
+
+/// Whether a bond of the stage met its breakage criterion.
+#[derive(Clone, Copy, Debug, Default)]
+struct Breaks(bool);
+
+impl Breaks {
+    /// Adds a bond's dissipation of this step to its totals and notes whether it breaks.
+    #[inline]
+    fn account(&mut self, b: &mut Bond, dt: Real) {
+        if b.broken {
+            return;
+        }
+        b.damping_work += b.loads.damping_power * dt;
+        b.plastic_work += b.loads.plastic_work;
+        self.0 |= b.loads.breaks;
+    }
+}
+
+impl Reduce for Breaks {
+    fn merge(&mut self, o: Self) {
+        self.0 |= o.0;
+    }
+}
+
+/// A count over a stage's items.
+#[derive(Clone, Copy, Debug, Default)]
+struct Count(u32);
+
+impl Reduce for Count {
+    fn merge(&mut self, o: Self) {
+        self.0 += o.0;
     }
 }
 
@@ -1171,24 +1230,6 @@ fn drift_node(n: &mut Node, dt: Real) {
     if n.angvel != Vec3::ZERO {
         n.rot = (quat_from_rotation_vector(n.angvel * dt) * n.rot).normalize();
     }
-}
-
-/// Adds a contact force (at the shape's axis point with weight `s` on its second node) and a
-/// torque to the shape's nodes.
-#[inline]
-fn scatter(nodes: &mut [Node], sh: Shape, s: Real, force: Vec3, torque: Vec3) {
-    if sh.a == sh.b {
-        let n = &mut nodes[sh.a as usize];
-        n.force += force;
-        n.torque += torque;
-        return;
-    }
-    let na = &mut nodes[sh.a as usize];
-    na.force += force * (1.0 - s);
-    na.torque += torque * (1.0 - s);
-    let nb = &mut nodes[sh.b as usize];
-    nb.force += force * s;
-    nb.torque += torque * s;
 }
 
 /// A contact at an end of segment `shape` counts only if the segment owns that vertex.

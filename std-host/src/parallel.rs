@@ -10,15 +10,18 @@
 //! The core combines the per-item results in index order afterwards, so a run gives the same
 //! bits on any number of threads (`tests/tests/threads.rs` checks 1, 2 and 3).
 
-use anyhow::{Context, Result};
-use ringnet_core::Executor;
+use anyhow::{bail, Context, Result};
+use ringnet_core::{Executor, Reduce, Serial};
 use std::cell::UnsafeCell;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::Arc;
+use std::sync::Mutex;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+/// Most threads a team can have (the per-thread results of a stage live on the stack).
+pub const MAX_THREADS: usize = 64;
 /// Slices shorter than this run on the calling thread.
 const MIN_PARALLEL_ITEMS: usize = 128;
 /// A waiting team thread spins this long, then yields for as long again, then naps.
@@ -40,6 +43,9 @@ impl Pool {
         if threads <= 1 {
             return Ok(Pool::Serial);
         }
+        if threads > MAX_THREADS {
+            bail!("--threads {threads}: at most {MAX_THREADS} threads can share a step; use fewer");
+        }
         Ok(Pool::Threads(Team::new(threads)?))
     }
 
@@ -55,8 +61,21 @@ impl Pool {
 impl Executor for Pool {
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
         match self {
-            Pool::Threads(team) if items.len() >= MIN_PARALLEL_ITEMS => team.for_each(items, f),
+            Pool::Threads(team) if items.len() >= MIN_PARALLEL_ITEMS => {
+                team.reduce::<T, ()>(items, &|item, _| f(item))
+            }
             _ => items.iter_mut().for_each(f),
+        }
+    }
+
+    fn reduce<T: Send, R: Reduce>(
+        &self,
+        items: &mut [T],
+        f: &(dyn Fn(&mut T, &mut R) + Sync),
+    ) -> R {
+        match self {
+            Pool::Threads(team) if items.len() >= MIN_PARALLEL_ITEMS => team.reduce(items, f),
+            _ => Serial.reduce(items, f),
         }
     }
 }
@@ -115,36 +134,57 @@ impl Team {
         Ok(Team { shared, workers })
     }
 
-    fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
+    /// Runs `f` over `items` cut into one contiguous chunk per thread, each chunk with its
+    /// own accumulator, and merges the accumulators in chunk order.
+    fn reduce<T: Send, R: Reduce>(
+        &self,
+        items: &mut [T],
+        f: &(dyn Fn(&mut T, &mut R) + Sync),
+    ) -> R {
         let threads = self.workers.len() + 1;
         let len = items.len();
         let chunk = len.div_ceil(threads);
         let base = SendPtr(items.as_mut_ptr());
-        let run = move |k: usize| {
+        let results: [Mutex<Option<R>>; MAX_THREADS] = std::array::from_fn(|_| Mutex::new(None));
+        let run = |k: usize| {
             let start = (k * chunk).min(len);
             let end = ((k + 1) * chunk).min(len);
             // SAFETY: chunks [k·chunk, (k+1)·chunk) ∩ [0, len) of different k are disjoint
-            // and inside `items`, which `for_each` borrows mutably until every chunk has run
+            // and inside `items`, which `reduce` borrows mutably until every chunk has run
             // (it waits for all team threads below); `T: Send` lets another thread have the
             // `&mut T`s of its chunk.
             let part =
                 unsafe { std::slice::from_raw_parts_mut(base.get().add(start), end - start) };
-            part.iter_mut().for_each(f);
+            let mut acc = R::default();
+            part.iter_mut().for_each(|item| f(item, &mut acc));
+            *results[k].lock().unwrap_or_else(|e| e.into_inner()) = Some(acc);
         };
-        let job: &Chunk<'_> = &run;
+        self.run(&run);
+        let mut total = R::default();
+        for slot in results.into_iter().take(threads) {
+            if let Some(acc) = slot.into_inner().unwrap_or_else(|e| e.into_inner()) {
+                total.merge(acc);
+            }
+        }
+        total
+    }
+
+    /// Runs `job(k)` for every thread k (the calling thread does k = 0) and waits for all.
+    fn run(&self, job: &(dyn Fn(usize) + Sync)) {
+        let job: &Chunk<'_> = job;
         let sh = &*self.shared;
         sh.done.store(0, Ordering::Relaxed);
         // SAFETY: erases the lifetime of `job`; the team threads use it only until they
-        // report done, and this function does not return (so `run`, `items` and `f` stay
-        // alive) before they all have. See `Shared`'s Sync comment for why the write is
-        // not concurrent with any read.
+        // report done, and this function does not return (so `job` and what it borrows stay
+        // alive) before they all have. See `Shared`'s Sync comment for why the write is not
+        // concurrent with any read.
         unsafe {
             *sh.job.get() = Some(
                 std::mem::transmute::<*const Chunk<'_>, *const Chunk<'static>>(job as *const _),
             );
         }
         sh.epoch.fetch_add(1, Ordering::Release);
-        let mine = catch_unwind(AssertUnwindSafe(|| run(0)));
+        let mine = catch_unwind(AssertUnwindSafe(|| job(0)));
         let team = self.workers.len();
         let mut wait = Waiter::new();
         while sh.done.load(Ordering::Acquire) < team {

@@ -3,6 +3,7 @@
 
 use ringnet_core::broadphase::{BondKey, SweepEntry};
 use ringnet_core::contact::{ContactPair, Shape};
+use ringnet_core::storage::{INCIDENCE_PER_BOND, INCIDENCE_PER_PAIR};
 use ringnet_core::{Bond, Buffers, Capacity, Node, Wall};
 
 /// Heap storage sized by a [`Capacity`].
@@ -15,6 +16,8 @@ pub struct VecStorage {
     scratch: Vec<ContactPair>,
     sweep: Vec<SweepEntry>,
     keys: Vec<BondKey>,
+    bond_incidence: Vec<u32>,
+    contact_incidence: Vec<u32>,
 }
 
 impl VecStorage {
@@ -29,6 +32,8 @@ impl VecStorage {
             scratch: vec![ContactPair::EMPTY; cap.pairs],
             sweep: vec![SweepEntry::EMPTY; cap.shapes],
             keys: vec![BondKey::EMPTY; cap.bonds],
+            bond_incidence: vec![0; INCIDENCE_PER_BOND * cap.bonds],
+            contact_incidence: vec![0; INCIDENCE_PER_PAIR * cap.pairs],
         }
     }
     /// Borrows the buffers for a world.
@@ -42,6 +47,8 @@ impl VecStorage {
             pairs_scratch: &mut self.scratch,
             sweep: &mut self.sweep,
             bond_keys: &mut self.keys,
+            bond_incidence: &mut self.bond_incidence,
+            contact_incidence: &mut self.contact_incidence,
         }
     }
 }

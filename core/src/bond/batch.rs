@@ -394,6 +394,7 @@ mod tests {
                     material: 0,
                     broken: rnd() > 0.45,
                     loads: BondLoads::default(),
+                    ..Bond::EMPTY
                 };
             }
             // Deform: turn and move every node a little (or a lot) from where the bonds were made.

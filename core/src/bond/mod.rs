@@ -89,6 +89,10 @@ pub struct Bond {
     pub broken: bool,
     /// Result of the last update.
     pub loads: BondLoads,
+    /// Energy the bond's damping has dissipated since the start, J.
+    pub(crate) damping_work: Real,
+    /// Energy the bond's plastic flow has dissipated since the start, J.
+    pub(crate) plastic_work: Real,
 }
 
 impl Bond {
@@ -118,6 +122,8 @@ impl Bond {
             plastic_work: 0.0,
             breaks: false,
         },
+        damping_work: 0.0,
+        plastic_work: 0.0,
     };
 
     /// Computes the loads of the bond from its nodes and stores them in `self.loads`

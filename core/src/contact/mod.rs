@@ -79,6 +79,8 @@ pub struct ContactPair {
     pub t: Real,
     /// Loads of the last force pass.
     pub loads: ContactLoads,
+    /// Energy this pair has dissipated since it entered the neighbour list, J.
+    pub(crate) dissipated: Real,
 }
 
 impl ContactPair {
@@ -105,6 +107,7 @@ impl ContactPair {
             energy: 0.0,
             dissipated: 0.0,
         },
+        dissipated: 0.0,
     };
 
     /// A fresh candidate.

@@ -16,6 +16,8 @@ pub struct VecStorage {
     scratch: Vec<rc::contact::ContactPair>,
     sweep: Vec<rc::broadphase::SweepEntry>,
     keys: Vec<rc::broadphase::BondKey>,
+    bond_incidence: Vec<u32>,
+    contact_incidence: Vec<u32>,
 }
 
 #[allow(dead_code)]
@@ -30,6 +32,8 @@ impl VecStorage {
             scratch: vec![rc::contact::ContactPair::EMPTY; pairs],
             sweep: vec![rc::broadphase::SweepEntry::EMPTY; shapes],
             keys: vec![rc::broadphase::BondKey::EMPTY; bonds],
+            bond_incidence: vec![0; rc::storage::INCIDENCE_PER_BOND * bonds],
+            contact_incidence: vec![0; rc::storage::INCIDENCE_PER_PAIR * pairs],
         }
     }
     pub fn buffers(&mut self) -> Buffers<'_> {
@@ -42,6 +46,8 @@ impl VecStorage {
             pairs_scratch: &mut self.scratch,
             sweep: &mut self.sweep,
             bond_keys: &mut self.keys,
+            bond_incidence: &mut self.bond_incidence,
+            contact_incidence: &mut self.contact_incidence,
         }
     }
 }
