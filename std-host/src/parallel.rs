@@ -97,7 +97,7 @@ struct Shared {
     job: UnsafeCell<Option<*const Chunk<'static>>>,
 }
 
-// SAFETY: `job` is written only by the calling thread in `Team::for_each`, strictly before the
+// SAFETY: `job` is written only by the calling thread in `Team::run`, strictly before the
 // `epoch` store (Release) that publishes it and strictly after every team thread has
 // reported the previous job done (`done`, Acquire); team threads read it only after seeing
 // the new epoch (Acquire) and before reporting done (Release). So no read overlaps a write,
@@ -223,7 +223,7 @@ impl<T> SendPtr<T> {
         self.0
     }
 }
-// SAFETY: only used to form disjoint `&mut [T]` chunks for `T: Send` (see `Team::for_each`).
+// SAFETY: only used to form disjoint `&mut [T]` chunks for `T: Send` (see `Team::reduce`).
 unsafe impl<T: Send> Send for SendPtr<T> {}
 // SAFETY: as above; sharing the pointer value itself is harmless.
 unsafe impl<T: Send> Sync for SendPtr<T> {}
@@ -295,6 +295,40 @@ mod tests {
                     pool.for_each(&mut v, &|x| *x = *x * 2 + 1);
                     assert!(v.iter().enumerate().all(|(i, &x)| x == 2 * i as u64 + 1));
                 }
+            }
+        }
+    }
+
+    /// Counts items and remembers the largest; merged exactly.
+    #[derive(Default)]
+    struct Tally {
+        count: u64,
+        max: u64,
+    }
+    impl Reduce for Tally {
+        fn merge(&mut self, o: Self) {
+            self.count += o.count;
+            self.max = self.max.max(o.max);
+        }
+    }
+
+    #[test]
+    fn reduce_merges_every_part() {
+        for threads in [1, 2, 3] {
+            let pool = Pool::new(threads).unwrap();
+            for n in [0usize, 5, 127, 128, 1000, 1001] {
+                let mut v: Vec<u64> = (0..n as u64).collect();
+                let t: Tally = pool.reduce(&mut v, &|x, t: &mut Tally| {
+                    *x += 1;
+                    t.count += 1;
+                    t.max = t.max.max(*x);
+                });
+                assert_eq!(
+                    (t.count, t.max),
+                    (n as u64, n as u64),
+                    "{threads} threads, {n}"
+                );
+                assert!(v.iter().enumerate().all(|(i, &x)| x == i as u64 + 1));
             }
         }
     }
