@@ -104,26 +104,17 @@ fn pair_ends(pair: &ContactPair, shapes: &[Shape]) -> ([(u32, u32); INCIDENCE_PE
 /// `a`) of the bonds it is an end of, in bond order. `list` holds at least
 /// [`crate::storage::INCIDENCE_PER_BOND`] entries per bond.
 pub(crate) fn build_bond_incidence(nodes: &mut [Node], bonds: &[Bond], list: &mut [u32]) {
-    for n in nodes.iter_mut() {
-        n.incidence.bonds = [0; 2];
-    }
-    for b in bonds {
-        nodes[b.a as usize].incidence.bonds[1] += 1;
-        nodes[b.b as usize].incidence.bonds[1] += 1;
-    }
-    let mut start = 0u32;
-    for n in nodes.iter_mut() {
-        let count = n.incidence.bonds[1];
-        n.incidence.bonds = [start, start];
-        start += count;
-    }
-    for (k, b) in bonds.iter().enumerate() {
-        for (node, end) in [(b.a, 0u32), (b.b, 1)] {
-            let r = &mut nodes[node as usize].incidence.bonds;
-            list[r[1] as usize] = (k as u32) << 1 | end;
-            r[1] += 1;
-        }
-    }
+    build_incidence(
+        nodes,
+        list,
+        |inc| &mut inc.bonds,
+        |visit| {
+            for (k, b) in bonds.iter().enumerate() {
+                visit(b.a, (k as u32) << 1);
+                visit(b.b, (k as u32) << 1 | 1);
+            }
+        },
+    );
 }
 
 /// Builds the contact incidence list: for every node, `pair << 3 | role` of the pair ends it
@@ -134,29 +125,46 @@ pub(crate) fn build_contact_incidence(
     shapes: &[Shape],
     list: &mut [u32],
 ) {
+    build_incidence(
+        nodes,
+        list,
+        |inc| &mut inc.contacts,
+        |visit| {
+            for (index, p) in pairs.iter().enumerate() {
+                let (ends, k) = pair_ends(p, shapes);
+                for &(node, role) in &ends[..k] {
+                    visit(node, (index as u32) << role::BITS | role);
+                }
+            }
+        },
+    );
+}
+
+/// Fills an incidence list by counting sort: `entries` calls its argument with
+/// `(node, entry)` for every entry in item order (twice: once to count, once to place), and
+/// each node's `range` of `list` receives its entries in that order.
+fn build_incidence(
+    nodes: &mut [Node],
+    list: &mut [u32],
+    range: fn(&mut Incidence) -> &mut [u32; 2],
+    entries: impl Fn(&mut dyn FnMut(u32, u32)),
+) {
     for n in nodes.iter_mut() {
-        n.incidence.contacts = [0; 2];
+        *range(&mut n.incidence) = [0; 2];
     }
-    for p in pairs {
-        let (ends, k) = pair_ends(p, shapes);
-        for &(node, _) in &ends[..k] {
-            nodes[node as usize].incidence.contacts[1] += 1;
-        }
-    }
+    entries(&mut |node, _| range(&mut nodes[node as usize].incidence)[1] += 1);
     let mut start = 0u32;
     for n in nodes.iter_mut() {
-        let count = n.incidence.contacts[1];
-        n.incidence.contacts = [start, start];
+        let r = range(&mut n.incidence);
+        let count = r[1];
+        *r = [start, start];
         start += count;
     }
-    for (index, p) in pairs.iter().enumerate() {
-        let (ends, k) = pair_ends(p, shapes);
-        for &(node, role) in &ends[..k] {
-            let r = &mut nodes[node as usize].incidence.contacts;
-            list[r[1] as usize] = (index as u32) << role::BITS | role;
-            r[1] += 1;
-        }
-    }
+    entries(&mut |node, entry| {
+        let r = range(&mut nodes[node as usize].incidence);
+        list[r[1] as usize] = entry;
+        r[1] += 1;
+    });
 }
 
 /// What every node of a pass reads: the loads of the step and its parameters.

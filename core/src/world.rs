@@ -848,10 +848,7 @@ impl<'a> World<'a> {
         }
         self.scratch[..np].sort_unstable_by_key(|p| p.key());
         // Node–wall pairs sort after shape pairs (the kind is the key's top bit).
-        self.n_shape_pairs = self.scratch[..np]
-            .iter()
-            .position(|p| p.kind == PairKind::NodeWall)
-            .unwrap_or(np);
+        self.n_shape_pairs = self.scratch[..np].partition_point(|p| p.kind == PairKind::Shapes);
         // Carry history over (both lists are sorted by key); bank what dropped pairs
         // dissipated.
         let mut o = 0usize;

@@ -60,12 +60,7 @@ impl Pool {
 
 impl Executor for Pool {
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
-        match self {
-            Pool::Threads(team) if items.len() >= MIN_PARALLEL_ITEMS => {
-                team.reduce::<T, ()>(items, &|item, _| f(item))
-            }
-            _ => items.iter_mut().for_each(f),
-        }
+        self.reduce::<T, ()>(items, &|item, _| f(item));
     }
 
     fn reduce<T: Send, R: Reduce>(
