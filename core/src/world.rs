@@ -588,7 +588,8 @@ impl<'a> World<'a> {
                 };
                 for v in [b.a, b.b] {
                     let node = &mut self.nodes[v as usize];
-                    if node.vertex_owner == u32::MAX {
+                    // A broken capsule owns nothing (as `hand_over_vertices` leaves it).
+                    if node.vertex_owner == u32::MAX && !b.broken {
                         node.vertex_owner = k as u32;
                     }
                 }
@@ -597,6 +598,30 @@ impl<'a> World<'a> {
         }
         self.n_shapes = k;
         Ok(())
+    }
+
+    /// Bond `bond` has just broken: each of its end nodes whose vertex its capsule owned is
+    /// handed to the first intact segment (in shape order) that still ends there, or to none.
+    ///
+    /// Without this the node where a wire now ends would keep a dead owner, and the surviving
+    /// segment's contacts at that end would be dropped (see [`owns_vertex`]): another wire could
+    /// sink into the free end unopposed and be thrown out by the whole overlap at once when the
+    /// contact point left the vertex (a one-step force of 10⁸ N was seen on rockfall test 2).
+    fn hand_over_vertices(&mut self, bond: u32) {
+        let shapes = &self.shapes[..self.n_shapes];
+        let Some(dead) = shapes.iter().position(|sh| sh.bond == bond) else {
+            return;
+        };
+        let b = &self.bonds[bond as usize];
+        for v in [b.a, b.b] {
+            if self.nodes[v as usize].vertex_owner != dead as u32 {
+                continue;
+            }
+            let heir = shapes.iter().position(|sh| {
+                sh.is_segment() && (sh.a == v || sh.b == v) && !self.bonds[sh.bond as usize].broken
+            });
+            self.nodes[v as usize].vertex_owner = heir.map_or(u32::MAX, |k| k as u32);
+        }
     }
 
     fn build_bond_keys(&mut self) {
@@ -927,12 +952,14 @@ impl<'a> World<'a> {
             breaks.account(b, dt);
         }
         if breaks.0 {
-            for b in self.bonds[..self.n_bonds].iter_mut() {
+            for bi in 0..self.n_bonds {
+                let b = &mut self.bonds[bi];
                 if !b.broken && b.loads.breaks {
                     b.broken = true;
                     self.bonds_broken += 1;
                     self.stats.bonds_broken += 1;
                     self.rebuild = true;
+                    self.hand_over_vertices(bi as u32);
                 }
             }
         }

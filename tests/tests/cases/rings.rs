@@ -150,3 +150,49 @@ fn bar_breaks_in_bending_at_combined_criterion() {
     }
     panic!("never broke (last σ = {last:e})");
 }
+
+/// Where a wire breaks, its new free end must still be solid. Wire n0–n1–n2 along x with
+/// capsules (r = 2 mm); bond n0–n1 owns the vertex at n1 and is pulled apart until it breaks.
+/// A heavy ball (r = 2 mm) lies against n1's end cap from the side of the broken segment, its
+/// closest point on the surviving segment n1–n2 exactly at the vertex (s = 0). In the step the
+/// bond breaks and after it the ball must feel the surviving segment's end cap (overlap
+/// 4 − |(−1.5, 2.5)| = 1.08 mm, a Hertz force of the order of 10⁵ N for steel, so the 1 N
+/// threshold cannot be met by rounding); before the vertex was handed over, that contact was dropped and wire
+/// sank into free ends unopposed (rockfall test 2 then threw a node out at 30 km/s).
+#[test]
+fn a_broken_wire_end_keeps_its_contact() {
+    let mut st = VecStorage::new(4, 2, 0, 4, 16);
+    let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
+    w.add_material(steel(0.0, 0.5)).unwrap();
+    let pull = Motion::Prescribed { velocity: [-0.5, 0.0, 0.0], angular_velocity: [0.0; 3] };
+    w.add_node(Node::new(Vec3::ZERO, 0.002, 0.01, 1e-6).with_motion(pull)).unwrap();
+    w.add_node(Node::new(Vec3::new(0.01, 0.0, 0.0), 0.002, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
+    w.add_node(Node::new(Vec3::new(0.02, 0.0, 0.0), 0.002, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
+    let ball = w.add_node(Node::sphere(Vec3::new(0.0085, 0.0025, 0.0), 0.002, 7.85e7)).unwrap() as usize;
+    let mut weak = BeamParams::elastic(1.6e11, 0.3, 0.002);
+    weak.tensile_strength = 1.0e8;
+    w.add_bond(0, 1, BondSpec::Beam(weak), 0.002, 0).unwrap();
+    w.add_bond(1, 2, BondSpec::Beam(BeamParams::elastic(1.6e11, 0.3, 0.002)), 0.002, 0).unwrap();
+    let end_cap = |w: &World<'_>| -> f64 {
+        let surviving = w.shapes().iter().position(|s| s.bond == 1).unwrap() as u32;
+        let ball_shape = w.shapes().iter().position(|s| s.a as usize == ball && !s.is_segment()).unwrap() as u32;
+        w.pairs()
+            .iter()
+            .filter(|p| p.touching && ((p.i, p.j) == (ball_shape, surviving) || (p.i, p.j) == (surviving, ball_shape)))
+            .map(|p| p.loads.normal_force as f64)
+            .sum()
+    };
+    let mut steps_after = 0;
+    for _ in 0..100_000 {
+        w.step().unwrap();
+        if w.bonds()[0].broken {
+            let f = end_cap(&w);
+            assert!(f > 1.0, "step {steps_after} after the break: the ball feels {f} N from the wire's free end");
+            steps_after += 1;
+            if steps_after == 10 {
+                return;
+            }
+        }
+    }
+    panic!("the weak bond never broke");
+}
