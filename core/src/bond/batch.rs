@@ -11,13 +11,15 @@
 //! bit for bit that of the scalar path; `tests` check it on bonds in every state the fast
 //! path accepts, and the golden digests of every model check it end to end.
 //!
-//! The fast path takes elastic beam bonds (no plastic hinges) whose end rotations are small
-//! enough for the series of [`super::corotated`] (below 28° in the frame, and below 0.5 rad
-//! for the moment map) and whose chord is not nearly opposite the mean end frame. Any other
-//! bond of a group — broken, another law, hinged, or a lane that left the small-angle
+//! The fast path takes intact beam bonds whose end rotations are small enough for the series
+//! of [`super::corotated`] (below 28° in the frame, and below 0.5 rad for the moment map) and
+//! whose chord is not nearly opposite the mean end frame. A bond with plastic hinges goes
+//! through the lanes too, with its hinges' flow computed per lane by the scalar
+//! [`super::BeamBond::flow`] (a branchy return of a few operations) on the lanes' rotations.
+//! Any other bond of a group — broken, another law, or a lane that left the small-angle
 //! branch — is computed by the scalar path instead, so the batch changes speed, never bits.
 
-use super::{Bond, BondLaw, BondLoads};
+use super::{BeamBond, Bond, BondLaw, BondLoads};
 use crate::body::Node;
 use crate::lanes::{M, Q, R, V};
 use crate::real::{Real, Vec3};
@@ -127,13 +129,10 @@ fn end_loads(n: R, ga: V, gb: V, map_a: &MomentMap, map_b: &MomentMap, inv_len: 
     ]
 }
 
-/// True if `bond` is one the lanes compute: an intact elastic beam bond.
+/// True if `bond` is one the lanes compute: an intact beam bond (elastic or with hinges).
 #[inline]
 fn takes(bond: &Bond) -> bool {
-    match &bond.law {
-        BondLaw::Beam(beam) => !bond.broken && !(beam.params.plastic_moment < Real::INFINITY),
-        _ => false,
-    }
+    matches!(bond.law, BondLaw::Beam(_)) && !bond.broken
 }
 
 /// Computes the loads of a group of bonds, as [`Bond::compute`] on each would.
@@ -142,16 +141,16 @@ pub fn compute(group: &mut [Bond; LANES], nodes: &[Node]) {
     compute_counted(group, nodes);
 }
 
-/// [`compute`], returning how many of the group's bonds the lanes computed (the others went
+/// [`compute`], returning which of the group's bonds the lanes computed (the others went
 /// through the scalar path).
 #[inline(always)]
-fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> usize {
+fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> [bool; LANES] {
     let eligible: [bool; LANES] = core::array::from_fn(|k| takes(&group[k]));
     let Some(first) = eligible.iter().position(|&e| e) else {
         for b in group.iter_mut() {
             b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
         }
-        return 0;
+        return [false; LANES];
     };
     // Lanes without an eligible bond repeat the first eligible one (and are not written).
     let src: [usize; LANES] = core::array::from_fn(|k| if eligible[k] { k } else { first });
@@ -233,8 +232,25 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> usize {
     let rate_a = wa - spin;
     let rate_b = wb - spin;
 
-    // BeamBond::loads without hinges
-    let (ta, tb) = (theta_a, theta_b);
+    // BeamBond::loads: the hinges' plastic flow lane by lane through the scalar `flow`, on a
+    // copy of the bond whose new plastic state is kept only if the lane's result is used.
+    let (mut ta, mut tb) = (theta_a, theta_b);
+    let mut plastic_work = [0.0; LANES];
+    let mut flowed: [Option<BeamBond>; LANES] = [None; LANES];
+    for k in 0..LANES {
+        let old = beam(k);
+        if old.params.plastic_moment < Real::INFINITY {
+            let mut new = *old;
+            let (a, b, work) = new.flow(
+                theta_a.lane(k) - old.plastic_a,
+                theta_b.lane(k) - old.plastic_b,
+            );
+            (ta.x.0[k], ta.y.0[k], ta.z.0[k]) = (a.x, a.y, a.z);
+            (tb.x.0[k], tb.y.0[k], tb.z.0[k]) = (b.x, b.y, b.z);
+            plastic_work[k] = work;
+            flowed[k] = Some(new);
+        }
+    }
     let (n, ga, gb) = law.gradients(stretch, ta, tb);
     let el = end_loads(n, ga, gb, &map_a, &map_b, inv_length);
     let axial = el[0].x;
@@ -270,7 +286,7 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> usize {
     let torque_a = rot.mul(el[1] + dmp[1]);
     let torque_b = rot.mul(el[3] + dmp[3]);
 
-    let mut by_lanes = 0;
+    let mut by_lanes = [false; LANES];
     for k in 0..LANES {
         if !eligible[k] {
             let bond = &mut group[k];
@@ -282,6 +298,9 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> usize {
         if !fast {
             bond.compute(&nodes[bond.a as usize], &nodes[bond.b as usize]);
             continue;
+        }
+        if let (Some(new), BondLaw::Beam(beam)) = (flowed[k], &mut bond.law) {
+            *beam = new;
         }
         let fb = force_b.lane(k);
         bond.loads = BondLoads {
@@ -296,14 +315,14 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> usize {
             bending_b: bending_b.0[k],
             strain_energy: strain_energy.0[k],
             damping_power: damping_power.0[k],
-            plastic_work: 0.0,
+            plastic_work: plastic_work[k],
             breaks: if law.axial_only[k] {
                 axial_break[k]
             } else {
                 sigma_break[k] || tau_break[k]
             },
         };
-        by_lanes += 1;
+        by_lanes[k] = true;
     }
     by_lanes
 }
@@ -363,7 +382,7 @@ mod tests {
                 .wrapping_add(1442695040888963407);
             ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) as Real
         };
-        let (mut fast, mut scalar) = (0, 0);
+        let (mut fast, mut scalar, mut flowing) = (0, 0, 0);
         for trial in 0..2000 {
             let scale = [1e-7, 1e-4, 1e-2, 0.1, 0.3, 0.8, 2.0][trial % 7] as Real;
             let mut nodes = [Node::new(Vec3::ZERO, 0.004, 0.02, 1e-6); 2 * LANES];
@@ -381,7 +400,14 @@ mod tests {
                 p.tensile_strength = if rnd() > 0.2 { 2.1e10 } else { 1e6 };
                 p.shear_strength = p.tensile_strength / 1.7;
                 if rnd() > 0.4 {
-                    p.plastic_moment = 47.0;
+                    // The ring wire's M_p, or a low one that yields at small rotations.
+                    p.plastic_moment = if rnd() > 0.0 { 47.0 } else { 2.0 };
+                }
+                let mut beam = BeamBond::new(p, l0, 0.01);
+                if rnd() > 0.0 {
+                    // A hinge that has already flowed.
+                    beam.plastic_a = Vec3::new(rnd(), rnd(), rnd()) * 0.2;
+                    beam.plastic_b = Vec3::new(rnd(), rnd(), rnd()) * 0.2;
                 }
                 *bond = Bond {
                     a: a as u32,
@@ -389,7 +415,7 @@ mod tests {
                     rest_length: l0,
                     ref_a,
                     ref_b,
-                    law: BondLaw::Beam(BeamBond::new(p, l0, 0.01)),
+                    law: BondLaw::Beam(beam),
                     capsule_radius: 0.004,
                     material: 0,
                     broken: rnd() > 0.45,
@@ -409,8 +435,12 @@ mod tests {
                 b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
             }
             let by_lanes = compute_counted(&mut group, &nodes);
-            fast += by_lanes;
-            scalar += LANES - by_lanes;
+            flowing += (0..LANES)
+                .filter(|&k| by_lanes[k] && want[k].loads.plastic_work > 0.0)
+                .count();
+            let lanes = by_lanes.iter().filter(|&&l| l).count();
+            fast += lanes;
+            scalar += LANES - lanes;
             for k in 0..LANES {
                 assert_eq!(
                     bits(&group[k].loads),
@@ -423,10 +453,16 @@ mod tests {
                 );
             }
         }
-        // Both paths were exercised, the lanes on most of the elastic, intact bonds.
+        // Both paths were exercised: the lanes on most of the intact bonds, elastic and
+        // hinged; the scalar path on the broken ones (about half) and large rotations. And
+        // the lanes computed hinges that flowed (a plastic work).
         assert!(
-            fast > 2000 && scalar > 2000,
+            fast > 4000 && scalar > 1000,
             "lanes {fast}, scalar {scalar}"
+        );
+        assert!(
+            flowing > 100,
+            "the lanes computed only {flowing} flowing hinges"
         );
     }
 }

@@ -152,7 +152,7 @@ impl BeamBond {
     /// M_p²)/2k_d`, is larger by half the overshoot; velocity Verlet's trapezoid of the end
     /// moments, `½(M_n + M_p)·Δθ`, matches `M_p·|Δθ_p|` while an end keeps flowing, so booking
     /// the released energy instead would drift the balance by O(dt).)
-    fn flow(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
+    pub(crate) fn flow(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
         let (mp, kd) = (self.params.plastic_moment, self.k_direct);
         // The plastic increment that brings an end's bending moment (the y, z of its energy
         // gradient) back to M_p, with the other end held, if the moment exceeds M_p.
