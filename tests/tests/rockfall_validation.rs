@@ -124,6 +124,24 @@ fn summary_has_the_named_fields() {
     for t in list {
         assert!(t["id"].is_u64() && t["peak_n"].is_f64() && t["peak_time_s"].is_f64());
     }
+    // The largest link's full resultant with friction, |ΣN + ΣT|, is at least |ΣN| − μ·Σ|N| at
+    // the moment of its reading's peak (Coulomb: |T| ≤ μ|N| per contact). With steel-steel
+    // μ = 0.2 and Σ|N| at most 1.9 |ΣN| at the largest peaks (the sum of magnitudes against the
+    // resultant, docs/barrier-model.md), that is 0.62 of the reading; 0.5 leaves margin.
+    let peak = |t: &&serde_json::Value| t["peak_n"].as_f64().unwrap();
+    let largest = list
+        .iter()
+        .max_by(|a, b| peak(a).total_cmp(&peak(b)))
+        .unwrap();
+    let (full, normal) = (
+        largest["peak_transmitted_n"].as_f64().unwrap(),
+        peak(&largest),
+    );
+    assert!(
+        full >= 0.5 * normal,
+        "{}: transmitted {full} N, reading {normal} N",
+        largest["id"]
+    );
 }
 
 /// Test 2 with the optional plastic hinges in the ring bonds (`ring.plastic_moment_nm`,

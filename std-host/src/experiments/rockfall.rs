@@ -67,6 +67,9 @@ struct Probe {
 struct Reading {
     impact_force: f64,
     transducers: Vec<f64>,
+    /// Per transducer: the magnitude of the full resultant (normal and friction) of the contact
+    /// forces between its rings, the force the link transmits.
+    transmitted: Vec<f64>,
     elongation: f64,
 }
 
@@ -75,6 +78,7 @@ impl Probe {
         let mut force = Vec3::ZERO;
         // Per transducer: the resultant of the normal contact forces ring b exerts on ring a.
         let mut link = vec![Vec3::ZERO; self.transducers.len()];
+        let mut full = vec![Vec3::ZERO; self.transducers.len()];
         let nodes = w.nodes();
         let shapes = w.shapes();
         for p in w.pairs() {
@@ -98,10 +102,16 @@ impl Probe {
                 let normal = || contact_normal(nodes, shapes, p);
                 if let Some(f) = link_share((a, b), (ta, tb), normal, p.loads.normal_force) {
                     link[k] += f;
+                    full[k] += if (ta, tb) == (a, b) {
+                        p.loads.force
+                    } else {
+                        -p.loads.force
+                    };
                 }
             }
         }
         let tf = link.iter().map(|f| f.length()).collect();
+        let transmitted = full.iter().map(|f| f.length()).collect();
         let mut elongation: f64 = 0.0;
         for (k, n) in nodes[self.net_nodes.clone()].iter().enumerate() {
             elongation = elongation.max((n.pos - self.settled[k]).dot(self.downslope));
@@ -109,6 +119,7 @@ impl Probe {
         Reading {
             impact_force: force.length(),
             transducers: tf,
+            transmitted,
             elongation,
         }
     }
@@ -512,6 +523,7 @@ pub fn run(
     let mut first_contact: Option<f64> = None;
     let (mut peak_f, mut peak_f_t) = (0.0f64, 0.0f64);
     let mut peaks = vec![(0.0f64, 0.0f64); probe.transducers.len()];
+    let mut peaks_transmitted = vec![0.0f64; probe.transducers.len()];
     let (mut max_el, mut max_el_t, mut vz_at_max) = (0.0f64, 0.0f64, 0.0f64);
     let rope_bonds =
         layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
@@ -539,6 +551,9 @@ pub fn run(
                 if *f > pk.0 {
                     *pk = (*f, t - t0);
                 }
+            }
+            for (pk, f) in peaks_transmitted.iter_mut().zip(&r.transmitted) {
+                *pk = pk.max(*f);
             }
             if r.elongation > max_el {
                 max_el = r.elongation;
@@ -637,8 +652,10 @@ pub fn run(
     let list: Vec<Value> = probe
         .transducers
         .iter()
-        .zip(&peaks)
-        .map(|((id, _, _), (f, t))| json!({"id": id, "peak_n": f, "peak_time_s": t}))
+        .zip(peaks.iter().zip(&peaks_transmitted))
+        .map(|((id, _, _), ((f, t), full))| {
+            json!({"id": id, "peak_n": f, "peak_time_s": t, "peak_transmitted_n": full})
+        })
         .collect();
     s.insert("transducers".into(), Value::Array(list));
     s.insert(
