@@ -99,6 +99,8 @@ pub struct Energy {
     pub dissipated_global: Real,
     /// Dissipated by plastic flow of brakes and beam hinges (cumulative).
     pub dissipated_plastic: Real,
+    /// Strain energy that bonds held when they broke, released with them (cumulative).
+    pub dissipated_fracture: Real,
     /// Work done on the model by prescribed nodes, moving walls and applied loads (cumulative).
     pub boundary_work: Real,
 }
@@ -110,6 +112,7 @@ impl Energy {
             + self.dissipated_bond
             + self.dissipated_global
             + self.dissipated_plastic
+            + self.dissipated_fracture
     }
     /// Mechanical energy plus everything dissipated minus the boundary work: conserved.
     pub fn balance(&self) -> Real {
@@ -371,6 +374,7 @@ impl<'a> World<'a> {
             loads: Default::default(),
             damping_work: 0.0,
             plastic_work: 0.0,
+            released: 0.0,
         };
         self.n_bonds += 1;
         self.prepared = false;
@@ -462,6 +466,11 @@ impl<'a> World<'a> {
             e.bond_strain += b.loads.strain_energy;
             e.dissipated_bond += b.damping_work;
             e.dissipated_plastic += b.plastic_work;
+            if b.broken {
+                // The step it broke in still counts its strain above; after that the strain
+                // is gone and `released` stands for it.
+                e.dissipated_fracture += b.released - b.loads.strain_energy;
+            }
         }
         for p in self.pairs() {
             e.dissipated_contact += p.dissipated;
@@ -956,6 +965,7 @@ impl<'a> World<'a> {
                 let b = &mut self.bonds[bi];
                 if !b.broken && b.loads.breaks {
                     b.broken = true;
+                    b.released = b.loads.strain_energy;
                     self.bonds_broken += 1;
                     self.stats.bonds_broken += 1;
                     self.rebuild = true;

@@ -93,6 +93,8 @@ pub struct Bond {
     pub(crate) damping_work: Real,
     /// Energy the bond's plastic flow has dissipated since the start, J.
     pub(crate) plastic_work: Real,
+    /// Strain energy the bond held in the step it broke, J (0 while intact).
+    pub(crate) released: Real,
 }
 
 impl Bond {
@@ -124,6 +126,7 @@ impl Bond {
         },
         damping_work: 0.0,
         plastic_work: 0.0,
+        released: 0.0,
     };
 
     /// Computes the loads of the bond from its nodes and stores them in `self.loads`

@@ -145,6 +145,12 @@ fn link_share(
     Some(normal() * (sign * normal_force))
 }
 
+/// Energy drift, as a fraction of the boulder's kinetic energy at impact, above which a run
+/// is reported as suspect. Sound runs stay below 0.1 % (test 2 measured: 5.1 J of 7.9 kJ
+/// with its broken bond, 0.3 J with hinges); the fault of the broken wire ends (fixed)
+/// moved it by 34 MJ, 4,000 times the impact energy.
+const ENERGY_DRIFT_WARNING: f64 = 0.05;
+
 /// Largest contact force the parts of the model may press on each other with at its first
 /// step, N. The hanging net starts at rest and clear of itself, so its first-step contact
 /// forces are those of its weight (below 100 N); parts built into each other push apart with
@@ -524,6 +530,8 @@ pub fn run(
     let (mut peak_f, mut peak_f_t) = (0.0f64, 0.0f64);
     let mut peaks = vec![(0.0f64, 0.0f64); probe.transducers.len()];
     let mut peaks_transmitted = vec![0.0f64; probe.transducers.len()];
+    // The energy balance at the first output row, and its largest departure since.
+    let (mut balance_ref, mut energy_drift) = (None::<f64>, 0.0f64);
     let (mut max_el, mut max_el_t, mut vz_at_max) = (0.0f64, 0.0f64, 0.0f64);
     let rope_bonds =
         layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
@@ -583,6 +591,8 @@ pub fn run(
         }
         if k.is_multiple_of(every) {
             let e = world.energy();
+            let reference = *balance_ref.get_or_insert(e.balance());
+            energy_drift = energy_drift.max((e.balance() - reference).abs());
             let mut row = vec![
                 t - release_time,
                 b.pos.x,
@@ -668,6 +678,20 @@ pub fn run(
     s.insert("peak_rope_tension_n".into(), json!(peak_rope));
     s.insert("rope_slack_m".into(), json!(layout.rope_slack_m));
     s.insert("bonds_broken".into(), json!(world.bonds_broken()));
+    // A conserved balance that moves by more than a few per cent of the impact energy means
+    // the run is not to be trusted (a time step near the limit or a fault in the model): say so.
+    let impact_energy = 0.5 * world.nodes()[boulder].mass * impact_speed * impact_speed;
+    let drift_ratio = energy_drift / impact_energy;
+    s.insert("energy_drift_j".into(), json!(energy_drift));
+    s.insert("energy_drift_ratio".into(), json!(drift_ratio));
+    if drift_ratio > ENERGY_DRIFT_WARNING {
+        log::warn!(
+            "the energy balance moved by {energy_drift:.0} J, {:.1} % of the boulder's {impact_energy:.0} J \
+             at impact (more than {:.0} %): the run's figures are suspect",
+            100.0 * drift_ratio,
+            100.0 * ENERGY_DRIFT_WARNING
+        );
+    }
     let broken: Vec<Value> = world
         .bonds()
         .iter()

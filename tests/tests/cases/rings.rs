@@ -196,3 +196,40 @@ fn a_broken_wire_end_keeps_its_contact() {
     }
     panic!("the weak bond never broke");
 }
+
+/// A bond's strain energy does not vanish from the books when it breaks: it is booked as
+/// released by fracture. The bar of `bar_breaks_in_tension_at_strength` is pulled until it
+/// breaks and for 100 steps after; the energy balance (mechanical energy + dissipated −
+/// boundary work) must stay within 1 % of the strain energy the bar held when it broke.
+/// Without the fracture account it falls by all of it in the step after the break.
+#[test]
+fn a_breaking_bond_keeps_the_energy_balance() {
+    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
+    w.add_material(steel(0.3, 0.5)).unwrap();
+    w.add_node(Node::new(Vec3::ZERO, 0.001, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
+    w.add_node(Node::new(Vec3::new(0.01, 0.0, 0.0), 0.001, 0.01, 1e-6).with_motion(Motion::Prescribed { velocity: [0.5, 0.0, 0.0], angular_velocity: [0.0; 3] })).unwrap();
+    let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
+    beam.tensile_strength = 1.0e9;
+    w.add_bond(0, 1, BondSpec::Beam(beam), 0.0, 0).unwrap();
+    w.step().unwrap();
+    let start = w.energy().balance() as f64;
+    let (mut strain_at_break, mut after) = (None, 0);
+    let mut worst: f64 = 0.0;
+    for _ in 0..100_000 {
+        w.step().unwrap();
+        let e = w.energy();
+        worst = worst.max((e.balance() as f64 - start).abs());
+        if w.bonds()[0].broken {
+            strain_at_break.get_or_insert(e.bond_strain as f64);
+            after += 1;
+            if after == 100 {
+                break;
+            }
+        }
+    }
+    let released = strain_at_break.expect("the bar never broke");
+    assert!(released > 0.1, "the bar held only {released} J");
+    assert!(rel(w.energy().dissipated_fracture as f64, released) < 1e-9, "fracture {} J, strain at break {released} J", w.energy().dissipated_fracture);
+    assert!(worst < 0.01 * released, "balance moved by {worst} J, {:.2} % of the {released} J released", 100.0 * worst / released);
+}
