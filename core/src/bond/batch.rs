@@ -19,7 +19,7 @@
 //! Any other bond of a group — broken, another law, or a lane that left the small-angle
 //! branch — is computed by the scalar path instead, so the batch changes speed, never bits.
 
-use super::{BeamBond, Bond, BondLaw, BondLoads};
+use super::{Bond, BondLaw, BondLoads};
 use crate::body::Node;
 use crate::lanes::{M, Q, R, V};
 use crate::real::{Real, Vec3};
@@ -234,12 +234,15 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> [bool; LANES] {
 
     // BeamBond::loads: the hinges' plastic flow lane by lane through the scalar `flow`, on a
     // copy of the bond whose new plastic state is kept only if the lane's result is used.
+    // Groups without a hinge (the elastic models) skip it all.
     let (mut ta, mut tb) = (theta_a, theta_b);
+    let hinged: [bool; LANES] =
+        core::array::from_fn(|k| beam(k).params.plastic_moment < Real::INFINITY);
     let mut plastic_work = [0.0; LANES];
-    let mut flowed: [Option<BeamBond>; LANES] = [None; LANES];
-    for k in 0..LANES {
-        let old = beam(k);
-        if old.params.plastic_moment < Real::INFINITY {
+    let mut plastic_state = [(Vec3::ZERO, Vec3::ZERO); LANES];
+    if hinged.contains(&true) {
+        for k in (0..LANES).filter(|&k| hinged[k]) {
+            let old = beam(k);
             let mut new = *old;
             let (a, b, work) = new.flow(
                 theta_a.lane(k) - old.plastic_a,
@@ -248,7 +251,7 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> [bool; LANES] {
             (ta.x.0[k], ta.y.0[k], ta.z.0[k]) = (a.x, a.y, a.z);
             (tb.x.0[k], tb.y.0[k], tb.z.0[k]) = (b.x, b.y, b.z);
             plastic_work[k] = work;
-            flowed[k] = Some(new);
+            plastic_state[k] = (new.plastic_a, new.plastic_b);
         }
     }
     let (n, ga, gb) = law.gradients(stretch, ta, tb);
@@ -299,8 +302,10 @@ fn compute_counted(group: &mut [Bond; LANES], nodes: &[Node]) -> [bool; LANES] {
             bond.compute(&nodes[bond.a as usize], &nodes[bond.b as usize]);
             continue;
         }
-        if let (Some(new), BondLaw::Beam(beam)) = (flowed[k], &mut bond.law) {
-            *beam = new;
+        if hinged[k] {
+            if let BondLaw::Beam(beam) = &mut bond.law {
+                (beam.plastic_a, beam.plastic_b) = plastic_state[k];
+            }
         }
         let fb = force_b.lane(k);
         bond.loads = BondLoads {
