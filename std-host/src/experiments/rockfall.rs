@@ -99,14 +99,9 @@ impl Probe {
                 continue;
             }
             for (k, &(_, a, b)) in self.transducers.iter().enumerate() {
-                let normal = || contact_normal(nodes, shapes, p);
-                if let Some(f) = link_share((a, b), (ta, tb), normal, p.loads.normal_force) {
-                    link[k] += f;
-                    full[k] += if (ta, tb) == (a, b) {
-                        p.loads.force
-                    } else {
-                        -p.loads.force
-                    };
+                if let Some(sign) = link_sign((a, b), (ta, tb)) {
+                    link[k] += contact_normal(nodes, shapes, p) * (sign * p.loads.normal_force);
+                    full[k] += p.loads.force * sign;
                 }
             }
         }
@@ -125,24 +120,17 @@ impl Probe {
     }
 }
 
-/// What one contact between rings `rings` (its first and second shape's ring) adds to the
-/// link force of transducer site `site` (ring a, ring b): the normal force on ring a, or
-/// `None` if the contact is not between the site's two rings. `normal` is the contact's unit
-/// normal on its first shape.
-fn link_share(
-    site: (u32, u32),
-    rings: (u32, u32),
-    normal: impl Fn() -> Vec3,
-    normal_force: f64,
-) -> Option<Vec3> {
-    let sign = if rings == site {
-        1.0
+/// How a contact between rings `rings` (its first and second shape's ring) counts for
+/// transducer site `site` (ring a, ring b): +1 if its first shape is on ring a, −1 if on
+/// ring b (its loads are on the first shape), `None` if it is not between the site's rings.
+fn link_sign(site: (u32, u32), rings: (u32, u32)) -> Option<f64> {
+    if rings == site {
+        Some(1.0)
     } else if rings == (site.1, site.0) {
-        -1.0
+        Some(-1.0)
     } else {
-        return None;
-    };
-    Some(normal() * (sign * normal_force))
+        None
+    }
 }
 
 /// Energy drift, as a fraction of the boulder's kinetic energy at impact, above which a run
@@ -776,7 +764,7 @@ mod tests {
     fn link(contacts: &[((u32, u32), Vec3, f64)]) -> f64 {
         let mut f = Vec3::ZERO;
         for &(rings, n, fn_) in contacts {
-            f += link_share((3, 10), rings, || n, fn_).unwrap_or(Vec3::ZERO);
+            f += link_sign((3, 10), rings).map_or(Vec3::ZERO, |sign| n * (sign * fn_));
         }
         f.length()
     }

@@ -90,6 +90,19 @@ fn linking_check_sees_unlinking() {
     assert!(lk.abs() < 0.5, "no contact: expected the rings to unlink, linking number {lk}");
 }
 
+/// A 10 mm bar (r_b = 2 mm, E = 160 GPa, σ_T = 1 GPa) from a fixed node to one moving at
+/// `velocity` and turning at `spin`; returns its beam parameters.
+fn pulled_bar(w: &mut World<'_>, velocity: [f64; 3], spin: [f64; 3]) -> BeamParams {
+    w.add_material(steel(0.3, 0.5)).unwrap();
+    w.add_node(Node::new(Vec3::ZERO, 0.001, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
+    let motion = Motion::Prescribed { velocity: velocity.map(|x| x as Real), angular_velocity: spin.map(|x| x as Real) };
+    w.add_node(Node::new(Vec3::new(0.01, 0.0, 0.0), 0.001, 0.01, 1e-6).with_motion(motion)).unwrap();
+    let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
+    beam.tensile_strength = 1.0e9;
+    w.add_bond(0, 1, BondSpec::Beam(beam), 0.0, 0).unwrap();
+    beam
+}
+
 /// A single bond pulled at constant speed breaks when F/A reaches σ_T. The force at the break
 /// step exceeds σ_T·A by at most one step's increment k·v·dt (here 2e-4 of it), so 0.5 % (the
 /// issue's bound) is met with margin; it must also not break early.
@@ -97,12 +110,7 @@ fn linking_check_sees_unlinking() {
 fn bar_breaks_in_tension_at_strength() {
     let mut st = VecStorage::new(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
-    w.add_material(steel(0.3, 0.5)).unwrap();
-    w.add_node(Node::new(Vec3::ZERO, 0.001, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
-    w.add_node(Node::new(Vec3::new(0.01, 0.0, 0.0), 0.001, 0.01, 1e-6).with_motion(Motion::Prescribed { velocity: [0.5, 0.0, 0.0], angular_velocity: [0.0; 3] })).unwrap();
-    let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
-    beam.tensile_strength = 1.0e9;
-    w.add_bond(0, 1, BondSpec::Beam(beam), 0.0, 0).unwrap();
+    let beam = pulled_bar(&mut w, [0.5, 0.0, 0.0], [0.0; 3]);
     let f_break = 1.0e9 * beam.area() as f64;
     let mut last = 0.0;
     for _ in 0..100_000 {
@@ -127,12 +135,7 @@ fn bar_breaks_in_tension_at_strength() {
 fn bar_breaks_in_bending_at_combined_criterion() {
     let mut st = VecStorage::new(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
-    w.add_material(steel(0.3, 0.5)).unwrap();
-    w.add_node(Node::new(Vec3::ZERO, 0.001, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
-    w.add_node(Node::new(Vec3::new(0.01, 0.0, 0.0), 0.001, 0.01, 1e-6).with_motion(Motion::Prescribed { velocity: [0.2, 0.0, 0.0], angular_velocity: [0.0, 0.0, 30.0] })).unwrap();
-    let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
-    beam.tensile_strength = 1.0e9;
-    w.add_bond(0, 1, BondSpec::Beam(beam), 0.0, 0).unwrap();
+    let beam = pulled_bar(&mut w, [0.2, 0.0, 0.0], [0.0, 0.0, 30.0]);
     let (a, i, r) = (beam.area() as f64, beam.inertia() as f64, 0.002);
     let mut last = 0.0;
     for _ in 0..200_000 {
@@ -206,12 +209,7 @@ fn a_broken_wire_end_keeps_its_contact() {
 fn a_breaking_bond_keeps_the_energy_balance() {
     let mut st = VecStorage::new(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
-    w.add_material(steel(0.3, 0.5)).unwrap();
-    w.add_node(Node::new(Vec3::ZERO, 0.001, 0.01, 1e-6).with_motion(Motion::Fixed)).unwrap();
-    w.add_node(Node::new(Vec3::new(0.01, 0.0, 0.0), 0.001, 0.01, 1e-6).with_motion(Motion::Prescribed { velocity: [0.5, 0.0, 0.0], angular_velocity: [0.0; 3] })).unwrap();
-    let mut beam = BeamParams::elastic(1.6e11, 0.3, 0.002);
-    beam.tensile_strength = 1.0e9;
-    w.add_bond(0, 1, BondSpec::Beam(beam), 0.0, 0).unwrap();
+    pulled_bar(&mut w, [0.5, 0.0, 0.0], [0.0; 3]);
     w.step().unwrap();
     let start = w.energy().balance() as f64;
     let (mut strain_at_break, mut after) = (None, 0);
