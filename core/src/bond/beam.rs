@@ -144,6 +144,29 @@ impl BeamBond {
         )
     }
 
+    /// The stresses of the breakage criterion (module doc) for loads `out`: the largest tensile
+    /// stress `F_x/A + r_b·|M_bend|/I` of the two ends and the shear stress
+    /// `|M_x|·r_b/(2I) + 4·|F_shear|/(3A)`, Pa.
+    #[inline]
+    fn stresses(&self, out: &BondLoads) -> (Real, Real) {
+        let (inv_a, r_i) = (self.inv_area, self.r_over_inertia);
+        let sigma = out.axial * inv_a + out.bending_a.max(out.bending_b) * r_i;
+        let tau = out.twist.abs() * (0.5 * r_i) + out.shear * (4.0 / 3.0 * inv_a);
+        (sigma, tau)
+    }
+
+    /// How near loads `out` (this bond's last result) bring it to breaking: the larger of
+    /// `σ/σ_T` and `τ/τ` of the breakage criterion (the axial stress alone for a bond that
+    /// fails axially only); 1 or more breaks it, 0 for an unbreakable bond.
+    pub fn utilisation(&self, out: &BondLoads) -> Real {
+        let p = &self.params;
+        if p.axial_failure_only {
+            return out.axial * self.inv_area / p.tensile_strength;
+        }
+        let (sigma, tau) = self.stresses(out);
+        (sigma / p.tensile_strength).max(tau / p.shear_strength)
+    }
+
     /// Plastic flow at the hinges: returns the elastic end rotations after the flow and the
     /// energy it dissipated (J). `ta`, `tb` are the trial elastic rotations.
     ///
@@ -225,12 +248,10 @@ impl BeamBond {
             damping = end_loads(n, ga, gb, def);
         }
         let p = &self.params;
-        let (inv_a, r_i) = (self.inv_area, self.r_over_inertia);
         out.breaks = if p.axial_failure_only {
-            out.axial * inv_a >= p.tensile_strength
+            out.axial * self.inv_area >= p.tensile_strength
         } else {
-            let sigma = out.axial * inv_a + out.bending_a.max(out.bending_b) * r_i;
-            let tau = out.twist.abs() * (0.5 * r_i) + out.shear * (4.0 / 3.0 * inv_a);
+            let (sigma, tau) = self.stresses(&out);
             sigma >= p.tensile_strength || tau >= p.shear_strength
         };
         LocalLoads {

@@ -147,6 +147,15 @@ impl Bond {
         self.loads = local.finish(&def, &rates);
     }
 
+    /// How near its last loads bring an intact beam bond to breaking
+    /// ([`BeamBond::utilisation`]); `None` for a broken bond or another law.
+    pub fn utilisation(&self) -> Option<Real> {
+        match &self.law {
+            BondLaw::Beam(beam) if !self.broken => Some(beam.utilisation(&self.loads)),
+            _ => None,
+        }
+    }
+
     /// True if this bond's stiffness, seen from its nodes, is a contact-capsule segment.
     #[inline]
     pub fn is_segment(&self) -> bool {

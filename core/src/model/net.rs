@@ -56,6 +56,10 @@ impl NetIndex {
     pub fn nodes(&self) -> core::ops::Range<u32> {
         self.first_node..self.first_node + self.rings() * self.nodes_per_ring
     }
+    /// Bond range of all rings (each ring's bonds follow its nodes).
+    pub fn bonds(&self) -> core::ops::Range<u32> {
+        self.first_bond..self.first_bond + self.rings() * self.nodes_per_ring
+    }
     /// Centre of ring (row, column) as built, m.
     pub fn center(&self, row: u32, column: u32) -> Vec3 {
         self.origin

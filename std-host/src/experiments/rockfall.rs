@@ -362,6 +362,12 @@ pub fn run(
         World::new(storage.buffers(), params(proc_.settle_damping_per_s)).map_err(core_err)?;
     let layout = flume::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(proc_.settle_damping_per_s), run)?;
+    log::info!(
+        "{} nodes, {} bonds, time step {:.3} µs",
+        world.nodes().len(),
+        world.bonds().len(),
+        dt * 1e6
+    );
     let mut out = RunOutput::default();
     let end_guess = proc_.settle_max_s + proc_.after_contact_s + 2.0;
     let mut ticker = Ticker::new(2000);
@@ -392,6 +398,11 @@ pub fn run(
     }
     let settle_s = world.time();
     let settle_ke = world.energy().kinetic;
+    let settled_use = world.bonds()
+        [layout.net.bonds().start as usize..layout.net.bonds().end as usize]
+        .iter()
+        .filter_map(|b| b.utilisation())
+        .fold(0.0, f64::max);
     let mut prm = *world.params();
     prm.global_damping = proc_.impact_damping_per_s;
     world.set_params(prm);
@@ -524,6 +535,9 @@ pub fn run(
     let rope_bonds =
         layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
     let mut peak_rope: f64 = 0.0;
+    let ring_bonds = layout.net.bonds().start as usize..layout.net.bonds().end as usize;
+    // The ring bond nearest to breaking after first contact: (utilisation, bond, time).
+    let mut peak_use = (0.0f64, 0usize, 0.0f64);
     let t_handoff = world.time();
     let mut k: u64 = 0;
     while world.time() - t_handoff < run.duration_s {
@@ -550,6 +564,13 @@ pub fn run(
             }
             for (pk, f) in peaks_transmitted.iter_mut().zip(&r.transmitted) {
                 *pk = pk.max(*f);
+            }
+            for (i, bond) in world.bonds()[ring_bonds.clone()].iter().enumerate() {
+                if let Some(u) = bond.utilisation() {
+                    if u > peak_use.0 {
+                        peak_use = (u, ring_bonds.start + i, t - t0);
+                    }
+                }
             }
             if r.elongation > max_el {
                 max_el = r.elongation;
@@ -666,6 +687,17 @@ pub fn run(
     s.insert("peak_rope_tension_n".into(), json!(peak_rope));
     s.insert("rope_slack_m".into(), json!(layout.rope_slack_m));
     s.insert("bonds_broken".into(), json!(world.bonds_broken()));
+    // How near the intact ring bonds came to SPEC's strength criterion (1 breaks a bond): the
+    // margin behind "no broken bonds".
+    let (use_max, use_bond, use_t) = peak_use;
+    s.insert("settled_bond_utilisation".into(), json!(settled_use));
+    s.insert("peak_bond_utilisation".into(), json!(use_max));
+    s.insert(
+        "peak_bond_utilisation_ring".into(),
+        json!(world.nodes()[world.bonds()[use_bond].a as usize].tag),
+    );
+    s.insert("peak_bond_utilisation_bond".into(), json!(use_bond));
+    s.insert("peak_bond_utilisation_time_s".into(), json!(use_t));
     // A conserved balance that moves by more than a few per cent of the impact energy means
     // the run is not to be trusted (a time step near the limit or a fault in the model): say so.
     let impact_energy = 0.5 * world.nodes()[boulder].mass * impact_speed * impact_speed;

@@ -147,8 +147,13 @@ fn bar_breaks_in_bending_at_combined_criterion() {
             assert!(rel(axial + bending, 1.0e9) < 0.005, "broke at σ = {} (axial {axial:e}, bending {bending:e})", axial + bending);
             assert!(axial < 0.9e9 && bending < 0.9e9, "one term alone nearly reached σ_T: axial {axial:e}, bending {bending:e}");
             assert!(last < 1.0e9);
+            assert_eq!(w.bonds()[0].utilisation(), None, "a broken bond has no utilisation");
             return;
         }
+        // The utilisation is the criterion's σ/σ_T (τ stays small here); 1e-5 covers f32's
+        // rounding of the loads it is computed from.
+        let u = w.bonds()[0].utilisation().unwrap() as f64;
+        assert!(rel(u, (axial + bending) / 1.0e9) < 1e-5 && u < 1.0, "utilisation {u} at σ = {:e}", axial + bending);
         last = axial + bending;
     }
     panic!("never broke (last σ = {last:e})");
