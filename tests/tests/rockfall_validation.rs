@@ -72,8 +72,12 @@ fn test1_no_broken_bonds() {
     assert_eq!(num(test1(), "bonds_broken"), 0.0);
 }
 
+/// SPEC: only elastic deformation. Measured with the 4-node shackles (2026-12-17): no break
+/// in any of five runs with the release point moved by up to ±2 mm, but with a margin of only
+/// 3 %: the most loaded ring bond (ring 24, the top of the centre column) reaches 0.966–0.969
+/// of the strength criterion. With the 8-node shackles before, that bond broke in every run.
+/// The utilisation must agree with the count: an intact net has every bond below 1.
 #[test]
-#[ignore = "not met: a bond of the top-row ring 24 breaks in test 2 (SPEC: none)"]
 fn test2_no_broken_bonds() {
     assert_eq!(
         num(test2(), "bonds_broken"),
@@ -81,19 +85,23 @@ fn test2_no_broken_bonds() {
         "{:?}",
         test2().summary["broken_bonds"]
     );
+    let u = num(test2(), "peak_bond_utilisation");
+    assert!(u > 0.0 && u < 1.0, "peak bond utilisation {u}");
 }
 
 /// The transducer reads the resultant of the normal contact forces between its two rings
-/// (docs/barrier-model.md, "What a transducer reads"). Measured: 6.34 kN (−19 %); the sum of
-/// the contact forces' magnitudes, the reading before, gave 11.8 kN (+50 %).
+/// (docs/barrier-model.md, "What a transducer reads"). Measured: 6.62 kN (−16 %); 6.34 kN
+/// with the 8-node shackles before 2026-12-17; the sum of the contact forces' magnitudes,
+/// the reading before 2026-12-15, gave 11.8 kN (+50 %).
 #[test]
 fn test1_largest_transducer_peak() {
     let f = num(test1(), "peak_transducer_force_n");
     assert!(within(f, 7860.0, 0.30), "test 1: {f} N vs 7.86 kN ± 30 %");
 }
 
-/// As test 1's. Measured: 25.4 kN (−9 %), in the millisecond in which ring 24 loses a bond;
-/// the sum of magnitudes gave 36.7 kN (+31 %).
+/// As test 1's. Measured: 22.3 kN (−20 %); over five runs with the release point moved by up
+/// to ±2 mm 22.3–25.8 kN, median 24.9 kN (−11 %). With the 8-node shackles: 25.4 kN, in the
+/// millisecond in which ring 24 lost a bond; the sum of magnitudes gave 36.7 kN (+31 %).
 #[test]
 fn test2_largest_transducer_peak() {
     let f = num(test2(), "peak_transducer_force_n");
@@ -119,6 +127,10 @@ fn summary_has_the_named_fields() {
     ] {
         assert!(test1().summary.contains_key(key), "summary lacks {key}");
     }
+    // How near the ring bonds came to breaking: test 1 breaks none, so every intact bond's
+    // utilisation is below 1 (measured 0.69, ring 24).
+    let u = num(test1(), "peak_bond_utilisation");
+    assert!(u > 0.0 && u < 1.0, "test 1 peak bond utilisation {u}");
     let list = test1().summary["transducers"].as_array().unwrap();
     assert_eq!(list.len(), 10);
     for t in list {
@@ -146,14 +158,13 @@ fn summary_has_the_named_fields() {
 
 /// Test 2 with the optional plastic hinges in the ring bonds (`ring.plastic_moment_nm`,
 /// 47.25 N·m: 7 wires of 3 mm at a 1.5 GPa yield stress, docs/barrier-model.md). Capping the
-/// bending moment at a kink takes away the mesh-made breakage at the links. On the default
-/// post frame this variant meets all four of test 2's criteria, each with the band of the
-/// elastic tests above: no broken bond, the transducer peak within ±30 % of 28.05 kN, the
-/// time to maximum elongation within ±25 % of 0.126 s, the boulder moving up. Measured: 0
-/// breaks, 24.4 kN (−13 %; 35.0 kN with the earlier sum-of-magnitudes reading), 0.130 s,
-/// +2.4 m/s; elongation 0.84 m (below
-/// 1 m, also asserted: the nets that let the boulder through in the sweeps reached 2 to
-/// 156 m).
+/// bending moment at a kink caps the bending stress at the links. On the default post frame
+/// this variant meets all four of test 2's criteria, each with the band of the elastic tests
+/// above: no broken bond, the transducer peak within ±30 % of 28.05 kN, the time to maximum
+/// elongation within ±25 % of 0.126 s, the boulder moving up. Measured (4-node shackles,
+/// 2026-12-17): 0 breaks (peak bond utilisation 0.45), 22.0 kN (−22 %), 0.128 s, +2.4 m/s;
+/// elongation 0.83 m (below 1 m, also asserted: the nets that let the boulder through in the
+/// sweeps reached 2 to 156 m). With the 8-node shackles: 24.4 kN, 0.130 s.
 #[test]
 fn test2_with_plastic_hinges_meets_every_criterion() {
     let (mut model, settings) = shipped_scenario("rockfall_test2");

@@ -4,9 +4,13 @@
 //! * The rope is a chain of beam-bonded segments along a closed polyline of waypoints
 //!   (anchor hoops and shackles), each leg cut into segments of about `segment_m`; its
 //!   bending stiffness is a fraction of the solid section's (strands slide on each other).
-//! * A shackle is a stiff rectangular hoop of 8 beam-bonded nodes in the plane spanned by the
-//!   ring's outward direction and the net normal: the ring's wire passes through its inner
-//!   end, the rope through its outer end, 2 mm clear of the rod, so it slides on both.
+//! * A shackle is a stiff rectangular hoop of 4 beam-bonded nodes at its corners, in the plane
+//!   spanned by the ring's outward direction and the net normal: the ring's wire passes
+//!   through its inner end, the rope through its outer end, 2 mm clear of the rod, so it
+//!   slides on both. Its sides are straight, so one beam (and one contact capsule) per side
+//!   gives the whole hoop; more nodes on a side would only add light, stiff modes that cut
+//!   the time step (SPEC §3: stiff small parts should not force a tiny dt). With 8 nodes
+//!   (the layout before 2026-12-17) the model's time step was 4.83 µs, with 4 it is 5.78.
 //! * A corner hoop is a fixed circle of 8 nodes around the rope at a post: the rope slides
 //!   and turns in it (SPEC §4: "attached to rigid posts … through rings that let it rotate
 //!   and slide").
@@ -125,13 +129,9 @@ pub fn add_shackle(
     let corner = |a: Real, b: Real| center + outward * a + across * b;
     let points = [
         corner(-hl, -hw),
-        corner(0.0, -hw),
         corner(hl, -hw),
-        corner(hl, 0.0),
         corner(hl, hw),
-        corner(0.0, hw),
         corner(-hl, hw),
-        corner(-hl, 0.0),
     ];
     let idx = add_loop(
         world,
