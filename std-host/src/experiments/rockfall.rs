@@ -398,8 +398,8 @@ pub fn run(
     }
     let settle_s = world.time();
     let settle_ke = world.energy().kinetic;
-    let settled_use = world.bonds()
-        [layout.net.bonds().start as usize..layout.net.bonds().end as usize]
+    let ring_bonds = layout.net.bonds().start as usize..layout.net.bonds().end as usize;
+    let settled_use = world.bonds()[ring_bonds.clone()]
         .iter()
         .filter_map(|b| b.utilisation())
         .fold(0.0, f64::max);
@@ -535,7 +535,6 @@ pub fn run(
     let rope_bonds =
         layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
     let mut peak_rope: f64 = 0.0;
-    let ring_bonds = layout.net.bonds().start as usize..layout.net.bonds().end as usize;
     // The ring bond nearest to breaking after first contact: (utilisation, bond, time).
     let mut peak_use = (0.0f64, 0usize, 0.0f64);
     let t_handoff = world.time();
