@@ -24,6 +24,10 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![warn(missing_docs)]
 
+// The host's `std` feature: only for run-time CPU feature detection (`bond::batch`).
+#[cfg(feature = "std")]
+extern crate std;
+
 pub mod body;
 pub mod bond;
 pub mod broadphase;

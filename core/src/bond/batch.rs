@@ -136,9 +136,58 @@ fn takes(bond: &Bond) -> bool {
 }
 
 /// Computes the loads of a group of bonds, as [`Bond::compute`] on each would.
+///
+/// With the `std` feature on x86-64 (the host), the same code runs compiled for AVX2 where the
+/// processor has it ([`avx2`]): the same operations, so the same bits, faster.
 #[inline]
 pub fn compute(group: &mut [Bond; LANES], nodes: &[Node]) {
+    #[cfg(all(feature = "std", target_arch = "x86_64", not(feature = "f32")))]
+    if let Some(avx2) = avx2::Avx2::detect() {
+        avx2.compute(group, nodes);
+        return;
+    }
     compute_counted(group, nodes);
+}
+
+/// The bond groups compiled for AVX2 as well as for the x86-64 baseline, chosen at run time.
+///
+/// Four f64 lanes fill one AVX register (two SSE2 ones), and AVX's three-operand encoding
+/// spares the register copies of SSE2's two-operand one. The function body is
+/// [`compute_counted`], inlined into a function compiled with `avx2` enabled; the compiler
+/// may pack and schedule its lanes differently, but it performs the same IEEE operations on
+/// each lane (no fused multiply–add: `fma` is not enabled, and Rust never contracts a
+/// multiplication and an addition by itself), so every result is bit for bit the baseline
+/// build's; `tests` compares both with the scalar path.
+#[cfg(all(feature = "std", target_arch = "x86_64", not(feature = "f32")))]
+#[allow(unsafe_code)]
+pub(crate) mod avx2 {
+    use super::{compute_counted, Bond, Node, LANES};
+
+    /// Proof that the processor running this code has AVX2 (and the OS saves its registers).
+    #[derive(Clone, Copy)]
+    pub(crate) struct Avx2(());
+
+    impl Avx2 {
+        /// `Some` if the processor has AVX2 (std's detection, cached after the first call).
+        #[inline]
+        pub(crate) fn detect() -> Option<Avx2> {
+            std::is_x86_feature_detected!("avx2").then_some(Avx2(()))
+        }
+
+        /// [`compute_counted`] compiled for AVX2.
+        #[inline]
+        pub(crate) fn compute(self, group: &mut [Bond; LANES], nodes: &[Node]) -> [bool; LANES] {
+            // SAFETY: calling a `#[target_feature(enable = "avx2")]` function is unsound only
+            // on a processor without AVX2; an `Avx2` exists only if `detect` found it, and
+            // `is_x86_feature_detected!` also checks that the OS saves the AVX registers.
+            unsafe { compute_avx2(group, nodes) }
+        }
+    }
+
+    #[target_feature(enable = "avx2")]
+    fn compute_avx2(group: &mut [Bond; LANES], nodes: &[Node]) -> [bool; LANES] {
+        compute_counted(group, nodes)
+    }
 }
 
 /// [`compute`], returning which of the group's bonds the lanes computed (the others went
@@ -388,6 +437,8 @@ mod tests {
             ((seed >> 11) as f64 / (1u64 << 53) as f64 - 0.5) as Real
         };
         let (mut fast, mut scalar, mut flowing) = (0, 0, 0);
+        #[cfg(all(feature = "std", target_arch = "x86_64", not(feature = "f32")))]
+        let mut wide_groups = 0;
         for trial in 0..2000 {
             let scale = [1e-7, 1e-4, 1e-2, 0.1, 0.3, 0.8, 2.0][trial % 7] as Real;
             let mut nodes = [Node::new(Vec3::ZERO, 0.004, 0.02, 1e-6); 2 * LANES];
@@ -439,7 +490,29 @@ mod tests {
             for b in want.iter_mut() {
                 b.compute(&nodes[b.a as usize], &nodes[b.b as usize]);
             }
+            #[cfg(all(feature = "std", target_arch = "x86_64", not(feature = "f32")))]
+            let before = group;
             let by_lanes = compute_counted(&mut group, &nodes);
+            // The AVX2 build of the same code (where the processor has it) takes the same
+            // lanes and gives the same bits.
+            #[cfg(all(feature = "std", target_arch = "x86_64", not(feature = "f32")))]
+            if let Some(avx2) = avx2::Avx2::detect() {
+                let mut wide = before;
+                assert_eq!(
+                    avx2.compute(&mut wide, &nodes),
+                    by_lanes,
+                    "AVX2, trial {trial}"
+                );
+                wide_groups += 1;
+                for k in 0..LANES {
+                    assert_eq!(
+                        bits(&wide[k].loads),
+                        bits(&want[k].loads),
+                        "AVX2, trial {trial}, lane {k}, scale {scale}"
+                    );
+                    assert_eq!(wide[k].law, want[k].law, "AVX2, trial {trial}, lane {k}");
+                }
+            }
             flowing += (0..LANES)
                 .filter(|&k| by_lanes[k] && want[k].loads.plastic_work > 0.0)
                 .count();
@@ -469,5 +542,10 @@ mod tests {
             flowing > 100,
             "the lanes computed only {flowing} flowing hinges"
         );
+        // On a processor with AVX2 every group also went through the AVX2 build.
+        #[cfg(all(feature = "std", target_arch = "x86_64", not(feature = "f32")))]
+        if avx2::Avx2::detect().is_some() {
+            assert_eq!(wide_groups, 2000);
+        }
     }
 }
