@@ -8,11 +8,11 @@
 //! (segment–segment) and ball–ring contacts with friction history, bond damping and the broad
 //! phase all take part.
 
-use crate::body::{Motion, Node};
 use crate::contact::Material;
 use crate::error::Result;
 use crate::model::net::add_net;
 use crate::model::{Axes, NetParams, RingParams};
+use crate::node::{Motion, Node};
 use crate::real::{Real, Vec3};
 use crate::storage::StaticStorage;
 use crate::world::{Params, World};
@@ -41,21 +41,24 @@ pub fn build(world: &mut World<'_>) -> Result<()> {
     for (row, col, eighth) in [(0u32, 0u32, 5u32), (0, 1, 7), (1, 0, 3), (1, 1, 1)] {
         let r = idx.ring(idx.ring_id(row, col));
         let k = (eighth * ring.nodes / 8) % ring.nodes;
-        world.nodes_mut()[(r.first_node + k) as usize].motion = Motion::Fixed;
+        world.edit_node((r.first_node + k) as usize, |n| n.motion = Motion::Fixed)?;
     }
     // A steel ball over the net's centre, 0.5 mm above the wire (the height found by
     // bisection on the clearance to the net's segments), falling at 2 m/s.
     let ball_r: Real = 0.08;
     let cap_r = ring.capsule_radius();
     let centre = (idx.center(0, 0) + idx.center(1, 1)) * 0.5;
-    let nodes = &world.nodes()[idx.nodes().start as usize..idx.nodes().end as usize];
+    let first = idx.nodes().start as usize;
     let clearance = |z: Real| {
         let c = Vec3::new(centre.x, centre.y, z);
         let mut d = Real::INFINITY;
         for r in 0..4 {
-            let ring_nodes = &nodes[r * RING_NODES..(r + 1) * RING_NODES];
+            let ring = first + r * RING_NODES;
             for k in 0..RING_NODES {
-                let (a, b) = (ring_nodes[k].pos, ring_nodes[(k + 1) % RING_NODES].pos);
+                let (a, b) = (
+                    world.position(ring + k),
+                    world.position(ring + (k + 1) % RING_NODES),
+                );
                 let s = crate::contact::geometry::closest_on_segment(c, a, b);
                 d = d.min((c - (a + (b - a) * s)).length());
             }

@@ -2,10 +2,11 @@
 //! threads by a host ([`Executor`] is implemented by `ringnet::parallel::Pool`).
 //!
 //! A step has four stages whose items are independent: the drift of each node, the update
-//! of each bond ([`crate::Bond::compute`], a pure function of its two nodes that writes the
-//! bond's own loads), the resolution of each candidate contact pair (reads the nodes, writes
-//! the pair's own loads and history) and each node's gather of its loads and second kick
-//! (reads the bonds and pairs, writes the node). An executor may run the items of a stage in
+//! of each bond (a pure function of its two nodes that writes the bond's own loads), the
+//! resolution of each candidate contact pair (reads the nodes, writes the pair's own loads
+//! and history) and each node's gather of its loads and second kick (reads the bonds and
+//! pairs, writes the node). The world hands each stage its items as contiguous blocks, as
+//! many as [`Executor::threads`]. An executor may run the items of a stage in
 //! any order and on any thread. An item's energy is accumulated in the item itself; what a
 //! stage combines over its items (the farthest a node moved, whether a bond broke, the
 //! number of contacts) it combines with [`Reduce`] accumulators whose merging is exact
@@ -16,6 +17,12 @@
 
 /// Runs a function on every item of a slice, possibly on several threads at once.
 pub trait Executor {
+    /// How many threads may share a stage: the world cuts each stage into this many blocks
+    /// (the blocks change how the work is shared, never a bit of the result).
+    fn threads(&self) -> usize {
+        1
+    }
+
     /// Calls `f` once on every item of `items`, in any order, on any threads; returns when
     /// all calls have returned. `f` reads only shared data and the item it is given.
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync));

@@ -24,31 +24,38 @@
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 #![warn(missing_docs)]
 
-// The host's `std` feature: only for run-time CPU feature detection (`bond::batch`).
+// The host's `std` feature: only for run-time CPU feature detection (`bond::lanes`).
 #[cfg(feature = "std")]
 extern crate std;
+// The `alloc` feature: heap storage for hosts ([`storage::VecStorage`]), allocated once.
+#[cfg(feature = "alloc")]
+extern crate alloc;
 
-pub mod body;
 pub mod bond;
 pub mod broadphase;
+pub mod columns;
 pub mod contact;
 pub mod digest;
 pub mod error;
 pub mod executor;
-mod gather;
-mod lanes;
 pub mod model;
+pub mod node;
+pub mod num;
 pub mod real;
+pub mod rotation;
+mod simd;
 pub mod storage;
 pub mod wall;
 pub mod world;
 
-pub use body::{flags, Motion, Node};
 pub use bond::{BeamParams, Bond, BondLaw, BrakeParams, ParallelParams};
 pub use contact::{Material, NormalLaw, PairOverride};
 pub use error::{Error, Result, Store};
 pub use executor::{Executor, Reduce, Serial};
+pub use node::{flags, Motion, Node};
 pub use real::{Quat, Real, Vec3};
+#[cfg(feature = "alloc")]
+pub use storage::VecStorage;
 pub use storage::{Buffers, Capacity, StaticStorage};
 pub use wall::Wall;
 pub use world::{BondSpec, Energy, Params, StepStats, World};

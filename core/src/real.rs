@@ -51,13 +51,13 @@ pub mod m {
 
     #[cfg(not(feature = "f32"))]
     mod imp {
-        pub use libm::{acos, asin, atan2, ceil, cos, exp, log, pow, sin, sqrt};
+        pub use libm::{acos, asin, atan2, ceil, cos, exp, floor, log, pow, sin, sqrt};
     }
     #[cfg(feature = "f32")]
     mod imp {
         pub use libm::{
             acosf as acos, asinf as asin, atan2f as atan2, ceilf as ceil, cosf as cos, expf as exp,
-            logf as log, powf as pow, sinf as sin, sqrtf as sqrt,
+            floorf as floor, logf as log, powf as pow, sinf as sin, sqrtf as sqrt,
         };
     }
 
@@ -112,6 +112,11 @@ pub mod m {
     pub fn ceil_pos(x: Real) -> Real {
         imp::ceil(x)
     }
+    /// The cell index `⌊x⌋` of a coordinate, saturated to the `i32` range (NaN: 0).
+    #[inline]
+    pub fn floor_clamped(x: Real) -> i32 {
+        imp::floor(x) as i32
+    }
     /// Power `x^y`.
     #[inline]
     pub fn pow(x: Real, y: Real) -> Real {
@@ -124,9 +129,7 @@ pub mod m {
 #[cfg(all(target_arch = "x86_64", target_feature = "sse2", not(feature = "f32")))]
 #[allow(unsafe_code)]
 pub(crate) mod x86 {
-    use core::arch::x86_64::{
-        _mm_cvtsd_f64, _mm_set_pd, _mm_set_sd, _mm_sqrt_pd, _mm_sqrt_sd, _mm_unpackhi_pd,
-    };
+    use core::arch::x86_64::{_mm_cvtsd_f64, _mm_set_sd, _mm_sqrt_sd};
 
     /// `√x`.
     #[inline(always)]
@@ -138,16 +141,6 @@ pub(crate) mod x86 {
         unsafe {
             let v = _mm_set_sd(x);
             _mm_cvtsd_f64(_mm_sqrt_sd(v, v))
-        }
-    }
-
-    /// `[√a, √b]` in one instruction.
-    #[inline(always)]
-    pub fn sqrt2(a: f64, b: f64) -> [f64; 2] {
-        // SAFETY: as in `sqrt`.
-        unsafe {
-            let r = _mm_sqrt_pd(_mm_set_pd(b, a));
-            [_mm_cvtsd_f64(r), _mm_cvtsd_f64(_mm_unpackhi_pd(r, r))]
         }
     }
 }
@@ -184,14 +177,8 @@ mod x86_tests {
         }
         // NaN payloads may differ between instructions; any NaN matches a NaN.
         let same = |g: f64, w: f64| g.to_bits() == w.to_bits() || (g.is_nan() && w.is_nan());
-        for pair in inputs.chunks(2) {
-            let (a, b) = (pair[0], pair[pair.len() - 1]);
-            let [ga, gb] = super::x86::sqrt2(a, b);
+        for a in inputs {
             assert!(same(super::x86::sqrt(a), libm::sqrt(a)), "sqrt({a:e})");
-            assert!(
-                same(ga, libm::sqrt(a)) && same(gb, libm::sqrt(b)),
-                "sqrt2({a:e}, {b:e})"
-            );
         }
     }
 }

@@ -17,11 +17,11 @@
 //! (the digest printed is that of the state after one timed run, identical across repeats).
 
 use crate::parallel::Pool;
-use crate::storage::VecStorage;
 use anyhow::Result;
 use ringnet_core::model::flume::{self, capacity, RockfallParams};
 use ringnet_core::model::net::add_net;
 use ringnet_core::model::{Axes, NetParams, RingParams};
+use ringnet_core::VecStorage;
 use ringnet_core::{Capacity, Material, Motion, Params, Vec3, World};
 use serde::Serialize;
 use std::time::Instant;
@@ -110,7 +110,7 @@ fn time_world(
         secs.push(t.elapsed().as_secs_f64());
         contacts.push(active as f64 / steps as f64);
         digest = w.digest();
-        nodes = w.nodes().len();
+        nodes = w.node_count();
         bonds = w.bonds().iter().filter(|b| !b.broken).count();
         dt = p.dt;
     }
@@ -149,7 +149,10 @@ fn ring_chain(w: &mut World<'_>, rings: u32, capsules: bool) -> Result<()> {
         .map_err(super::experiments::core_err)?;
     // Node N/4 is at φ = 90°: the top of the top ring.
     let top = idx.ring(rings - 1);
-    w.nodes_mut()[(top.first_node + ring.nodes / 4) as usize].motion = Motion::Pinned;
+    w.edit_node((top.first_node + ring.nodes / 4) as usize, |n| {
+        n.motion = Motion::Pinned
+    })
+    .map_err(super::experiments::core_err)?;
     if !capsules {
         for b in w.bonds_mut() {
             b.capsule_radius = 0.0;
@@ -194,7 +197,8 @@ fn peer_model(w: &mut World<'_>, n: u32) -> Result<()> {
     ] {
         let r = idx.ring(idx.ring_id(row, col));
         let k = ((phi / 360.0 * n as f64).round() as u32) % n;
-        w.nodes_mut()[(r.first_node + k) as usize].motion = Motion::Fixed;
+        w.edit_node((r.first_node + k) as usize, |n| n.motion = Motion::Fixed)
+            .map_err(super::experiments::core_err)?;
     }
     let centre = (idx.center(1, 3) + idx.center(2, 3)) * 0.5;
     let radius = 0.3;
@@ -284,7 +288,10 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
     }
     let wanted = |name: &str| opts.only.is_empty() || opts.only.iter().any(|o| o == name);
     let quick = opts.quick;
-    let rings = 40u32;
+    let rings: u32 = std::env::var("RINGS")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(40);
     let n = (rings * 24) as usize;
     let cap = Capacity {
         nodes: n,
@@ -423,7 +430,8 @@ fn large_net(w: &mut World<'_>) -> Result<()> {
     for (row, col) in [(0, 0), (0, side - 1), (side - 1, 0), (side - 1, side - 1)] {
         let r = idx.ring(idx.ring_id(row, col));
         for k in 0..ring.nodes {
-            w.nodes_mut()[(r.first_node + k) as usize].motion = Motion::Fixed;
+            w.edit_node((r.first_node + k) as usize, |n| n.motion = Motion::Fixed)
+                .map_err(super::experiments::core_err)?;
         }
     }
     let (lo, hi) = (idx.center(0, 0), idx.center(side - 1, side - 1));

@@ -13,6 +13,5 @@ pub mod parallel;
 pub mod record;
 pub mod run;
 pub mod scenario;
-pub mod storage;
 pub mod streams;
 pub mod sweep;

@@ -3,9 +3,9 @@
 //! per-item results in index order, `ringnet_core::executor`).
 
 use ringnet::parallel::Pool;
-use ringnet::storage::VecStorage;
 use ringnet_core::model::net::add_net;
 use ringnet_core::model::{Axes, NetParams, RingParams};
+use ringnet_core::VecStorage;
 use ringnet_core::{Capacity, Executor, Material, Motion, Node, Params, Vec3, World};
 
 /// A 4 × 7 net of 12-node rings (calibrated, breakable bonds; wire contact on), corner rings
@@ -32,7 +32,8 @@ fn net_and_ball(w: &mut World<'_>) {
     let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0).unwrap();
     for (row, col) in [(0, 0), (0, 6), (3, 0), (3, 6)] {
         let r = idx.ring(idx.ring_id(row, col));
-        w.nodes_mut()[r.first_node as usize].motion = Motion::Fixed;
+        w.edit_node(r.first_node as usize, |n| n.motion = Motion::Fixed)
+            .unwrap();
     }
     let centre = (idx.center(1, 3) + idx.center(2, 3)) * 0.5;
     let ball = Node::sphere(

@@ -4,12 +4,18 @@
 //! bending and shear `12EI/(L³(1+Φ))`, `6EI/(L²(1+Φ))`, `(4+Φ)EI/(L(1+Φ))`,
 //! `(2−Φ)EI/(L(1+Φ))` with `Φ = 12EI/(κ·G·A·L²)`. In the co-rotated frame the transverse end
 //! displacements are zero, so the energy is a function of the stretch and the end rotations
-//! alone; the loads are its gradient ([`super::corotated::end_loads`]) and every bond's end
-//! loads balance exactly (ΣF = 0 and ΣM = 0 about any point), which is the check that
+//! alone ([`super::frame`]); the loads are its gradient, mapped to moments, and every bond's
+//! end loads balance exactly (ΣF = 0 and ΣM = 0 about any point), which is the check that
 //! catches the wrong eighth row of the original EBPM matrix (Chen et al. 2022).
 //!
 //! Breakage at either end δ: tension `σ_T ≤ F_x/A + r_b·|M_bend|/I`, shear
-//! `τ ≤ |M_x|·r_b/(2I) + 4·|F_shear|/(3A)`.
+//! `τ ≤ |M_x|·r_b/(2I) + 4·|F_shear|/(3A)`, from the elastic loads, compared on squares (no
+//! square root in the step).
+//!
+//! Damping is stiffness-proportional, `β·K` applied to the rate of the deformation, taken as
+//! its change over the step (`(q − q_prev)/dt`, the rate at the half step, where velocity
+//! Verlet's velocities are): the damping loads are the gradient of `β/dt·½Δqᵀ·K·Δq`, and the
+//! energy they take in a step, `β/dt·Δqᵀ·K·Δq ≥ 0`, is exactly what is booked.
 //!
 //! SPEC §3's bond is linear elastic until it breaks, and that is the default. An optional
 //! plastic moment `M_p` turns an end into an elastic–perfectly plastic hinge in bending: the
@@ -19,8 +25,8 @@
 //! number of times). Unloading is elastic and leaves the plastic set; the work `M_p·|Δθ_p|` is
 //! reported as plastic work, so the energy balance closes.
 
-use super::corotated::{end_loads, Deformation, Rates};
-use super::{BondLoads, LocalLoads};
+use super::frame::{end_loads, moment, Frame};
+use crate::num::{Num, V3};
 use crate::real::{m, Real, Vec3, PI};
 
 /// Material and strength of a beam bond.
@@ -79,7 +85,7 @@ impl BeamParams {
     }
 }
 
-/// A beam bond with its stiffness precomputed for its rest length.
+/// A beam bond with its stiffness precomputed for its rest length, and its plastic state.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BeamBond {
     /// Parameters.
@@ -106,6 +112,142 @@ pub struct BeamBond {
     pub plastic_b: Vec3,
 }
 
+/// The stiffness of a beam (or of lanes of beams).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Stiffness<T> {
+    pub axial: T,
+    pub twist: T,
+    pub direct: T,
+    pub carry: T,
+}
+
+impl<T: Num> Stiffness<T> {
+    /// Axial force and energy gradients `(n, ∂E/∂θ_a, ∂E/∂θ_b)` for a stretch `u` and end
+    /// rotations `ta`, `tb` (the 12×12 Timoshenko matrix with zero transverse end
+    /// displacements, which the co-rotated frame guarantees).
+    #[inline(always)]
+    pub fn gradients(&self, u: T, ta: V3<T>, tb: V3<T>) -> (T, V3<T>, V3<T>) {
+        let t = self.twist * (tb.x - ta.x);
+        let (kd, ko) = (self.direct, self.carry);
+        (
+            self.axial * u,
+            V3::new(-t, kd * ta.y + ko * tb.y, kd * ta.z + ko * tb.z),
+            V3::new(t, ko * ta.y + kd * tb.y, ko * ta.z + kd * tb.z),
+        )
+    }
+    /// `½ qᵀ·K·q` for `q = (u, ta, tb)`: the strain energy of a deformation (or, of a
+    /// deformation increment, the quadratic form damping dissipates).
+    #[inline(always)]
+    pub fn energy(&self, u: T, ta: V3<T>, tb: V3<T>) -> T {
+        let dtw = tb.x - ta.x;
+        let (kd, ko) = (self.direct, self.carry);
+        let two = T::splat(2.0);
+        let bend = |a: T, b: T| kd * (a * a + b * b) + two * ko * a * b;
+        T::splat(0.5)
+            * (self.axial * u * u + self.twist * dtw * dtw + bend(ta.y, tb.y) + bend(ta.z, tb.z))
+    }
+}
+
+/// Strength of a beam (or lanes of beams).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Strength<T> {
+    /// `1 / A`, 1/m².
+    pub inv_area: T,
+    /// `r_b / I` in the tension criterion, 1/m³ (0 for a bond that fails axially only).
+    pub r_over_inertia: T,
+    /// `1 / σ_T`, 1/Pa (0: unbreakable).
+    pub inv_tensile: T,
+    /// `1 / τ`, 1/Pa (0: unbreakable in shear, and for a bond that fails axially only).
+    pub inv_shear: T,
+}
+
+impl<T: Num> Strength<T> {
+    /// The utilisation of the breakage criterion by elastic loads with axial force `n` and
+    /// end moments `ma`, `mb` (from [`moment`], before the twist split): the larger of
+    /// `σ/σ_T` with `σ = F_x/A + r/I·|M_bend|` at the more bent end and `τ_eff/τ` with
+    /// `τ_eff = |M_x|·r/(2I) + 4/(3A)·|F_s|`; 1 or more breaks the bond.
+    #[inline(always)]
+    pub fn utilisation(&self, n: T, ma: V3<T>, mb: V3<T>, inv_length: T) -> T {
+        let bend2 = (ma.y * ma.y + ma.z * ma.z).max(mb.y * mb.y + mb.z * mb.z);
+        let r_i = self.r_over_inertia;
+        let sigma = n * self.inv_area + r_i * bend2.sqrt();
+        // |M_x| = |m_a,x − m_b,x|/2 after the split; F_s = (m_a + m_b)_yz / L.
+        let twist = (T::splat(0.5) * (ma.x - mb.x)).abs();
+        let (sy, sz) = (ma.y + mb.y, ma.z + mb.z);
+        let shear = (sy * sy + sz * sz).sqrt() * inv_length;
+        let tau = twist * (T::splat(0.5) * r_i) + T::splat(4.0 / 3.0) * self.inv_area * shear;
+        (sigma * self.inv_tensile).max(tau * self.inv_shear)
+    }
+}
+
+/// One update of a beam (or lanes of beams): what the step needs from it.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct BeamUpdate<T: Num> {
+    /// Force on node b (world); node a gets the opposite.
+    pub force_b: V3<T>,
+    /// Torque on node a (world).
+    pub torque_a: V3<T>,
+    /// Torque on node b (world).
+    pub torque_b: V3<T>,
+    /// Elastic axial force, tension positive, N.
+    pub axial: T,
+    /// Energy the bond's damping took in this update, J (≥ 0).
+    pub dissipated: T,
+    /// The utilisation of the breakage criterion ([`Strength::utilisation`]).
+    pub utilisation: T,
+    /// The breakage criterion was met (utilisation 1 or more).
+    pub breaks: T::Mask,
+}
+
+/// The deformation a bond had at its last update (for the damping rate).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Deformation<T> {
+    /// Stretch `L − L0`, m.
+    pub stretch: T,
+    /// End a's rotation measure.
+    pub theta_a: V3<T>,
+    /// End b's rotation measure.
+    pub theta_b: V3<T>,
+}
+
+/// The beam update for a measured `frame`: the deformation `now` (total), its elastic part
+/// (`ta`, `tb`: `now` less the hinges' plastic rotations), the last update's deformation
+/// `prev` and `beta_dt = β/dt` (0 when there is no previous update to take a rate from).
+#[inline(always)]
+pub(crate) fn update<T: Num>(
+    frame: &Frame<T>,
+    k: &Stiffness<T>,
+    strength: &Strength<T>,
+    now: &Deformation<T>,
+    (ta, tb): (V3<T>, V3<T>),
+    prev: &Deformation<T>,
+    beta_dt: T,
+) -> BeamUpdate<T> {
+    let (n, ga, gb) = k.gradients(now.stretch, ta, tb);
+    // Damping: β/dt·K·Δq; the energy it takes is β/dt·Δqᵀ·K·Δq = its gradient · Δq.
+    let du = now.stretch - prev.stretch;
+    let dta = now.theta_a - prev.theta_a;
+    let dtb = now.theta_b - prev.theta_b;
+    let (nd, gad, gbd) = k.gradients(du * beta_dt, dta.scale(beta_dt), dtb.scale(beta_dt));
+    let dissipated = nd * du + gad.dot(dta) + gbd.dot(dtb);
+    let (ha, hb) = (frame.half_a, frame.half_b);
+    let ma = moment(ha, frame.w_a, ga);
+    let mb = moment(hb, frame.w_b, gb);
+    let utilisation = strength.utilisation(n, ma, mb, frame.inv_length);
+    let ma_total = ma + moment(ha, frame.w_a, gad);
+    let mb_total = mb + moment(hb, frame.w_b, gbd);
+    let [fb, la, lb] = end_loads(n + nd, ma_total, mb_total, frame.inv_length);
+    BeamUpdate {
+        force_b: frame.rot.mul(fb),
+        torque_a: frame.rot.mul(la),
+        torque_b: frame.rot.mul(lb),
+        axial: n,
+        dissipated,
+        utilisation,
+        breaks: T::splat(1.0).le(utilisation),
+    }
+}
+
 impl BeamBond {
     /// Precomputes the stiffness for rest length `l0` and reduced mass `m_red` (for damping).
     pub fn new(params: BeamParams, l0: Real, m_red: Real) -> Self {
@@ -130,41 +272,39 @@ impl BeamBond {
         }
     }
 
-    /// Axial force and the energy gradients `(n, ∂E/∂θ_a, ∂E/∂θ_b)` for a stretch `u` and
-    /// end rotations `ta`, `tb` (the 12×12 Timoshenko matrix with zero transverse end
-    /// displacements, which the co-rotated frame guarantees).
+    /// The stiffness.
     #[inline]
-    fn gradients(&self, u: Real, ta: Vec3, tb: Vec3) -> (Real, Vec3, Vec3) {
-        let t = self.k_twist * (tb.x - ta.x);
-        let (kd, ko) = (self.k_direct, self.k_carry);
-        (
-            self.k_axial * u,
-            Vec3::new(-t, kd * ta.y + ko * tb.y, kd * ta.z + ko * tb.z),
-            Vec3::new(t, ko * ta.y + kd * tb.y, ko * ta.z + kd * tb.z),
-        )
-    }
-
-    /// The stresses of the breakage criterion (module doc) for loads `out`: the largest tensile
-    /// stress `F_x/A + r_b·|M_bend|/I` of the two ends and the shear stress
-    /// `|M_x|·r_b/(2I) + 4·|F_shear|/(3A)`, Pa.
-    #[inline]
-    fn stresses(&self, out: &BondLoads) -> (Real, Real) {
-        let (inv_a, r_i) = (self.inv_area, self.r_over_inertia);
-        let sigma = out.axial * inv_a + out.bending_a.max(out.bending_b) * r_i;
-        let tau = out.twist.abs() * (0.5 * r_i) + out.shear * (4.0 / 3.0 * inv_a);
-        (sigma, tau)
-    }
-
-    /// How near loads `out` (this bond's last result) bring it to breaking: the larger of
-    /// `σ/σ_T` and `τ/τ` of the breakage criterion (the axial stress alone for a bond that
-    /// fails axially only); 1 or more breaks it, 0 for an unbreakable bond.
-    pub fn utilisation(&self, out: &BondLoads) -> Real {
-        let p = &self.params;
-        if p.axial_failure_only {
-            return out.axial * self.inv_area / p.tensile_strength;
+    pub(crate) fn stiffness(&self) -> Stiffness<Real> {
+        Stiffness {
+            axial: self.k_axial,
+            twist: self.k_twist,
+            direct: self.k_direct,
+            carry: self.k_carry,
         }
-        let (sigma, tau) = self.stresses(out);
-        (sigma / p.tensile_strength).max(tau / p.shear_strength)
+    }
+
+    /// The strength for the breakage check.
+    #[inline]
+    pub(crate) fn strength(&self) -> Strength<Real> {
+        let p = &self.params;
+        let inv = |x: Real| if x < Real::INFINITY { 1.0 / x } else { 0.0 };
+        let axial_only = p.axial_failure_only;
+        Strength {
+            inv_area: self.inv_area,
+            r_over_inertia: if axial_only { 0.0 } else { self.r_over_inertia },
+            inv_tensile: inv(p.tensile_strength),
+            inv_shear: if axial_only {
+                0.0
+            } else {
+                inv(p.shear_strength)
+            },
+        }
+    }
+
+    /// True if the bond has plastic hinges.
+    #[inline]
+    pub fn is_hinged(&self) -> bool {
+        self.params.plastic_moment < Real::INFINITY
     }
 
     /// Plastic flow at the hinges: returns the elastic end rotations after the flow and the
@@ -177,9 +317,10 @@ impl BeamBond {
     /// the released energy instead would drift the balance by O(dt).)
     pub(crate) fn flow(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
         let (mp, kd) = (self.params.plastic_moment, self.k_direct);
+        let k = self.stiffness();
         // The plastic increment that brings an end's bending moment (the y, z of its energy
         // gradient) back to M_p, with the other end held, if the moment exceeds M_p.
-        let hinge_return = |g: Vec3| {
+        let hinge_return = |g: V3<Real>| {
             let bending = Vec3::new(0.0, g.y, g.z);
             let excess = bending.length() - mp;
             (excess > 0.0).then(|| bending * (excess / (bending.length() * kd)))
@@ -189,14 +330,14 @@ impl BeamBond {
         // (|k_o/k_d| ≤ 1/2) of the excess it removed; two rounds over both ends leave at most
         // a small part of an excess, which the next step's return takes up.
         for _ in 0..2 {
-            let (_, ga, _) = self.gradients(0.0, ta, tb);
+            let (_, ga, _) = k.gradients(0.0, V3::from_vec(ta), V3::from_vec(tb));
             let da = hinge_return(ga);
             if let Some(d) = da {
                 self.plastic_a += d;
                 ta -= d;
                 work += mp * d.length();
             }
-            let (_, _, gb) = self.gradients(0.0, ta, tb);
+            let (_, _, gb) = k.gradients(0.0, V3::from_vec(ta), V3::from_vec(tb));
             let db = hinge_return(gb);
             if let Some(d) = db {
                 self.plastic_b += d;
@@ -208,56 +349,5 @@ impl BeamBond {
             }
         }
         (ta, tb, work)
-    }
-
-    /// Loads for a deformation and its rates (local frame); advances the plastic state of the
-    /// hinges, if the bond has them (call once per step).
-    #[inline]
-    pub(crate) fn loads(&mut self, def: &Deformation, rates: &Rates) -> LocalLoads {
-        let (mut ta, mut tb) = (def.theta_a, def.theta_b);
-        let mut plastic_work = 0.0;
-        if self.params.plastic_moment < Real::INFINITY {
-            (ta, tb, plastic_work) = self.flow(ta - self.plastic_a, tb - self.plastic_b);
-        }
-        let (n, ga, gb) = self.gradients(def.stretch, ta, tb);
-        let el = end_loads(n, ga, gb, def);
-        let mut out = BondLoads {
-            axial: el[0].x,
-            shear: m::sqrt(el[0].y * el[0].y + el[0].z * el[0].z),
-            twist: el[1].x,
-            bending_a: m::sqrt(el[1].y * el[1].y + el[1].z * el[1].z),
-            bending_b: m::sqrt(el[3].y * el[3].y + el[3].z * el[3].z),
-            plastic_work,
-            ..BondLoads::default()
-        };
-        let dtw = tb.x - ta.x;
-        let (kd, ko) = (self.k_direct, self.k_carry);
-        let bend = |a: Real, b: Real| kd * (a * a + b * b) + 2.0 * ko * a * b;
-        out.strain_energy = 0.5
-            * (self.k_axial * def.stretch * def.stretch
-                + self.k_twist * dtw * dtw
-                + bend(ta.y, tb.y)
-                + bend(ta.z, tb.z));
-        let mut damping = [Vec3::ZERO; 4];
-        if self.beta > 0.0 {
-            // Damping: β·K applied to the deformation rates, mapped to moments at the current
-            // end rotations.
-            let b = self.beta;
-            let (n, ga, gb) =
-                self.gradients(b * rates.stretch, rates.theta_a * b, rates.theta_b * b);
-            damping = end_loads(n, ga, gb, def);
-        }
-        let p = &self.params;
-        out.breaks = if p.axial_failure_only {
-            out.axial * self.inv_area >= p.tensile_strength
-        } else {
-            let (sigma, tau) = self.stresses(&out);
-            sigma >= p.tensile_strength || tau >= p.shear_strength
-        };
-        LocalLoads {
-            elastic: el,
-            damping,
-            out,
-        }
     }
 }

@@ -8,9 +8,11 @@
 //! force is `F_a + H·u_p`; a trial force `k1·(u − u_p)` above it flows by
 //! `Δu_p = (F_trial − F_y)/(k1 + H)`, which gives slope `k2` against total elongation.
 
-use super::corotated::{Deformation, Rates};
-use super::{BondLoads, LocalLoads};
-use crate::real::{m, Real, Vec3};
+use super::beam::{BeamUpdate, Deformation};
+use super::frame::Frame;
+use super::BondLoads;
+use crate::num::V3;
+use crate::real::{m, Real};
 
 /// Parameters of a brake element.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,38 +60,54 @@ impl BrakeBond {
         }
     }
 
-    /// Loads for a deformation; advances the plastic state (call once per step).
-    #[inline]
-    pub(crate) fn loads(&mut self, def: &Deformation, rates: &Rates) -> LocalLoads {
+    /// The elastic resultants and strain energy of a deformation (with the present plastic
+    /// elongation).
+    pub(crate) fn resultants(&self, now: &Deformation<Real>) -> BondLoads {
+        let elastic = now.stretch - self.plastic_elongation;
+        BondLoads {
+            axial: self.params.k1 * elastic,
+            strain_energy: 0.5 * self.params.k1 * elastic * elastic,
+            ..BondLoads::default()
+        }
+    }
+
+    /// One update; advances the plastic state (call once per step). `c_dt` is the damping
+    /// coefficient over the time step, `c/dt` (0: no damping rate). Returns the loads and the
+    /// plastic work of the update.
+    pub(crate) fn update(
+        &mut self,
+        fr: &Frame<Real>,
+        now: &Deformation<Real>,
+        prev: &Deformation<Real>,
+        c_dt: Real,
+    ) -> (BeamUpdate<Real>, Real) {
         let p = self.params;
         let hardening = p.k1 * p.k2 / (p.k1 - p.k2);
-        let trial = p.k1 * (def.stretch - self.plastic_elongation);
+        let trial = p.k1 * (now.stretch - self.plastic_elongation);
         let yield_force = p.activation_force + hardening * self.plastic_elongation;
-        let mut out = BondLoads::default();
         let mut n = trial;
+        let mut work = 0.0;
         if trial > yield_force {
             let flow = (trial - yield_force) / (p.k1 + hardening);
             self.plastic_elongation += flow;
             n = trial - p.k1 * flow;
             // Work of the force over the plastic increment (midpoint of the force path).
-            out.plastic_work = 0.5 * (yield_force + n) * flow;
+            work = 0.5 * (yield_force + n) * flow;
         }
-        let elastic = def.stretch - self.plastic_elongation;
-        out.axial = n;
-        out.strain_energy = 0.5 * p.k1 * elastic * elastic;
-        let damp = self.damping * rates.stretch;
-        let axial = |f: Real| {
-            [
-                Vec3::new(f, 0.0, 0.0),
-                Vec3::ZERO,
-                Vec3::new(-f, 0.0, 0.0),
-                Vec3::ZERO,
-            ]
-        };
-        LocalLoads {
-            elastic: axial(n),
-            damping: axial(damp),
-            out,
-        }
+        let du = now.stretch - prev.stretch;
+        let damp = c_dt * du;
+        let zero = V3::zero();
+        (
+            BeamUpdate {
+                force_b: fr.rot.mul(V3::new(-(n + damp), 0.0, 0.0)),
+                torque_a: zero,
+                torque_b: zero,
+                axial: n,
+                dissipated: damp * du,
+                utilisation: 0.0,
+                breaks: false,
+            },
+            work,
+        )
     }
 }

@@ -3,21 +3,26 @@
 //! * [`beam`]: the Timoshenko beam bond of the Edinburgh Bonded Particle Model (SPEC §3);
 //! * [`parallel`]: the parallel bond of Potyondy and Cundall;
 //! * [`brake`]: a brake element, axial with piecewise-linear plasticity;
-//! * [`batch`]: elastic beam bonds four at a time, bit for bit the scalar update.
+//! * [`frame`]: the co-rotated frame all three measure their deformation in;
+//! * [`lanes`]: the bond stage of a step, beam bonds four at a time.
 //!
-//! All three measure their deformation in the co-rotated frame of [`corotated`]. A bond's
-//! update is a pure function of its two nodes ([`Bond::compute`]) that writes the loads on its
-//! ends into the bond; a second pass adds them to the nodes in bond order, so the update can be
-//! split over threads without changing a bit.
+//! A bond is stored in two parts: its record ([`Bond`]: ends, law, plastic state, strength),
+//! which the caller reads, and its hot columns in caller storage ([`param`] for the constants
+//! the update reads, [`state`] for what it writes: its loads, its last deformation and its
+//! damping account). A bond's update is a pure function of its two nodes and its own state,
+//! so the stage can be split over threads without changing a bit; each node then reads its
+//! bonds' loads itself, in bond order.
 
-pub mod batch;
 pub mod beam;
 pub mod brake;
-pub mod corotated;
+pub mod frame;
+pub(crate) mod lanes;
 pub mod parallel;
 
-use crate::body::Node;
-use crate::real::{Quat, Real, Vec3};
+use crate::node::Node;
+use crate::num::{Q4, V3};
+use crate::real::{m, Quat, Real, Vec3};
+use beam::{BeamUpdate, Deformation};
 
 pub use beam::{BeamBond, BeamParams};
 pub use brake::{BrakeBond, BrakeParams};
@@ -34,11 +39,11 @@ pub enum BondLaw {
     Brake(BrakeBond),
 }
 
-/// Loads a bond applies to its two nodes (world frame) and the local resultants that breakage
-/// criteria and instruments read.
+/// The loads of a bond and the local resultants that breakage criteria and instruments read
+/// ([`crate::World::bond_loads`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct BondLoads {
-    /// Force on node a, N.
+    /// Force on node a (elastic and damping), N.
     pub force_a: Vec3,
     /// Torque on node a, N·m.
     pub torque_a: Vec3,
@@ -58,11 +63,9 @@ pub struct BondLoads {
     pub bending_b: Real,
     /// Elastic strain energy, J.
     pub strain_energy: Real,
-    /// Power dissipated by bond damping (≥ 0), W.
-    pub damping_power: Real,
-    /// Energy dissipated by plastic flow in this update (≥ 0), J.
+    /// Energy dissipated by plastic flow in the last update (≥ 0), J.
     pub plastic_work: Real,
-    /// The breakage criterion was met in this update.
+    /// The breakage criterion was met in the last update.
     pub breaks: bool,
 }
 
@@ -79,7 +82,7 @@ pub struct Bond {
     pub ref_a: Quat,
     /// Orientation of the bond frame relative to node b when made.
     pub ref_b: Quat,
-    /// The law.
+    /// The law, with its plastic state.
     pub law: BondLaw,
     /// Radius of the contact capsule along the bond (wire contact), or 0 for none, m.
     pub capsule_radius: Real,
@@ -87,14 +90,113 @@ pub struct Bond {
     pub material: u8,
     /// Broken bonds carry no load and no capsule.
     pub broken: bool,
-    /// Result of the last update.
-    pub loads: BondLoads,
-    /// Energy the bond's damping has dissipated since the start, J.
-    pub(crate) damping_work: Real,
+    /// The breakage criterion was met in the last update (the bond breaks at its end).
+    pub(crate) breaking: bool,
+    /// Energy plastic flow dissipated in the last update, J.
+    pub(crate) last_plastic_work: Real,
     /// Energy the bond's plastic flow has dissipated since the start, J.
     pub(crate) plastic_work: Real,
     /// Strain energy the bond held in the step it broke, J (0 while intact).
     pub(crate) released: Real,
+    /// The step count at the end of the step it broke in (valid once broken).
+    pub(crate) broken_at: u64,
+}
+
+/// Column indices of a bond's constants ([`crate::storage::Buffers::bond_params`]), filled
+/// from its record when the model is prepared.
+pub mod param {
+    /// Reference orientation of the frame relative to node a (x, y, z, w).
+    pub const REF_A: usize = 0;
+    /// Reference orientation relative to node b.
+    pub const REF_B: usize = 4;
+    /// Rest length, m.
+    pub const REST_LENGTH: usize = 8;
+    /// Axial stiffness, N/m.
+    pub const K_AXIAL: usize = 9;
+    /// Torsional stiffness, N·m/rad.
+    pub const K_TWIST: usize = 10;
+    /// Direct bending stiffness, N·m/rad.
+    pub const K_DIRECT: usize = 11;
+    /// Carry-over bending stiffness, N·m/rad.
+    pub const K_CARRY: usize = 12;
+    /// Damping coefficient over the time step, β/dt.
+    pub const BETA_DT: usize = 13;
+    /// 1/A, 1/m².
+    pub const INV_AREA: usize = 14;
+    /// r/I of the tension criterion (0: axial failure only), 1/m³.
+    pub const R_OVER_I: usize = 15;
+    /// 1/σ_T, 1/Pa (0: unbreakable).
+    pub const INV_TENSILE: usize = 16;
+    /// 1/τ, 1/Pa (0: unbreakable in shear).
+    pub const INV_SHEAR: usize = 17;
+    /// What computes the bond ([`super::kind`]).
+    pub const KIND: usize = 18;
+    /// Number of columns.
+    pub const COUNT: usize = 19;
+}
+
+/// Column indices of a bond's state ([`crate::storage::Buffers::bond_state`]).
+pub mod state {
+    /// Stretch at the last update, m.
+    pub const STRETCH: usize = 0;
+    /// End a's rotation measure at the last update.
+    pub const THETA_A: usize = 1;
+    /// End b's rotation measure at the last update.
+    pub const THETA_B: usize = 4;
+    /// Force on node b (world), N.
+    pub const FORCE_B: usize = 7;
+    /// Torque on node a (world), N·m.
+    pub const TORQUE_A: usize = 10;
+    /// Torque on node b (world), N·m.
+    pub const TORQUE_B: usize = 13;
+    /// Elastic axial force, N.
+    pub const AXIAL: usize = 16;
+    /// Energy damping has dissipated since the start, J.
+    pub const DISSIPATED: usize = 17;
+    /// Utilisation of the breakage criterion at the last update (1 or more breaks).
+    pub const UTILISATION: usize = 18;
+    /// Number of columns.
+    pub const COUNT: usize = 19;
+}
+
+/// Values of the [`param::KIND`] column.
+pub mod kind {
+    /// An elastic beam: the lane kernel.
+    pub const BEAM: f64 = 0.0;
+    /// A beam with plastic hinges: the lane kernel, the hinges' flow lane by lane.
+    pub const HINGED_BEAM: f64 = 1.0;
+    /// A parallel bond or a brake: the scalar path.
+    pub const OTHER: f64 = 2.0;
+    /// Broken: no update.
+    pub const BROKEN: f64 = 3.0;
+}
+
+/// One bond's end kinematics.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Ends {
+    pub pa: V3<Real>,
+    pub pb: V3<Real>,
+    pub qa: Q4<Real>,
+    pub qb: Q4<Real>,
+}
+
+impl Ends {
+    pub(crate) fn of(a: &Node, b: &Node) -> Ends {
+        Ends {
+            pa: V3::from_vec(a.pos),
+            pb: V3::from_vec(b.pos),
+            qa: Q4::from_quat(a.rot),
+            qb: Q4::from_quat(b.rot),
+        }
+    }
+}
+
+/// What one bond's update gives the step: its loads, its new deformation (for the next
+/// rate) and the plastic work of this update.
+pub(crate) struct Updated {
+    pub loads: BeamUpdate<Real>,
+    pub now: Deformation<Real>,
+    pub plastic_work: Real,
 }
 
 impl Bond {
@@ -109,86 +211,150 @@ impl Bond {
         capsule_radius: 0.0,
         material: 0,
         broken: false,
-        loads: BondLoads {
-            force_a: Vec3::ZERO,
-            torque_a: Vec3::ZERO,
-            force_b: Vec3::ZERO,
-            torque_b: Vec3::ZERO,
-            axial: 0.0,
-            shear: 0.0,
-            twist: 0.0,
-            bending_a: 0.0,
-            bending_b: 0.0,
-            strain_energy: 0.0,
-            damping_power: 0.0,
-            plastic_work: 0.0,
-            breaks: false,
-        },
-        damping_work: 0.0,
+        breaking: false,
+        last_plastic_work: 0.0,
         plastic_work: 0.0,
         released: 0.0,
+        broken_at: 0,
     };
-
-    /// Computes the loads of the bond from its nodes and stores them in `self.loads`
-    /// (state of plastic laws advances here: call once per step).
-    #[inline]
-    pub fn compute(&mut self, a: &Node, b: &Node) {
-        if self.broken {
-            self.loads = BondLoads::default();
-            return;
-        }
-        let def = corotated::deformation(a, b, self.ref_a, self.ref_b, self.rest_length);
-        let rates = corotated::rates(a, b, &def);
-        let local = match &mut self.law {
-            BondLaw::Beam(beam) => beam.loads(&def, &rates),
-            BondLaw::Parallel(pb) => pb.loads(&def, &rates),
-            BondLaw::Brake(br) => br.loads(&def, &rates),
-        };
-        self.loads = local.finish(&def, &rates);
-    }
-
-    /// How near its last loads bring an intact beam bond to breaking
-    /// ([`BeamBond::utilisation`]); `None` for a broken bond or another law.
-    pub fn utilisation(&self) -> Option<Real> {
-        match &self.law {
-            BondLaw::Beam(beam) if !self.broken => Some(beam.utilisation(&self.loads)),
-            _ => None,
-        }
-    }
 
     /// True if this bond's stiffness, seen from its nodes, is a contact-capsule segment.
     #[inline]
     pub fn is_segment(&self) -> bool {
         !self.broken && self.capsule_radius > 0.0
     }
-}
 
-/// What a law computes, in the co-rotated frame: end loads `[F_a, M_a, F_b, M_b]` of its
-/// elastic part and of its damping part (with `F_a = −F_b` in both), and the resultants.
-#[derive(Clone, Copy, Debug, Default)]
-pub(crate) struct LocalLoads {
-    pub elastic: [Vec3; 4],
-    pub damping: [Vec3; 4],
-    pub out: BondLoads,
-}
+    /// The value of the [`param::KIND`] column.
+    pub(crate) fn kind(&self) -> Real {
+        match self.law {
+            _ if self.broken => kind::BROKEN as Real,
+            BondLaw::Beam(b) if b.is_hinged() => kind::HINGED_BEAM as Real,
+            BondLaw::Beam(_) => kind::BEAM as Real,
+            _ => kind::OTHER as Real,
+        }
+    }
 
-impl LocalLoads {
-    /// Finishes the loads: damping power from the local velocities, then the world loads
-    /// (three rotations: `F_a = −F_b` is exact in floating point).
-    #[inline]
-    pub(crate) fn finish(
-        self,
-        def: &corotated::Deformation,
-        rates: &corotated::Rates,
-    ) -> BondLoads {
-        let (e, d) = (self.elastic, self.damping);
-        let mut out = self.out;
-        out.damping_power = -(d[2].dot(rates.dv) + d[1].dot(rates.wa) + d[3].dot(rates.wb));
-        let fb = def.rot * (e[2] + d[2]);
-        out.force_b = fb;
-        out.force_a = -fb;
-        out.torque_a = def.rot * (e[1] + d[1]);
-        out.torque_b = def.rot * (e[3] + d[3]);
+    /// Updates the bond (any law) from its ends: the same operations as the lane kernel on
+    /// a beam. `prev` is the last update's deformation (`None`: no damping rate), `beta_dt`
+    /// the damping coefficient over the time step. Advances the plastic state.
+    pub(crate) fn update(
+        &mut self,
+        ends: &Ends,
+        prev: Option<&Deformation<Real>>,
+        beta_dt: Real,
+    ) -> Updated {
+        let fa = ends.qa.mul(Q4::from_quat(self.ref_a));
+        let fb = ends.qb.mul(Q4::from_quat(self.ref_b));
+        let fr = frame::measure(ends.pa, ends.pb, fa, fb);
+        let now = Deformation {
+            stretch: fr.length - self.rest_length,
+            theta_a: fr.theta_a(),
+            theta_b: fr.theta_b(),
+        };
+        let prev = prev.unwrap_or(&now);
+        match &mut self.law {
+            BondLaw::Beam(beam) => {
+                let (mut ta, mut tb, mut work) = (now.theta_a, now.theta_b, 0.0);
+                if beam.is_hinged() {
+                    let (a, b, w) = beam.flow(
+                        now.theta_a.vec() - beam.plastic_a,
+                        now.theta_b.vec() - beam.plastic_b,
+                    );
+                    (ta, tb, work) = (V3::from_vec(a), V3::from_vec(b), w);
+                }
+                let loads = beam::update(
+                    &fr,
+                    &beam.stiffness(),
+                    &beam.strength(),
+                    &now,
+                    (ta, tb),
+                    prev,
+                    beta_dt,
+                );
+                Updated {
+                    loads,
+                    now,
+                    plastic_work: work,
+                }
+            }
+            BondLaw::Parallel(pb) => Updated {
+                loads: pb.update(&fr, &now, prev, beta_dt),
+                now,
+                plastic_work: 0.0,
+            },
+            BondLaw::Brake(br) => {
+                let (loads, work) = br.update(&fr, &now, prev, beta_dt);
+                Updated {
+                    loads,
+                    now,
+                    plastic_work: work,
+                }
+            }
+        }
+    }
+
+    /// The resultants of an elastic deformation `now` of this bond (its record's plastic
+    /// state taken off): axial, shear, twist, bending moments and strain energy; the forces
+    /// are left zero (the caller fills them from the bond's state).
+    pub(crate) fn resultants(&self, now: &Deformation<Real>) -> BondLoads {
+        match &self.law {
+            BondLaw::Beam(beam) => {
+                let ta = now.theta_a - V3::from_vec(beam.plastic_a);
+                let tb = now.theta_b - V3::from_vec(beam.plastic_b);
+                let k = beam.stiffness();
+                let (n, ga, gb) = k.gradients(now.stretch, ta, tb);
+                let half = |t: V3<Real>| t.scale(0.5);
+                let w = |t: V3<Real>| {
+                    let h = half(t);
+                    m::sqrt((1.0 - h.dot(h)).max(0.0))
+                };
+                let ma = frame::moment(half(now.theta_a), w(now.theta_a), ga);
+                let mb = frame::moment(half(now.theta_b), w(now.theta_b), gb);
+                let length = self.rest_length + now.stretch;
+                let [fb, la, lb] = frame::end_loads(n, ma, mb, 1.0 / length);
+                BondLoads {
+                    axial: n,
+                    shear: m::sqrt(fb.y * fb.y + fb.z * fb.z),
+                    twist: la.x,
+                    bending_a: m::sqrt(la.y * la.y + la.z * la.z),
+                    bending_b: m::sqrt(lb.y * lb.y + lb.z * lb.z),
+                    strain_energy: k.energy(now.stretch, ta, tb),
+                    ..BondLoads::default()
+                }
+            }
+            BondLaw::Parallel(pb) => pb.resultants(now),
+            BondLaw::Brake(br) => br.resultants(now),
+        }
+    }
+
+    /// The elastic strain energy of a deformation `now` of this bond, J.
+    pub(crate) fn strain_energy(&self, now: &Deformation<Real>) -> Real {
+        match &self.law {
+            BondLaw::Beam(beam) => {
+                let ta = now.theta_a - V3::from_vec(beam.plastic_a);
+                let tb = now.theta_b - V3::from_vec(beam.plastic_b);
+                beam.stiffness().energy(now.stretch, ta, tb)
+            }
+            _ => self.resultants(now).strain_energy,
+        }
+    }
+
+    /// The loads of this bond between nodes `a` and `b` in their present state, as one
+    /// update would compute them without a damping rate; advances the plastic state (call
+    /// once per configuration). A single-bond probe for tests and analyses; the step uses the
+    /// same operations.
+    pub fn compute(&mut self, a: &Node, b: &Node) -> BondLoads {
+        if self.broken {
+            return BondLoads::default();
+        }
+        let up = self.update(&Ends::of(a, b), None, 0.0);
+        let mut out = self.resultants(&up.now);
+        out.force_b = up.loads.force_b.vec();
+        out.force_a = -out.force_b;
+        out.torque_a = up.loads.torque_a.vec();
+        out.torque_b = up.loads.torque_b.vec();
+        out.plastic_work = up.plastic_work;
+        out.breaks = up.loads.breaks;
         out
     }
 }

@@ -5,11 +5,14 @@
 //! In the co-rotated frame the relative shear displacement at the bond's middle is due to the
 //! end rotations alone: `u_s = (L0/2)·(θ_a + θ_b) × x̂`. Energy: normal `½k_n·A·u²`, shear
 //! `½k_s·A·|u_s|²`, twist `½k_s·J·Δθ_x²`, bending `½k_n·I·|Δθ_yz|²`; the loads are its
-//! gradient ([`super::corotated::end_loads`]). Breakage: `σ_c ≤ F_n/A + |M_b|·R/I` or `τ_c ≤ |F_s|/A + |M_t|·R/J`.
+//! gradient, mapped to moments ([`super::frame`]). Damping is stiffness-proportional, as for
+//! the beam. Breakage: `σ_c ≤ F_n/A + |M_b|·R/I` or `τ_c ≤ |F_s|/A + |M_t|·R/J`.
 
-use super::corotated::{end_loads, Deformation, Rates};
-use super::{BondLoads, LocalLoads};
-use crate::real::{m, Real, Vec3, PI};
+use super::beam::{BeamUpdate, Deformation};
+use super::frame::{end_loads, moment, Frame};
+use super::BondLoads;
+use crate::num::V3;
+use crate::real::{m, Real, PI};
 
 /// Parameters of a parallel bond.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -65,7 +68,7 @@ impl ParallelBond {
     /// (u, θa, θb). The shear spring sits at the middle of the rest length: its relative
     /// displacement is `h·(θa + θb) × x̂` with `h = L0/2`.
     #[inline]
-    fn gradients(&self, u: Real, ta: Vec3, tb: Vec3) -> (Real, Vec3, Vec3, Real) {
+    fn gradients(&self, u: Real, ta: V3<Real>, tb: V3<Real>) -> (Real, V3<Real>, V3<Real>, Real) {
         let (area, i, j) = self.section();
         let kn = self.params.normal_stiffness;
         let ks = self.params.shear_stiffness;
@@ -73,12 +76,12 @@ impl ParallelBond {
         let rel = tb - ta;
         let sum = ta + tb;
         let shear = ks * area * h * h;
-        let ga = Vec3::new(
+        let ga = V3::new(
             -ks * j * rel.x,
             -kn * i * rel.y + shear * sum.y,
             -kn * i * rel.z + shear * sum.z,
         );
-        let gb = Vec3::new(
+        let gb = V3::new(
             ks * j * rel.x,
             kn * i * rel.y + shear * sum.y,
             kn * i * rel.z + shear * sum.z,
@@ -91,41 +94,58 @@ impl ParallelBond {
         (kn * area * u, ga, gb, energy)
     }
 
-    /// Loads for a deformation and its rates (local frame).
-    #[inline]
-    pub(crate) fn loads(&self, def: &Deformation, rates: &Rates) -> LocalLoads {
-        let (n, ga, gb, energy) = self.gradients(def.stretch, def.theta_a, def.theta_b);
-        let el = end_loads(n, ga, gb, def);
+    /// The elastic resultants and strain energy of a deformation.
+    pub(crate) fn resultants(&self, now: &Deformation<Real>) -> BondLoads {
+        let (n, _, _, energy) = self.gradients(now.stretch, now.theta_a, now.theta_b);
         let (area, i, j) = self.section();
-        let rel = def.theta_b - def.theta_a;
-        let sum = def.theta_a + def.theta_b;
-        let ks = self.params.shear_stiffness;
-        let kn = self.params.normal_stiffness;
-        let h = self.half_length;
-        let mut out = BondLoads {
-            axial: el[0].x,
+        let rel = now.theta_b - now.theta_a;
+        let sum = now.theta_a + now.theta_b;
+        let (ks, kn, h) = (
+            self.params.shear_stiffness,
+            self.params.normal_stiffness,
+            self.half_length,
+        );
+        let bending = kn * i * m::sqrt(rel.y * rel.y + rel.z * rel.z);
+        BondLoads {
+            axial: n,
             strain_energy: energy,
             shear: ks * area * h * m::sqrt(sum.y * sum.y + sum.z * sum.z),
             twist: ks * j * rel.x,
-            bending_a: kn * i * m::sqrt(rel.y * rel.y + rel.z * rel.z),
+            bending_a: bending,
+            bending_b: bending,
             ..BondLoads::default()
-        };
-        out.bending_b = out.bending_a;
-        let mut damping = [Vec3::ZERO; 4];
-        if self.beta > 0.0 {
-            let b = self.beta;
-            let (n, ga, gb, _) =
-                self.gradients(b * rates.stretch, rates.theta_a * b, rates.theta_b * b);
-            damping = end_loads(n, ga, gb, def);
         }
+    }
+
+    /// One update (see [`super::beam::update`] for the arguments).
+    pub(crate) fn update(
+        &self,
+        fr: &Frame<Real>,
+        now: &Deformation<Real>,
+        prev: &Deformation<Real>,
+        beta_dt: Real,
+    ) -> BeamUpdate<Real> {
+        let (n, ga, gb, _) = self.gradients(now.stretch, now.theta_a, now.theta_b);
+        let du = now.stretch - prev.stretch;
+        let (dta, dtb) = (now.theta_a - prev.theta_a, now.theta_b - prev.theta_b);
+        let (nd, gad, gbd, _) =
+            self.gradients(du * beta_dt, dta.scale(beta_dt), dtb.scale(beta_dt));
+        let r = self.resultants(now);
+        let (area, i, j) = self.section();
         let p = &self.params;
-        let sigma = out.axial / area + out.bending_a * self.radius / i;
-        let tau = out.shear / area + out.twist.abs() * self.radius / j;
-        out.breaks = sigma >= p.tensile_strength || tau >= p.shear_strength;
-        LocalLoads {
-            elastic: el,
-            damping,
-            out,
+        let sigma = r.axial / area + r.bending_a * self.radius / i;
+        let tau = r.shear / area + r.twist.abs() * self.radius / j;
+        let ma = moment(fr.half_a, fr.w_a, ga + gad);
+        let mb = moment(fr.half_b, fr.w_b, gb + gbd);
+        let [fb, la, lb] = end_loads(n + nd, ma, mb, fr.inv_length);
+        BeamUpdate {
+            force_b: fr.rot.mul(fb),
+            torque_a: fr.rot.mul(la),
+            torque_b: fr.rot.mul(lb),
+            axial: n,
+            dissipated: nd * du + gad.dot(dta) + gbd.dot(dtb),
+            utilisation: (sigma / p.tensile_strength).max(tau / p.shear_strength),
+            breaks: sigma >= p.tensile_strength || tau >= p.shear_strength,
         }
     }
 }

@@ -34,10 +34,18 @@ pub struct History {
     pub rolling: Vec3,
     /// Elastic energy stored in the contact at the end of the last step, J.
     pub energy: Real,
-    /// Force on body 1 in the last step (for the trapezoidal work of this step), N.
-    pub force: Vec3,
-    /// Rolling torque on body 1 in the last step, N·m.
+    /// Rolling torque on body 1 in the last step (for the trapezoidal work of this step), N·m.
     pub rolling_torque: Vec3,
+}
+
+impl History {
+    /// No history.
+    pub const EMPTY: History = History {
+        tangential: Vec3::ZERO,
+        rolling: Vec3::ZERO,
+        energy: 0.0,
+        rolling_torque: Vec3::ZERO,
+    };
 }
 
 /// Result of one contact evaluation.
@@ -51,11 +59,16 @@ pub struct ContactLoads {
     pub torque_2: Vec3,
     /// Normal force magnitude (≥ 0), N.
     pub normal_force: Real,
-    /// Elastic energy stored in the contact springs, J.
-    pub energy: Real,
-    /// Energy dissipated in this step (damping, sliding, rolling slip), J: the work the contact
-    /// took from the bodies minus the change of its stored energy.
-    pub dissipated: Real,
+}
+
+impl ContactLoads {
+    /// No loads.
+    pub const EMPTY: ContactLoads = ContactLoads {
+        force: Vec3::ZERO,
+        torque_1: Vec3::ZERO,
+        torque_2: Vec3::ZERO,
+        normal_force: 0.0,
+    };
 }
 
 /// Keeps a history vector in the tangent plane of `n`, with its length unchanged.
@@ -74,9 +87,21 @@ fn rotate_into_plane(h: Vec3, n: Vec3) -> Vec3 {
     }
 }
 
-/// Evaluates the contact law for one contact point over a step `dt`, updating `hist`.
+/// Evaluates the contact law for one contact point over a step `dt`, updating `hist`;
+/// `last_force` is the force of the last step (zero for a new contact). Returns the loads
+/// and the energy dissipated in this step: the work the contact's forces took from the
+/// bodies (the mean of last step's and this step's loads over this step's motion, as
+/// velocity Verlet's kinetic energy change does) minus the change of its stored energy, so
+/// that damping, sliding, rolling slip and the Mindlin stiffness change all land there and
+/// the energy balance closes by construction.
 #[inline]
-pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -> ContactLoads {
+pub fn resolve(
+    law: &PairLaw,
+    cp: &ContactPoint,
+    hist: &mut History,
+    last_force: Vec3,
+    dt: Real,
+) -> (ContactLoads, Real) {
     let n = cp.normal;
     let delta = cp.overlap;
     let m_eff = 1.0 / cp.inv_mass;
@@ -95,13 +120,14 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
         (k * delta, k, 0.5 * k * delta * delta, law.tangential * k)
     };
     let vn = cp.rel_velocity.dot(n);
+    // Dashpots α·√(m*·k): the tangential one from the normal one by √(k_t/k_n).
     let c_n = law.alpha * m::sqrt(m_eff * k_tan);
+    let c_t = c_n * law.tangential_damping_ratio;
     let f_n = (f_el - c_n * vn).max(0.0);
 
     // Tangential spring with Coulomb limit.
     let vt = cp.rel_velocity - n * vn;
     let mut xi = rotate_into_plane(hist.tangential, n) + vt * dt;
-    let c_t = law.alpha * m::sqrt(m_eff * k_t);
     let mut f_t = -(xi * k_t) - vt * c_t;
     let limit = law.friction * f_n;
     let ft2 = f_t.length_squared();
@@ -142,24 +168,19 @@ pub fn resolve(law: &PairLaw, cp: &ContactPoint, hist: &mut History, dt: Real) -
     }
 
     let force = n * f_n + f_t;
-    // Dissipation by work: what the contact's forces take from the bodies' motion in this step
-    // minus what its springs stored (damping, sliding, rolling slip, and the Mindlin
-    // stiffness change all land here, so the energy balance closes by construction). The
-    // work uses the mean of last step's and this step's loads, as velocity Verlet's kinetic
-    // energy change does; with this step's loads alone the balance would drift at O(dt).
     let energy = e_n + e_t + e_r;
-    let power = (force + hist.force).dot(cp.rel_velocity) * 0.5
+    let power = (force + last_force).dot(cp.rel_velocity) * 0.5
         + (m_r + hist.rolling_torque).dot(cp.rel_angvel) * 0.5;
     let dissipated = -power * dt - (energy - hist.energy);
     hist.energy = energy;
-    hist.force = force;
     hist.rolling_torque = m_r;
-    ContactLoads {
-        force,
-        torque_1: cp.lever_1.cross(f_t) + m_r,
-        torque_2: cp.lever_2.cross(-f_t) - m_r,
-        normal_force: f_n,
-        energy,
+    (
+        ContactLoads {
+            force,
+            torque_1: cp.lever_1.cross(f_t) + m_r,
+            torque_2: cp.lever_2.cross(-f_t) - m_r,
+            normal_force: f_n,
+        },
         dissipated,
-    }
+    )
 }

@@ -99,6 +99,8 @@ pub struct PairLaw {
     pub restitution: Real,
     /// Damping coefficient α of the normal and tangential dashpots.
     pub alpha: Real,
+    /// `√(k_t/k_n)`: the tangential dashpot `α·√(m*·k_t)` is the normal one times this.
+    pub tangential_damping_ratio: Real,
 }
 
 impl PairLaw {
@@ -111,6 +113,7 @@ impl PairLaw {
         rolling: 0.0,
         restitution: 1.0,
         alpha: 0.0,
+        tangential_damping_ratio: 0.0,
     };
 
     /// Combines two materials, with an optional override of the measured pair values.
@@ -144,6 +147,12 @@ impl PairLaw {
                 (true, es, gs)
             }
         };
+        // k_t/k_n: Mindlin 8G*√(Rδ) over the tangent 2E*√(Rδ), or the linear ratio.
+        let kt_over_kn = if hertz {
+            4.0 * tangential / stiffness
+        } else {
+            tangential
+        };
         PairLaw {
             hertz,
             stiffness,
@@ -152,6 +161,7 @@ impl PairLaw {
             rolling,
             restitution,
             alpha: damping_for_restitution(hertz, restitution),
+            tangential_damping_ratio: m::sqrt(kt_over_kn),
         }
     }
 }

@@ -1,11 +1,11 @@
-//! Contacts: shapes, candidate pairs with their history, and the narrow phase.
+//! Contacts: shapes, candidate pairs with their history, the narrow phase and the laws.
 //!
 //! Shapes are node spheres (boulders, grains) and wire segments: capsules along bonds, so that
 //! interlocked rings and a cable through rings can never pass between nodes, whatever the node
-//! count. A shape is described by two end nodes and weights: a sphere is a segment whose ends
-//! coincide. The contact point on a segment carries the weights `(1 − s, s)` of its end nodes:
-//! forces, velocities and masses are interpolated with them, which keeps the total force and
-//! its moment exact.
+//! count. A shape is described by two end nodes: a sphere is a segment whose ends coincide.
+//! The contact point on a segment carries the weights `(1 − s, s)` of its end nodes: forces,
+//! velocities and masses are interpolated with them, which keeps the total force and its
+//! moment exact.
 //!
 //! Where wire segments meet, a contact at the shared vertex would be found by both segments;
 //! it is kept only for the vertex's owner segment (the first that uses the node), so a smooth
@@ -14,8 +14,9 @@
 pub mod geometry;
 pub mod law;
 pub mod material;
+pub(crate) mod narrow;
 
-use crate::real::{Real, Vec3};
+use crate::real::Real;
 pub use law::{ContactLoads, ContactPoint, History};
 pub use material::{Material, NormalLaw, PairLaw, PairOverride};
 
@@ -60,6 +61,21 @@ pub enum PairKind {
     NodeWall = 1,
 }
 
+/// Which narrow-phase query a pair takes (set when the pair is made).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum Geometry {
+    /// Two spheres.
+    SphereSphere,
+    /// A sphere (first) and a segment.
+    SphereSegment,
+    /// A segment (first) and a sphere.
+    SegmentSphere,
+    /// Two segments.
+    SegmentSegment,
+    /// A node and a wall.
+    NodeWall,
+}
+
 /// A candidate contact pair of the neighbour list, with its history and last result.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactPair {
@@ -69,16 +85,24 @@ pub struct ContactPair {
     pub i: u32,
     /// Second index (shape or wall).
     pub j: u32,
-    /// Contact history.
-    pub history: History,
     /// Touching in the last force pass.
     pub touching: bool,
     /// Weight of the second end node of shape `i` at the contact point.
     pub s: Real,
     /// Weight of the second end node of shape `j` at the contact point.
     pub t: Real,
+    /// Contact history.
+    pub history: History,
     /// Loads of the last force pass.
     pub loads: ContactLoads,
+    /// The narrow-phase query.
+    pub(crate) geometry: Geometry,
+    /// Material pair (row · [`crate::world::MAX_MATERIALS`] + column of the law table).
+    pub(crate) law: u8,
+    /// End nodes `(a_i, b_i, a_j, b_j)` of the two shapes (a node–wall pair: the node first).
+    pub(crate) nodes: [u32; 4],
+    /// Radii of the two shapes, m.
+    pub(crate) radii: [Real; 2],
     /// Energy this pair has dissipated since it entered the neighbour list, J.
     pub(crate) dissipated: Real,
 }
@@ -89,40 +113,36 @@ impl ContactPair {
         kind: PairKind::Shapes,
         i: 0,
         j: 0,
-        history: History {
-            tangential: Vec3::ZERO,
-            rolling: Vec3::ZERO,
-            energy: 0.0,
-            force: Vec3::ZERO,
-            rolling_torque: Vec3::ZERO,
-        },
         touching: false,
         s: 0.0,
         t: 0.0,
-        loads: ContactLoads {
-            force: Vec3::ZERO,
-            torque_1: Vec3::ZERO,
-            torque_2: Vec3::ZERO,
-            normal_force: 0.0,
-            energy: 0.0,
-            dissipated: 0.0,
-        },
+        history: History::EMPTY,
+        loads: ContactLoads::EMPTY,
+        geometry: Geometry::SphereSphere,
+        law: 0,
+        nodes: [0; 4],
+        radii: [0.0; 2],
         dissipated: 0.0,
     };
-
-    /// A fresh candidate.
-    pub fn new(kind: PairKind, i: u32, j: u32) -> Self {
-        ContactPair {
-            kind,
-            i,
-            j,
-            ..ContactPair::EMPTY
-        }
-    }
 
     /// Sort key: kind, then `i`, then `j`.
     #[inline]
     pub fn key(&self) -> u64 {
         ((self.kind as u64) << 62) | ((self.i as u64) << 31) | self.j as u64
     }
+
+    /// Carries the contact state of `old` (the same pair in the last neighbour list) over.
+    #[inline]
+    pub(crate) fn carry(&mut self, old: &ContactPair) {
+        self.touching = old.touching;
+        self.s = old.s;
+        self.t = old.t;
+        self.history = old.history;
+        self.loads = old.loads;
+        self.dissipated = old.dissipated;
+    }
 }
+
+/// Most contact pairs a node can be an end of in one neighbour list is not bounded; the
+/// contact incidence list holds at most this many entries per pair (two nodes a side).
+pub const ENDS_PER_PAIR: usize = 4;

@@ -34,9 +34,9 @@ use super::{
     default_transducers, radians, Axes, BoulderParams, FlumeParams, Materials, NetParams,
     RingParams, RopeParams, ShackleParams, TransducerSite,
 };
-use crate::body::{Motion, Node};
 use crate::contact::{Material, PairOverride};
 use crate::error::{Error, Result, Store};
+use crate::node::{Motion, Node};
 use crate::real::{m, Real, Vec3};
 use crate::storage::Capacity;
 use crate::wall::Wall;

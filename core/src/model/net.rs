@@ -178,7 +178,7 @@ pub fn add_net(
 ) -> Result<NetIndex> {
     check(p, ring)?;
     let index = NetIndex {
-        first_node: world.nodes().len() as u32,
+        first_node: world.node_count() as u32,
         first_bond: world.bonds().len() as u32,
         rows: p.rows,
         columns: p.columns,

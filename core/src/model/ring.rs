@@ -6,9 +6,9 @@
 //! beam of SPEC §4.
 
 use super::{Axes, RingParams};
-use crate::body::{flags, Node};
 use crate::bond::BeamParams;
 use crate::error::{Error, Result};
+use crate::node::{flags, Node};
 use crate::real::{m, Real, Vec3, PI};
 use crate::world::{BondSpec, World};
 
@@ -106,7 +106,7 @@ pub fn add_ring(
     let mass = p.linear_density() * seg;
     let inertia = mass * seg * seg / 12.0;
     let radius = p.capsule_radius();
-    let first_node = world.nodes().len() as u32;
+    let first_node = world.node_count() as u32;
     for k in 0..n {
         let pos = point(center, axes, p, 2.0 * PI * k as Real / n as Real);
         world.add_node(

@@ -16,9 +16,9 @@
 //!   and slide").
 
 use super::{RingParams, RopeParams, ShackleParams};
-use crate::body::{flags, Motion, Node};
 use crate::bond::BeamParams;
 use crate::error::{Error, Result};
+use crate::node::{flags, Motion, Node};
 use crate::real::{m, Real, Vec3, PI};
 use crate::world::{BondSpec, World};
 
@@ -74,7 +74,7 @@ fn add_loop(
     }
     let seg = length / n as Real;
     let node_mass = mass / n as Real;
-    let first = world.nodes().len() as u32;
+    let first = world.node_count() as u32;
     for p in points {
         world.add_node(
             Node::new(*p, rod_radius, node_mass, node_mass * seg * seg / 12.0)
@@ -220,7 +220,7 @@ pub fn add_rope(
     let r = 0.5 * p.diameter_m;
     let area = PI * r * r;
     let linear = p.density_kg_m3 * area * p.fill_factor;
-    let first_node = world.nodes().len() as u32;
+    let first_node = world.node_count() as u32;
     let legs = if closed {
         waypoints.len()
     } else {
@@ -256,7 +256,7 @@ pub fn add_rope(
                 .with_tag(tag),
         )?;
     }
-    let nodes = world.nodes().len() as u32 - first_node;
+    let nodes = world.node_count() as u32 - first_node;
     let first_bond = world.bonds().len() as u32;
     let spec = BondSpec::Beam(rope_beam(p));
     let bonds = if closed { nodes } else { nodes - 1 };

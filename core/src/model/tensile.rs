@@ -13,10 +13,10 @@
 use super::net::{add_net, NetIndex};
 use super::rope::{add_rope, RopeIndex};
 use super::{Axes, NetParams, RingParams, RopeParams};
-use crate::body::{Motion, Node};
 use crate::bond::BeamParams;
 use crate::contact::Material;
 use crate::error::{Error, Result};
+use crate::node::{Motion, Node};
 use crate::real::{Real, Vec3};
 use crate::storage::Capacity;
 use crate::world::{BondSpec, World};
@@ -214,11 +214,12 @@ pub fn build_rope_test(world: &mut World<'_>, p: &RopeTensileParams) -> Result<R
         steel,
         0,
     )?;
-    let nodes = world.nodes_mut();
-    nodes[rope.first_node as usize].motion = Motion::Fixed;
-    nodes[(rope.first_node + rope.nodes - 1) as usize].motion = Motion::Prescribed {
-        velocity: [p.pull_speed_mps, 0.0, 0.0],
-        angular_velocity: [0.0; 3],
-    };
+    world.edit_node(rope.first_node as usize, |n| n.motion = Motion::Fixed)?;
+    world.edit_node((rope.first_node + rope.nodes - 1) as usize, |n| {
+        n.motion = Motion::Prescribed {
+            velocity: [p.pull_speed_mps, 0.0, 0.0],
+            angular_velocity: [0.0; 3],
+        }
+    })?;
     Ok(rope)
 }

@@ -8,7 +8,7 @@ use crate::record::{Control, RunOutput};
 use ringnet_core::contact::{ContactPair, Shape};
 use ringnet_core::model::flume::RockfallParams;
 use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
-use ringnet_core::{Node, Params, Vec3, World};
+use ringnet_core::{Params, Vec3, World};
 use serde::{Deserialize, Serialize};
 
 /// Run settings common to every experiment (`[run]` in a scenario file).
@@ -150,9 +150,9 @@ impl Ticker {
 
 /// Unit normal of a touching shape pair, from its second shape's contact point to its first's
 /// (the direction of the normal force on the first shape).
-pub fn contact_normal(nodes: &[Node], shapes: &[Shape], p: &ContactPair) -> Vec3 {
+pub fn contact_normal(w: &World<'_>, shapes: &[Shape], p: &ContactPair) -> Vec3 {
     let at = |shape: &Shape, u: f64| {
-        let (a, b) = (nodes[shape.a as usize].pos, nodes[shape.b as usize].pos);
+        let (a, b) = (w.position(shape.a as usize), w.position(shape.b as usize));
         a + (b - a) * u
     };
     let d = at(&shapes[p.i as usize], p.s) - at(&shapes[p.j as usize], p.t);

@@ -26,12 +26,12 @@ use crate::instruments::{InstrumentSettings, Recorder};
 use crate::record::{
     Control, Curve, Frame, GroundTruth, PlotSpec, PolyBody, RigGeometry, RunOutput, Table,
 };
-use crate::storage::VecStorage;
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::flume::{
     self, add_flume, add_materials, boulder_node, capacity, tags, RockfallLayout, RockfallParams,
 };
+use ringnet_core::VecStorage;
 use ringnet_core::{Capacity, Motion, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 
@@ -79,7 +79,6 @@ impl Probe {
         // Per transducer: the resultant of the normal contact forces ring b exerts on ring a.
         let mut link = vec![Vec3::ZERO; self.transducers.len()];
         let mut full = vec![Vec3::ZERO; self.transducers.len()];
-        let nodes = w.nodes();
         let shapes = w.shapes();
         for p in w.pairs() {
             if !p.touching || p.kind != PairKind::Shapes {
@@ -93,14 +92,14 @@ impl Probe {
                 force -= p.loads.force;
                 continue;
             }
-            let ta = nodes[shapes[p.i as usize].a as usize].tag;
-            let tb = nodes[shapes[p.j as usize].a as usize].tag;
+            let ta = w.tag(shapes[p.i as usize].a as usize);
+            let tb = w.tag(shapes[p.j as usize].a as usize);
             if ta >= tags::SHACKLE || tb >= tags::SHACKLE || ta == tb {
                 continue;
             }
             for (k, &(_, a, b)) in self.transducers.iter().enumerate() {
                 if let Some(sign) = link_sign((a, b), (ta, tb)) {
-                    link[k] += contact_normal(nodes, shapes, p) * (sign * p.loads.normal_force);
+                    link[k] += contact_normal(w, shapes, p) * (sign * p.loads.normal_force);
                     full[k] += p.loads.force * sign;
                 }
             }
@@ -108,8 +107,8 @@ impl Probe {
         let tf = link.iter().map(|f| f.length()).collect();
         let transmitted = full.iter().map(|f| f.length()).collect();
         let mut elongation: f64 = 0.0;
-        for (k, n) in nodes[self.net_nodes.clone()].iter().enumerate() {
-            elongation = elongation.max((n.pos - self.settled[k]).dot(self.downslope));
+        for (k, i) in self.net_nodes.clone().enumerate() {
+            elongation = elongation.max((w.position(i) - self.settled[k]).dot(self.downslope));
         }
         Reading {
             impact_force: force.length(),
@@ -169,7 +168,7 @@ fn part_name(tag: u32) -> String {
 
 /// Refuses a model whose parts were built into each other (after its first step).
 fn refuse_initial_overlap(world: &World<'_>) -> Result<()> {
-    let (nodes, shapes) = (world.nodes(), world.shapes());
+    let shapes = world.shapes();
     let worst = world
         .pairs()
         .iter()
@@ -177,8 +176,8 @@ fn refuse_initial_overlap(world: &World<'_>) -> Result<()> {
         .max_by(|a, b| a.loads.normal_force.total_cmp(&b.loads.normal_force));
     if let Some(q) = worst {
         if q.loads.normal_force > INITIAL_CONTACT_LIMIT_N {
-            let a = nodes[shapes[q.i as usize].a as usize].tag;
-            let b = nodes[shapes[q.j as usize].a as usize].tag;
+            let a = world.tag(shapes[q.i as usize].a as usize);
+            let b = world.tag(shapes[q.j as usize].a as usize);
             anyhow::bail!(
                 concat!(
                     "the model starts with {} and {} inside each other ({:.0} kN of contact ",
@@ -240,7 +239,7 @@ fn approach(
     let mut ticker = Ticker::new(5000);
     loop {
         w.step().map_err(core_err)?;
-        let b = w.nodes()[idx];
+        let b = w.node(idx);
         each_step(w.time(), &b)?;
         let clear = targets
             .iter()
@@ -265,12 +264,9 @@ fn body(
     bonds: std::ops::Range<usize>,
 ) -> PolyBody {
     let first = nodes.start as u32;
-    let pts: Vec<[f64; 3]> = w.nodes()[nodes.clone()]
-        .iter()
-        .map(|n| n.pos.to_array())
-        .collect();
-    let speed: Vec<f64> = w.nodes()[nodes].iter().map(|n| n.vel.length()).collect();
-    let bl = &w.bonds()[bonds];
+    let pts: Vec<[f64; 3]> = nodes.clone().map(|i| w.position(i).to_array()).collect();
+    let speed: Vec<f64> = nodes.map(|i| w.velocity(i).length()).collect();
+    let bl = &w.bonds()[bonds.clone()];
     PolyBody {
         name: name.to_string(),
         points: pts,
@@ -279,7 +275,7 @@ fn body(
         cell_data: vec![
             (
                 "axial_force_n".into(),
-                bl.iter().map(|b| b.loads.axial).collect(),
+                bonds.map(|i| w.bond_axial(i)).collect(),
             ),
             (
                 "broken".into(),
@@ -295,7 +291,7 @@ fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
         ..(l.net.first_bond + l.net.rings() * l.net.nodes_per_ring) as usize;
     let rope_nodes = l.rope.first_node as usize..(l.rope.first_node + l.rope.nodes) as usize;
     let rope_bonds = l.rope.first_bond as usize..(l.rope.first_bond + l.rope.bonds) as usize;
-    let b = w.nodes()[l.boulder as usize];
+    let b = w.node(l.boulder as usize);
     Frame {
         time_s: w.time(),
         bodies: vec![
@@ -341,9 +337,7 @@ fn tracked_nodes(l: &RockfallLayout, p: &RockfallParams) -> Vec<usize> {
 /// Mean position of the net's nodes.
 fn net_centre(w: &World<'_>, l: &RockfallLayout) -> Vec3 {
     let r = l.net.nodes();
-    let sum = w.nodes()[r.start as usize..r.end as usize]
-        .iter()
-        .fold(Vec3::ZERO, |a, n| a + n.pos);
+    let sum = (r.start as usize..r.end as usize).fold(Vec3::ZERO, |a, i| a + w.position(i));
     sum / (r.end - r.start) as f64
 }
 
@@ -364,7 +358,7 @@ pub fn run(
     let dt = set_time_step(&mut world, params(proc_.settle_damping_per_s), run)?;
     log::info!(
         "{} nodes, {} bonds, time step {:.3} µs",
-        world.nodes().len(),
+        world.node_count(),
         world.bonds().len(),
         dt * 1e6
     );
@@ -399,18 +393,15 @@ pub fn run(
     let settle_s = world.time();
     let settle_ke = world.energy().kinetic;
     let ring_bonds = layout.net.bonds().start as usize..layout.net.bonds().end as usize;
-    let settled_use = world.bonds()[ring_bonds.clone()]
-        .iter()
-        .filter_map(|b| b.utilisation())
+    let settled_use = ring_bonds
+        .clone()
+        .filter_map(|i| world.bond_utilisation(i))
         .fold(0.0, f64::max);
     let mut prm = *world.params();
     prm.global_damping = proc_.impact_damping_per_s;
     world.set_params(prm);
     let net_nodes = layout.net.nodes().start as usize..layout.net.nodes().end as usize;
-    let settled: Vec<Vec3> = world.nodes()[net_nodes.clone()]
-        .iter()
-        .map(|n| n.pos)
-        .collect();
+    let settled: Vec<Vec3> = net_nodes.clone().map(|i| world.position(i)).collect();
 
     // Instruments: placed against the settled net, fed from the release on (the logger's
     // zero balance sees the hanging net, its pre-trigger buffer the approach).
@@ -428,7 +419,7 @@ pub fn run(
     } else {
         None
     };
-    let boulder_radius = world.nodes()[boulder].radius;
+    let boulder_radius = world.node(boulder).radius;
     // The boulder's sphere shape exists from the first prepare on (parked or not).
     let probe = Probe {
         boulder_shape: world
@@ -450,13 +441,12 @@ pub fn run(
         .collect();
     let settled_points: Vec<[f64; 3]> = tracked
         .iter()
-        .map(|&i| world.nodes()[i].pos.to_array())
+        .map(|&i| world.position(i).to_array())
         .collect();
 
     // 2. Approach, in a world of its own.
     let targets: Vec<(Vec3, f64)> = world
         .nodes()
-        .iter()
         .enumerate()
         .filter(|(i, _)| *i != boulder)
         .map(|(_, n)| (n.pos, n.radius))
@@ -477,14 +467,15 @@ pub fn run(
         };
         approach(p, &targets, 0.02, ctl, &mut feed)?
     };
-    {
-        let b = &mut world.nodes_mut()[boulder];
-        b.pos = rolled.pos;
-        b.vel = rolled.vel;
-        b.rot = rolled.rot;
-        b.angvel = rolled.angvel;
-        b.motion = Motion::Free;
-    }
+    world
+        .edit_node(boulder, |b| {
+            b.pos = rolled.pos;
+            b.vel = rolled.vel;
+            b.rot = rolled.rot;
+            b.angvel = rolled.angvel;
+            b.motion = Motion::Free;
+        })
+        .map_err(core_err)?;
     world.prepare().map_err(core_err)?;
     let release_time = world.time() - approach_s;
     let impact_speed = rolled.vel.length();
@@ -547,9 +538,9 @@ pub fn run(
         if first_contact.is_none() && r.impact_force > 0.0 {
             first_contact = Some(t);
         }
-        let b = world.nodes()[boulder];
-        for bond in &world.bonds()[rope_bonds.clone()] {
-            peak_rope = peak_rope.max(bond.loads.axial);
+        let b = world.node(boulder);
+        for i in rope_bonds.clone() {
+            peak_rope = peak_rope.max(world.bond_axial(i));
         }
         if let Some(t0) = first_contact {
             if r.impact_force > peak_f {
@@ -564,10 +555,10 @@ pub fn run(
             for (pk, f) in peaks_transmitted.iter_mut().zip(&r.transmitted) {
                 *pk = pk.max(*f);
             }
-            for (i, bond) in world.bonds()[ring_bonds.clone()].iter().enumerate() {
-                if let Some(u) = bond.utilisation() {
+            for i in ring_bonds.clone() {
+                if let Some(u) = world.bond_utilisation(i) {
                     if u > peak_use.0 {
-                        peak_use = (u, ring_bonds.start + i, t - t0);
+                        peak_use = (u, i, t - t0);
                     }
                 }
             }
@@ -586,7 +577,7 @@ pub fn run(
                 .collect();
             let points: Vec<[f64; 3]> = tracked
                 .iter()
-                .map(|&i| world.nodes()[i].pos.to_array())
+                .map(|&i| world.position(i).to_array())
                 .collect();
             rec.step(&GroundTruth {
                 time_s: t - release_time,
@@ -664,7 +655,7 @@ pub fn run(
             .unwrap_or(Value::Null),
     );
     s.insert("impact_speed_mps".into(), json!(impact_speed));
-    s.insert("boulder_mass_kg".into(), json!(world.nodes()[boulder].mass));
+    s.insert("boulder_mass_kg".into(), json!(world.node(boulder).mass));
     s.insert("peak_impact_force_n".into(), json!(peak_f));
     s.insert("peak_impact_force_time_s".into(), json!(peak_f_t));
     let list: Vec<Value> = probe
@@ -693,13 +684,13 @@ pub fn run(
     s.insert("peak_bond_utilisation".into(), json!(use_max));
     s.insert(
         "peak_bond_utilisation_ring".into(),
-        json!(world.nodes()[world.bonds()[use_bond].a as usize].tag),
+        json!(world.tag(world.bonds()[use_bond].a as usize)),
     );
     s.insert("peak_bond_utilisation_bond".into(), json!(use_bond));
     s.insert("peak_bond_utilisation_time_s".into(), json!(use_t));
     // A conserved balance that moves by more than a few per cent of the impact energy means
     // the run is not to be trusted (a time step near the limit or a fault in the model): say so.
-    let impact_energy = 0.5 * world.nodes()[boulder].mass * impact_speed * impact_speed;
+    let impact_energy = 0.5 * world.node(boulder).mass * impact_speed * impact_speed;
     let drift_ratio = energy_drift / impact_energy;
     s.insert("energy_drift_j".into(), json!(energy_drift));
     s.insert("energy_drift_ratio".into(), json!(drift_ratio));
@@ -717,12 +708,12 @@ pub fn run(
         .enumerate()
         .filter(|(_, b)| b.broken)
         .map(|(i, b)| {
-            let (part, tag) = part_of(world.nodes()[b.a as usize].tag);
+            let (part, tag) = part_of(world.tag(b.a as usize));
             json!({"bond": i, "part": part, "tag": tag})
         })
         .collect();
     s.insert("broken_bonds".into(), Value::Array(broken));
-    s.insert("nodes".into(), json!(world.nodes().len()));
+    s.insert("nodes".into(), json!(world.node_count()));
     s.insert("bonds".into(), json!(world.bonds().len()));
     s.insert(
         "compute_s".into(),

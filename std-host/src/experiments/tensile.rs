@@ -3,13 +3,13 @@
 
 use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
-use crate::storage::VecStorage;
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::net::NetIndex;
 use ringnet_core::model::tensile::{
     build_ring_test, build_rope_test, ring_capacity, RingTensileParams, RopeTensileParams,
 };
+use ringnet_core::VecStorage;
 use ringnet_core::{BondLaw, Capacity, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
@@ -69,7 +69,7 @@ pub fn run_ring(
         .flatten()
         .map(|&i| i as usize)
         .collect();
-    let y0 = world.nodes()[top[0]].pos.y;
+    let y0 = world.position(top[0]).y;
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
     let mut series = Table::new(
         "timeseries",
@@ -93,9 +93,8 @@ pub fn run_ring(
     let total_steps = (run.duration_s / dt).ceil() as u64;
     for step in 1..=total_steps {
         world.step_with(ctl.executor).map_err(core_err)?;
-        let nodes = world.nodes();
-        let disp = nodes[top[0]].pos.y - y0;
-        let force = -top.iter().map(|&i| nodes[i].force.y).sum::<f64>();
+        let disp = world.position(top[0]).y - y0;
+        let force = -top.iter().map(|&i| world.node(i).force.y).sum::<f64>();
         if force > peak {
             peak = force;
             peak_disp = disp;
@@ -107,7 +106,7 @@ pub fn run_ring(
         let e = world.energy();
         if world.stats().bonds_broken > 0 && broke.is_none() {
             broke = Some((world.time(), disp, force));
-            for b in world.bonds() {
+            for (k, b) in world.bonds().iter().enumerate() {
                 if b.broken {
                     if let BondLaw::Beam(beam) = b.law {
                         let (a, i, r) = (
@@ -115,7 +114,7 @@ pub fn run_ring(
                             beam.params.inertia(),
                             beam.params.radius,
                         );
-                        let l = b.loads;
+                        let l = world.bond_loads(k);
                         break_stress =
                             break_stress.max(l.axial / a + r * l.bending_a.max(l.bending_b) / i);
                     }
@@ -243,7 +242,7 @@ struct LinkForces {
 
 /// [`LinkForces`] of every pair of rings in contact, in ring order.
 fn link_forces(world: &World<'_>, net: &NetIndex) -> Vec<LinkForces> {
-    let (nodes, shapes) = (world.nodes(), world.shapes());
+    let shapes = world.shapes();
     let ring_of = |shape: u32| {
         let node = shapes[shape as usize].a;
         net.nodes()
@@ -264,7 +263,7 @@ fn link_forces(world: &World<'_>, net: &NetIndex) -> Vec<LinkForces> {
         // Forces on the lower-numbered ring.
         let sign = if ra < rb { 1.0 } else { -1.0 };
         let e = links.entry((ra.min(rb), ra.max(rb))).or_default();
-        e.0 += contact_normal(nodes, shapes, p) * (sign * p.loads.normal_force);
+        e.0 += contact_normal(world, shapes, p) * (sign * p.loads.normal_force);
         e.1 += p.loads.force * sign;
         e.2 += p.loads.normal_force;
     }
@@ -314,7 +313,7 @@ pub fn run_rope(
     let rope = build_rope_test(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(p.global_damping_per_s), run)?;
     let last = (rope.first_node + rope.nodes - 1) as usize;
-    let x0 = world.nodes()[last].pos.x;
+    let x0 = world.position(last).x;
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
     let total_steps = (run.duration_s / dt).ceil() as u64;
@@ -323,7 +322,7 @@ pub fn run_rope(
     for step in 1..=total_steps {
         world.step_with(ctl.executor).map_err(core_err)?;
         if step % every == 0 {
-            let n = &world.nodes()[last];
+            let n = world.node(last);
             curve.push(vec![n.pos.x - x0, -n.force.x]);
         }
         if ticker.tick(ctl, world.time(), run.duration_s) {

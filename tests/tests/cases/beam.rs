@@ -26,12 +26,12 @@ fn chain(world: &mut World<'_>, n: usize, l: f64, mass: f64, inertia: f64, beam:
 /// until the tip displacement from its start changes by less than 1e-9 (f32: 1e-6) of itself
 /// over 500 steps, three checks in a row (so a turning point of an oscillation does not pass).
 fn relax(world: &mut World<'_>, tip: u32) -> Vec3 {
-    let start = world.nodes()[tip as usize].pos;
+    let start = world.node(tip as usize).pos;
     let mut last = Vec3::ZERO;
     let mut calm = 0;
     for _ in 0..4000 {
         world.run(500).unwrap();
-        let now = world.nodes()[tip as usize].pos - start;
+        let now = world.node(tip as usize).pos - start;
         let moved = (now - last).length() as f64;
         last = now;
         calm = if moved < tol(1e-9, 1e-6) * (now.length() as f64).max(1e-15) { calm + 1 } else { 0 };
@@ -70,7 +70,7 @@ fn cantilever_tip_deflection_and_rotation() {
     let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-9)).unwrap();
     let tip = chain(&mut w, n, l, 1e-3, 1e-8, beam);
-    w.nodes_mut()[tip as usize].applied_force = Vec3::new(0.0, -(p as Real), 0.0);
+    w.edit_node(tip as usize, |n| n.applied_force = Vec3::new(0.0, -(p as Real), 0.0)).unwrap();
     // First bending mode ω ≈ √(k_tip / (0.25 M)); damping c = 2ω is critical for it.
     let omega = (1.0 / compliance / (0.25 * 1e-3 * n as f64)).sqrt();
     setup_dt(&mut w, 2.0 * omega);
@@ -80,7 +80,7 @@ fn cantilever_tip_deflection_and_rotation() {
     assert!(rel(deflection, want) < 0.01, "deflection {deflection:e} vs {want:e}");
     // Shear really matters here (it would fail without it).
     assert!(rel(deflection, p * total.powi(3) / (3.0 * E * i)) > 0.015);
-    let rot = rotvec(w.nodes()[tip as usize].rot);
+    let rot = rotvec(w.node(tip as usize).rot);
     let want_rot = p * total * total / (2.0 * E * i);
     assert!(rel(-rot[2], want_rot) < 0.01, "rotation {} vs {want_rot:e}", -rot[2]);
 }
@@ -97,11 +97,11 @@ fn axial_bar_stiffness() {
     let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-9)).unwrap();
     let tip = chain(&mut w, n, total / n as f64, 0.01, 1e-6, beam);
-    w.nodes_mut()[tip as usize].applied_force = Vec3::new(p as Real, 0.0, 0.0);
+    w.edit_node(tip as usize, |n| n.applied_force = Vec3::new(p as Real, 0.0, 0.0)).unwrap();
     let omega = (k / (0.4 * 0.01 * n as f64)).sqrt();
     setup_dt(&mut w, 2.0 * omega);
     let end = relax(&mut w, tip);
-    let stretch = (end.x - w.nodes()[0].pos.x) as f64 - total;
+    let stretch = (end.x - w.node(0).pos.x) as f64 - total;
     assert!(rel(p / stretch, k) < 0.005, "axial stiffness {} vs {k}", p / stretch);
 }
 
@@ -116,19 +116,19 @@ fn torsion_bar_stiffness() {
     let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-9)).unwrap();
     let tip = chain(&mut w, n, total / n as f64, 0.01, 1e-6, beam);
-    w.nodes_mut()[tip as usize].applied_torque = Vec3::new(torque as Real, 0.0, 0.0);
+    w.edit_node(tip as usize, |n| n.applied_torque = Vec3::new(torque as Real, 0.0, 0.0)).unwrap();
     let omega = (k / (0.4 * 1e-6 * n as f64)).sqrt();
     setup_dt(&mut w, 2.0 * omega);
     let mut last = 0.0;
     for _ in 0..4000 {
         w.run(500).unwrap();
-        let now = rotvec(w.nodes()[tip as usize].rot)[0];
+        let now = rotvec(w.node(tip as usize).rot)[0];
         if (now - last).abs() < tol(1e-10, 1e-6) * now.abs() {
             break;
         }
         last = now;
     }
-    let twist = rotvec(w.nodes()[tip as usize].rot)[0];
+    let twist = rotvec(w.node(tip as usize).rot)[0];
     assert!(rel(torque / twist, k) < 0.005, "torsional stiffness {} vs {k}", torque / twist);
 }
 
@@ -146,10 +146,10 @@ fn rigid_rotation_carries_no_load() {
     let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-5)).unwrap();
     chain(&mut w, n, l, 0.01, 1e-5, beam);
-    for node in w.nodes_mut() {
-        node.motion = Motion::Fixed;
+    for i in 0..w.node_count() {
+        w.edit_node(i, |n| n.motion = Motion::Fixed).unwrap();
     }
-    let start: Vec<Vec3> = w.nodes().iter().map(|n| n.pos).collect();
+    let start: Vec<Vec3> = w.nodes().map(|n| n.pos).collect();
     let axis = Vec3::new(0.3, -0.5, 0.8).normalize();
     let (k_axial, k_bend) = match w.bonds()[0].law {
         rc::BondLaw::Beam(b) => (b.k_axial as f64, b.k_direct as f64),
@@ -162,13 +162,16 @@ fn rigid_rotation_carries_no_load() {
         let angle = core::f64::consts::FRAC_PI_2 * step as f64 / 1000.0;
         let q = Quat::from_axis_angle(axis, angle as Real);
         let shift = Vec3::new(0.1, 0.2, -0.3) * (step as Real / 1000.0);
-        for (node, p0) in w.nodes_mut().iter_mut().zip(&start) {
-            node.pos = q * *p0 + shift;
-            node.rot = q;
+        for (i, p0) in start.iter().enumerate() {
+            w.edit_node(i, |n| {
+                n.pos = q * *p0 + shift;
+                n.rot = q;
+            })
+            .unwrap();
         }
         w.step().unwrap();
-        for b in w.bonds() {
-            let l = &b.loads;
+        for i in 0..w.bonds().len() {
+            let l = w.bond_loads(i);
             let f = l.force_a.length().max(l.force_b.length()) as f64;
             let m = l.torque_a.length().max(l.torque_b.length()) as f64;
             assert!(f < bound * f_ref, "step {step}: force {f:e} vs {:e}", bound * f_ref);
@@ -196,14 +199,13 @@ fn beam_end_loads_balance() {
         let (qa, qb) = (Quat::from_scaled_axis(Vec3::new(rnd(), rnd(), rnd()) * 0.6), Quat::from_scaled_axis(Vec3::new(rnd(), rnd(), rnd()) * 0.6));
         let bond = &w.bonds()[0];
         let mut b = *bond;
-        let mut na = w.nodes()[0];
-        let mut nb = w.nodes()[1];
+        let mut na = w.node(0);
+        let mut nb = w.node(1);
         na.pos = pa;
         nb.pos = pb;
         na.rot = qa;
         nb.rot = qb;
-        b.compute(&na, &nb);
-        let l = b.loads;
+        let l = b.compute(&na, &nb);
         let fscale = l.force_a.length().max(1e-30) as f64;
         let sum_f = (l.force_a + l.force_b).length() as f64;
         let sum_m = (l.torque_a + l.torque_b + (pb - pa).cross(l.force_b)).length() as f64;
@@ -214,22 +216,26 @@ fn beam_end_loads_balance() {
 }
 
 /// The plastic hinge against its closed form, at the bond level. One bond of length L along x,
-/// end a held, end b turned about z by θ with the chord fixed: the trial end rotations are
-/// θ_a = 0, θ_b = θ, so the trial moments are M_b = k_d·θ and M_a = k_o·θ, with k_d and k_o
-/// the direct and carry-over bending stiffness of SPEC §3. With M_p = 0.6·k_d·θ₁:
-/// * loading to θ₁ yields end b only (k_o/k_d < 1/2, so M_a stays below M_p): its plastic
-///   rotation is θ₁ − M_p/k_d, and the flow dissipates M_p·(θ₁ − M_p/k_d);
-/// * turning back to θ = 0 is elastic (|M_b| = k_d·0.4·θ₁ < M_p) and leaves that set;
-/// * turning on to −0.7·θ₁ yields end b the other way (trial −1.1·k_d·θ₁; end a's trial
-///   k_o·1.1·θ₁ stays below M_p), to a plastic rotation −0.7·θ₁ + M_p/k_d.
+/// end a held, end b turned about z by φ with the chord fixed: the co-rotated frame stays on
+/// the chord, so the trial end rotations are θ_a = 0 and θ_b = 2·sin(φ/2) (the bond's rotation
+/// measure, the doubled vector part of end b's rotation; φ to third order), the trial energy
+/// gradients are k_d·θ_b at b and k_o·θ_b at a, with k_d and k_o the direct and carry-over
+/// bending stiffness of SPEC §3. With M_p = 0.6·k_d·θ(φ₁):
+/// * loading to φ₁ yields end b only (k_o/k_d < 1/2, so end a stays below M_p): its plastic
+///   rotation is θ(φ₁) − M_p/k_d, and the flow dissipates M_p·(θ(φ₁) − M_p/k_d);
+/// * turning back to φ = 0 is elastic (|k_d·(0 − set)| = 0.4·k_d·θ(φ₁) < M_p) and leaves that set;
+/// * turning on to −0.7·φ₁ yields end b the other way (trial −1.1·k_d·θ(φ₁); end a's trial
+///   k_o·1.1·θ(φ₁) stays below M_p), to a plastic rotation θ(−0.7·φ₁) + M_p/k_d.
 ///
 /// Tolerances: the plastic rotations and the dissipated work are the same arithmetic as the
-/// closed form up to rounding (1e-12 relative; f32 1e-5); the reported end moment passes
-/// through the SO(3) moment map, which differs from the gradient by O(θ²/12) ≈ 1e-5 at
-/// θ_el = 0.012 rad, hence 1e-4.
+/// closed form up to rounding (1e-12 relative; f32 1e-5); the reported end moment is the
+/// physical moment, the gradient times the scalar part cos(φ/2) of the end's rotation (the
+/// moment map of the measure), which differs from the gradient by φ²/8 ≤ 5e-5 here, hence 1e-4.
 #[test]
 fn plastic_hinge_return_mapping_closed_form() {
-    let (l, theta1) = (0.04f64, 0.02f64);
+    let (l, phi1) = (0.04f64, 0.02f64);
+    let measure = |phi: f64| 2.0 * (0.5 * phi).sin();
+    let theta1 = measure(phi1);
     let elastic = BeamParams::elastic(1.6e11, NU as Real, R_B as Real);
     // Closed-form stiffness (Timoshenko, SPEC §3), computed here independently of the core.
     let (e, g) = (1.6e11f64, 1.6e11 / (2.0 * (1.0 + NU)));
@@ -246,53 +252,53 @@ fn plastic_hinge_return_mapping_closed_form() {
     let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
     chain(&mut w, 1, l, 0.01, 1e-5, beam);
     let mut bond = w.bonds()[0];
-    let (na, mut nb) = (w.nodes()[0], w.nodes()[1]);
+    let (na, mut nb) = (w.node(0), w.node(1));
     let hinge_b = |b: &rc::Bond| match b.law {
         rc::bond::BondLaw::Beam(bb) => (bb.plastic_a.z as f64, bb.plastic_b.z as f64),
         _ => unreachable!(),
     };
     let t = tol(1e-12, 1e-5);
 
-    // Load to θ₁: end b yields.
-    nb.rot = Quat::from_rotation_z(theta1 as Real);
-    bond.compute(&na, &nb);
+    // Load to φ₁: end b yields.
+    nb.rot = Quat::from_rotation_z(phi1 as Real);
+    let loads = bond.compute(&na, &nb);
     let (pa, pb) = hinge_b(&bond);
     let set = theta1 - mp / kd;
-    assert!(pa == 0.0, "end a must not yield (M_a = k_o θ₁ = {:e} < M_p = {mp:e}): {pa:e}", ko * theta1);
+    assert!(pa == 0.0, "end a must not yield (k_o θ₁ = {:e} < M_p = {mp:e}): {pa:e}", ko * theta1);
     assert!(rel(pb, set) < t, "plastic rotation {pb:e}, closed form {set:e}");
     let dissipated = mp * set;
-    let work = bond.loads.plastic_work as f64;
+    let work = loads.plastic_work as f64;
     assert!(rel(work, dissipated) < tol(1e-10, 1e-4), "plastic work {work:e}, closed form {dissipated:e}");
-    let mb = bond.loads.bending_b as f64;
+    let mb = loads.bending_b as f64;
     assert!(rel(mb, mp) < 1e-4, "moment at the hinge {mb:e}, M_p {mp:e}");
-    let ma = bond.loads.bending_a as f64;
+    let ma = loads.bending_a as f64;
     assert!(rel(ma, ko * (mp / kd)) < 1e-4, "carry-over moment {ma:e}, closed form {:e}", ko * mp / kd);
 
-    // Back to θ = 0: elastic unloading, the set stays, a residual moment k_d·set remains.
+    // Back to φ = 0: elastic unloading, the set stays, a residual moment k_d·set remains.
     nb.rot = Quat::IDENTITY;
-    bond.compute(&na, &nb);
-    assert!(bond.loads.plastic_work == 0.0, "unloading flowed: {:e}", bond.loads.plastic_work);
+    let loads = bond.compute(&na, &nb);
+    assert!(loads.plastic_work == 0.0, "unloading flowed: {:e}", loads.plastic_work);
     assert!(rel(hinge_b(&bond).1, set) < t, "set changed on unloading: {:e}", hinge_b(&bond).1);
-    let residual = bond.loads.bending_b as f64;
+    let residual = loads.bending_b as f64;
     assert!(rel(residual, kd * set) < 1e-4, "residual moment {residual:e}, closed form {:e}", kd * set);
 
-    // On to −0.7·θ₁: reverse yield.
-    nb.rot = Quat::from_rotation_z((-0.7 * theta1) as Real);
-    bond.compute(&na, &nb);
+    // On to −0.7·φ₁: reverse yield.
+    nb.rot = Quat::from_rotation_z((-0.7 * phi1) as Real);
+    let loads = bond.compute(&na, &nb);
     assert!(hinge_b(&bond).0 == 0.0, "end a yielded in reverse: {:e}", hinge_b(&bond).0);
-    let back = -0.7 * theta1 + mp / kd;
+    let back = measure(-0.7 * phi1) + mp / kd;
     assert!(rel(hinge_b(&bond).1, back) < t, "reverse plastic rotation {:e}, closed form {back:e}", hinge_b(&bond).1);
-    assert!(rel(bond.loads.bending_b as f64, mp) < 1e-4, "reverse moment {:e}", bond.loads.bending_b);
+    assert!(rel(loads.bending_b as f64, mp) < 1e-4, "reverse moment {:e}", loads.bending_b);
 
-    // Without a plastic moment the same bond stays elastic: M_b = k_d·θ₁.
+    // Without a plastic moment the same bond stays elastic: M_b = k_d·θ(φ₁).
     let mut st2 = VecStorage::new(2, 1, 0, 0, 0);
     let mut w2 = World::new(st2.buffers(), params_no_gravity(1e-6)).unwrap();
     chain(&mut w2, 1, l, 0.01, 1e-5, elastic);
     let mut bond2 = w2.bonds()[0];
-    nb.rot = Quat::from_rotation_z(theta1 as Real);
-    bond2.compute(&na, &nb);
-    assert!(rel(bond2.loads.bending_b as f64, kd * theta1) < 1e-4, "elastic moment {:e}", bond2.loads.bending_b);
-    assert!(bond2.loads.plastic_work == 0.0);
+    nb.rot = Quat::from_rotation_z(phi1 as Real);
+    let loads = bond2.compute(&na, &nb);
+    assert!(rel(loads.bending_b as f64, kd * theta1) < 1e-4, "elastic moment {:e}", loads.bending_b);
+    assert!(loads.plastic_work == 0.0);
 }
 
 /// A two-bond cantilever with hinges, tip struck sideways at 2 m/s, no damping: the hinges
@@ -313,7 +319,7 @@ fn plastic_hinge_dissipates_and_the_energy_balance_closes() {
         let mut st = VecStorage::new(3, 2, 0, 0, 0);
         let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
         let tip = chain(&mut w, 2, l, m, m * l * l / 12.0, beam);
-        w.nodes_mut()[tip as usize].vel = Vec3::new(0.0, 2.0, 0.0);
+        w.edit_node(tip as usize, |n| n.vel = Vec3::new(0.0, 2.0, 0.0)).unwrap();
         let dt = fraction * w.critical_dt() as f64;
         w.set_params(params_no_gravity(dt));
         w.prepare().unwrap();

@@ -30,7 +30,7 @@ fn bounce(r: f64, v: f64, e: f64, steps_per_contact: f64) -> (f64, f64, f64) {
         }
         peak = peak.max(f);
     }
-    let rebound = w.nodes()[0].vel.z as f64 / v;
+    let rebound = w.node(0).vel.z as f64 / v;
     (peak, last - first + dt, rebound)
 }
 
@@ -87,7 +87,7 @@ fn incline(theta_deg: f64, mu: f64) -> (f64, f64) {
     ball.pos = n * ((r - delta) as Real);
     let down = Vec3::new(theta.cos() as Real, 0.0, theta.sin() as Real) * -1.0;
     w.add_node(ball).unwrap();
-    let speed = |w: &World<'_>| w.nodes()[0].vel.dot(down) as f64;
+    let speed = |w: &World<'_>| w.node(0).vel.dot(down) as f64;
     w.run(25_000).unwrap();
     let (t1, v1) = (w.time() as f64, speed(&w));
     w.run(100_000).unwrap();
@@ -130,9 +130,9 @@ fn rolling_resistance_decelerates_at_closed_form() {
     ball.angvel = Vec3::new(0.0, (v0 / r) as Real, 0.0);
     w.add_node(ball).unwrap();
     w.run(25_000).unwrap();
-    let (t1, v1) = (w.time() as f64, w.nodes()[0].vel.x as f64);
+    let (t1, v1) = (w.time() as f64, w.node(0).vel.x as f64);
     w.run(100_000).unwrap();
-    let (t2, v2) = (w.time() as f64, w.nodes()[0].vel.x as f64);
+    let (t2, v2) = (w.time() as f64, w.node(0).vel.x as f64);
     let a = (v2 - v1) / (t2 - t1);
     let want = -5.0 / 7.0 * mu_r * 9.81;
     assert!(rel(a, want) < 0.03, "a = {a} vs {want}");

@@ -55,12 +55,12 @@ fn reference_model_exercises_contacts() {
     let mut storage = rc::demo::DemoStorage::new();
     let mut w = World::new(storage.buffers(), Params::new(rc::demo::DT)).unwrap();
     rc::demo::build(&mut w).unwrap();
-    let ball = w.nodes().len() - 1;
+    let ball = w.node_count() - 1;
     let mut most = 0;
     for _ in 0..1000 {
         most = most.max(w.step().unwrap().active_contacts);
     }
-    let vz = w.nodes()[ball].vel.z as f64;
+    let vz = w.node(ball).vel.z as f64;
     assert!(most >= 2, "at most {most} contacts touched at once");
     assert!(vz > -2.0, "the ball was not slowed by the net: vz = {vz} m/s");
 }

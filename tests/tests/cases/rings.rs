@@ -5,7 +5,7 @@ use rc::{BeamParams, BondSpec, Motion};
 /// A closed ring of `n` beam-bonded nodes with wire capsules (300 mm, the calibrated bond of
 /// SPEC §4, 7 × 3 mm lumped wire mass); `place(φ)` gives each node's position.
 fn ring(w: &mut World<'_>, n: usize, place: impl Fn(f64) -> [f64; 3], strength: f64, capsules: bool) -> std::ops::Range<usize> {
-    let first = w.nodes().len();
+    let first = w.node_count();
     let mass = 0.366 / n as f64;
     let seg = 2.0 * 0.15 * (std::f64::consts::PI / n as f64).sin();
     for k in 0..n {
@@ -35,18 +35,18 @@ fn pulled_through(n: usize, capsules: bool) -> f64 {
     let a = ring(&mut w, n, |p| [0.15 * p.cos(), 0.15 * p.sin(), 0.0], f64::INFINITY, capsules);
     let b = ring(&mut w, n, |p| [0.15 + 0.15 * p.cos(), 0.0, 0.15 * p.sin()], f64::INFINITY, capsules);
     for k in a.clone() {
-        w.nodes_mut()[k].motion = Motion::Fixed;
+        w.edit_node(k, |n| n.motion = Motion::Fixed).unwrap();
     }
     // The node of B at φ = 0 is at x = 0.3, the far side from A.
-    w.nodes_mut()[b.start].motion = Motion::Prescribed { velocity: [10.0, 0.0, 0.0], angular_velocity: [0.0; 3] };
+    w.edit_node(b.start, |n| n.motion = Motion::Prescribed { velocity: [10.0, 0.0, 0.0], angular_velocity: [0.0; 3] }).unwrap();
     let crit = w.critical_dt() as f64;
     w.set_params(params_no_gravity(0.5 * crit));
     let steps = (0.35 / 10.0 / (0.5 * crit)) as usize;
     let mut peak: f64 = 0.0;
     for s in 0..steps {
         w.step().unwrap();
-        for bond in &w.bonds()[n..] {
-            peak = peak.max(bond.loads.axial as f64);
+        for i in n..w.bonds().len() {
+            peak = peak.max(w.bond_axial(i) as f64);
         }
         if s % 500 == 0 || s + 1 == steps {
             let lk = linking_number(&positions(&w, a.clone()), &positions(&w, b.clone()));
@@ -115,7 +115,7 @@ fn bar_breaks_in_tension_at_strength() {
     let mut last = 0.0;
     for _ in 0..100_000 {
         w.step().unwrap();
-        let l = w.bonds()[0].loads;
+        let l = w.bond_loads(0);
         if w.bonds()[0].broken {
             let at = l.axial as f64;
             assert!(rel(at, f_break) < 0.005, "broke at {at} N, σ_T·A = {f_break} N");
@@ -140,19 +140,19 @@ fn bar_breaks_in_bending_at_combined_criterion() {
     let mut last = 0.0;
     for _ in 0..200_000 {
         w.step().unwrap();
-        let l = w.bonds()[0].loads;
+        let l = w.bond_loads(0);
         let axial = l.axial as f64 / a;
         let bending = r * (l.bending_a.max(l.bending_b)) as f64 / i;
         if w.bonds()[0].broken {
             assert!(rel(axial + bending, 1.0e9) < 0.005, "broke at σ = {} (axial {axial:e}, bending {bending:e})", axial + bending);
             assert!(axial < 0.9e9 && bending < 0.9e9, "one term alone nearly reached σ_T: axial {axial:e}, bending {bending:e}");
             assert!(last < 1.0e9);
-            assert_eq!(w.bonds()[0].utilisation(), None, "a broken bond has no utilisation");
+            assert_eq!(w.bond_utilisation(0), None, "a broken bond has no utilisation");
             return;
         }
         // The utilisation is the criterion's σ/σ_T (τ stays small here); 1e-5 covers f32's
         // rounding of the loads it is computed from.
-        let u = w.bonds()[0].utilisation().unwrap() as f64;
+        let u = w.bond_utilisation(0).unwrap() as f64;
         assert!(rel(u, (axial + bending) / 1.0e9) < 1e-5 && u < 1.0, "utilisation {u} at σ = {:e}", axial + bending);
         last = axial + bending;
     }

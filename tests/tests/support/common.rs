@@ -5,50 +5,17 @@
 #[allow(unused_imports)]
 use rc::{Buffers, Material, Node, Params, Quat, Real, Vec3, World};
 
-/// Vec-backed storage for a world (the host's way of handing memory to the core).
+/// Heap storage for a world of the given capacities (the core's own `VecStorage`).
 #[allow(dead_code)]
-pub struct VecStorage {
-    nodes: Vec<rc::Node>,
-    bonds: Vec<rc::Bond>,
-    walls: Vec<rc::Wall>,
-    shapes: Vec<rc::contact::Shape>,
-    pairs: Vec<rc::contact::ContactPair>,
-    scratch: Vec<rc::contact::ContactPair>,
-    sweep: Vec<rc::broadphase::SweepEntry>,
-    keys: Vec<rc::broadphase::BondKey>,
-    bond_incidence: Vec<u32>,
-    contact_incidence: Vec<u32>,
-}
+pub struct VecStorage(rc::VecStorage);
 
 #[allow(dead_code)]
 impl VecStorage {
     pub fn new(nodes: usize, bonds: usize, walls: usize, shapes: usize, pairs: usize) -> Self {
-        VecStorage {
-            nodes: vec![rc::Node::EMPTY; nodes],
-            bonds: vec![rc::Bond::EMPTY; bonds],
-            walls: vec![rc::Wall::EMPTY; walls],
-            shapes: vec![rc::contact::Shape::EMPTY; shapes],
-            pairs: vec![rc::contact::ContactPair::EMPTY; pairs],
-            scratch: vec![rc::contact::ContactPair::EMPTY; pairs],
-            sweep: vec![rc::broadphase::SweepEntry::EMPTY; shapes],
-            keys: vec![rc::broadphase::BondKey::EMPTY; bonds],
-            bond_incidence: vec![0; rc::storage::INCIDENCE_PER_BOND * bonds],
-            contact_incidence: vec![0; rc::storage::INCIDENCE_PER_PAIR * pairs],
-        }
+        VecStorage(rc::VecStorage::new(rc::Capacity { nodes, bonds, walls, shapes, pairs }))
     }
     pub fn buffers(&mut self) -> Buffers<'_> {
-        Buffers {
-            nodes: &mut self.nodes,
-            bonds: &mut self.bonds,
-            walls: &mut self.walls,
-            shapes: &mut self.shapes,
-            pairs: &mut self.pairs,
-            pairs_scratch: &mut self.scratch,
-            sweep: &mut self.sweep,
-            bond_keys: &mut self.keys,
-            bond_incidence: &mut self.bond_incidence,
-            contact_incidence: &mut self.contact_incidence,
-        }
+        self.0.buffers()
     }
 }
 
@@ -85,7 +52,7 @@ pub fn steel(friction: f64, restitution: f64) -> Material {
 /// Rotation vector of a quaternion, in f64.
 #[allow(dead_code)]
 pub fn rotvec(q: Quat) -> [f64; 3] {
-    let v = rc::bond::corotated::rotation_vector(q);
+    let v = rc::rotation::rotation_vector(q);
     [v.x as f64, v.y as f64, v.z as f64]
 }
 
@@ -133,8 +100,10 @@ pub fn linking_number(a: &[[f64; 3]], b: &[[f64; 3]]) -> f64 {
 /// Positions of nodes `range` as f64 arrays.
 #[allow(dead_code)]
 pub fn positions(world: &World<'_>, range: std::ops::Range<usize>) -> Vec<[f64; 3]> {
-    world.nodes()[range]
-        .iter()
-        .map(|n| [n.pos.x as f64, n.pos.y as f64, n.pos.z as f64])
+    range
+        .map(|i| {
+            let p = world.position(i);
+            [p.x as f64, p.y as f64, p.z as f64]
+        })
         .collect()
 }

@@ -1,0 +1,193 @@
+//! The neighbour list: candidate contact pairs from the broad phase, rebuilt when a node has
+//! moved past its margin, with contact history carried over from the last list.
+
+use super::{full, World, MAX_MATERIALS};
+use crate::broadphase::{BondKey, BroadEntry, Grid};
+use crate::contact::{ContactPair, Geometry, PairKind, Shape};
+use crate::error::{Result, Store};
+use crate::node::{col, flags, NodeInfo};
+use crate::real::{Real, Vec3};
+
+/// A fresh candidate pair of shapes `x < y`.
+fn shape_pair(x: u32, y: u32, shapes: &[Shape]) -> ContactPair {
+    let (sx, sy) = (&shapes[x as usize], &shapes[y as usize]);
+    let geometry = match (sx.is_segment(), sy.is_segment()) {
+        (false, false) => Geometry::SphereSphere,
+        (false, true) => Geometry::SphereSegment,
+        (true, false) => Geometry::SegmentSphere,
+        (true, true) => Geometry::SegmentSegment,
+    };
+    ContactPair {
+        kind: PairKind::Shapes,
+        i: x,
+        j: y,
+        geometry,
+        law: (sx.material as usize * MAX_MATERIALS + sy.material as usize) as u8,
+        nodes: [sx.a, sx.b, sy.a, sy.b],
+        radii: [sx.radius, sy.radius],
+        ..ContactPair::EMPTY
+    }
+}
+
+/// True if shapes `x`, `y` may not touch: they share a node, none of their nodes moves, or
+/// they are two spheres joined by an intact bond.
+fn excluded(
+    x: u32,
+    y: u32,
+    shapes: &[Shape],
+    info: &[NodeInfo],
+    keys: &[BondKey],
+    broken: impl Fn(u32) -> bool,
+) -> bool {
+    let (sx, sy) = (&shapes[x as usize], &shapes[y as usize]);
+    if sx.a == sy.a || sx.a == sy.b || sx.b == sy.a || sx.b == sy.b {
+        return true;
+    }
+    if !(info[sx.a as usize].is_free()
+        || info[sx.b as usize].is_free()
+        || info[sy.a as usize].is_free()
+        || info[sy.b as usize].is_free())
+    {
+        return true;
+    }
+    if !sx.is_segment() && !sy.is_segment() {
+        let key = BondKey::of(sx.a, sy.a);
+        if let Ok(k) = keys.binary_search_by_key(&key, |b| b.key) {
+            return !broken(keys[k].bond);
+        }
+    }
+    false
+}
+
+impl World<'_> {
+    /// Rebuilds the candidate pair list (broad phase), carrying contact history over.
+    pub(super) fn rebuild_pairs(&mut self) -> Result<()> {
+        self.set_margins();
+        let c = &self.nodes;
+        let margin_of = |i: u32| c.get(col::MARGIN, i as usize);
+        let pos_of = |i: u32| Vec3::from_array(c.get3(col::POS, i as usize));
+        let mut ne = 0usize;
+        for (k, sh) in self.shapes[..self.n_shapes].iter().enumerate() {
+            if sh.is_segment() && self.bonds[sh.bond as usize].broken {
+                continue;
+            }
+            let (pa, pb) = (pos_of(sh.a), pos_of(sh.b));
+            let pad = Vec3::splat(sh.radius + margin_of(sh.a).max(margin_of(sh.b)));
+            self.grid[ne] = BroadEntry {
+                lo: pa.min(pb) - pad,
+                hi: pa.max(pb) + pad,
+                shape: k as u32,
+                cell: [0; 3],
+            };
+            ne += 1;
+        }
+        let s = self.shapes.len();
+        let (order, rest) = self.grid_tables.split_at_mut(s);
+        let (big, buckets) = rest.split_at_mut(s);
+        let grid = Grid::build(&mut self.grid[..ne], order, buckets, big);
+        let (shapes, info, keys, bonds) = (
+            &*self.shapes,
+            &*self.info,
+            &self.bond_keys[..self.n_bonds],
+            &*self.bonds,
+        );
+        let scratch = &mut *self.scratch;
+        let cap = scratch.len();
+        let mut np = 0usize;
+        let mut overflow = false;
+        for e in 0..ne {
+            let start = np;
+            let x = grid.entry(e).shape;
+            grid.neighbours(e, |j| {
+                let y = grid.entry(j).shape;
+                if excluded(x, y, shapes, info, keys, |b| bonds[b as usize].broken) {
+                    return;
+                }
+                if np < cap {
+                    scratch[np] = shape_pair(x, y, shapes);
+                    np += 1;
+                } else {
+                    overflow = true;
+                }
+            });
+            scratch[start..np].sort_unstable_by_key(|p| p.j);
+        }
+        if overflow {
+            return Err(full(Store::ContactPairs, cap));
+        }
+        let n_shape_pairs = np;
+        let wall_margin = 0.5 * self.params.skin;
+        for i in 0..self.n_nodes {
+            let n = &self.info[i];
+            if n.flags & flags::WALLS == 0 || !n.is_free() {
+                continue;
+            }
+            let (p, m) = (pos_of(i as u32), margin_of(i as u32));
+            for (w, wall) in self.walls[..self.n_walls].iter().enumerate() {
+                let (_, _, dist) = wall.closest(p);
+                if dist - n.radius < m + wall_margin {
+                    let slot = scratch.get_mut(np).ok_or(full(Store::ContactPairs, cap))?;
+                    *slot = ContactPair {
+                        kind: PairKind::NodeWall,
+                        i: i as u32,
+                        j: w as u32,
+                        geometry: Geometry::NodeWall,
+                        law: (n.material as usize * MAX_MATERIALS + wall.material as usize) as u8,
+                        nodes: [i as u32; 4],
+                        radii: [n.radius, 0.0],
+                        ..ContactPair::EMPTY
+                    };
+                    np += 1;
+                }
+            }
+        }
+        self.n_shape_pairs = n_shape_pairs;
+        // Carry history over (both lists are sorted by key); bank what dropped pairs
+        // dissipated.
+        let mut o = 0usize;
+        for k in 0..np {
+            let key = self.scratch[k].key();
+            while o < self.n_pairs && self.pairs[o].key() < key {
+                self.contact_work_banked += self.pairs[o].dissipated;
+                o += 1;
+            }
+            if o < self.n_pairs && self.pairs[o].key() == key {
+                let old = self.pairs[o];
+                self.scratch[k].carry(&old);
+                o += 1;
+            }
+        }
+        for p in self.pairs[o..self.n_pairs].iter() {
+            self.contact_work_banked += p.dissipated;
+        }
+        core::mem::swap(&mut self.pairs, &mut self.scratch);
+        self.n_pairs = np;
+        super::nodepass::build_contact_incidence(
+            &mut self.info[..self.n_nodes],
+            &self.pairs[..np],
+            &self.shapes[..self.n_shapes],
+            self.contact_incidence,
+        );
+        let c = &mut self.nodes;
+        for (i, n) in self.info[..self.n_nodes].iter().enumerate() {
+            let p = c.get3(col::POS, i);
+            c.set3(col::ANCHOR, i, p);
+            let r = n.incidence.contacts;
+            c.set(col::CONTACTS, i, (r[1] - r[0]) as Real);
+        }
+        for w in self.walls[..self.n_walls].iter_mut() {
+            w.anchor = w.point;
+        }
+        self.rebuild = false;
+        self.cuts.parts = 0;
+        Ok(())
+    }
+
+    /// True if a wall has moved past its margin (half the skin) since the last build.
+    pub(super) fn walls_moved(&self) -> bool {
+        let m = 0.5 * self.params.skin;
+        self.walls[..self.n_walls]
+            .iter()
+            .any(|w| (w.point - w.anchor).length_squared() > m * m)
+    }
+}

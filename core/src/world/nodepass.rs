@@ -1,0 +1,466 @@
+//! The per-node pass of a step: each node gathers the loads of its bonds and contacts, takes
+//! its second half kick and adds to its own energy account.
+//!
+//! Each node reads its loads itself, through its *incidence lists* (caller storage,
+//! [`crate::Buffers`]): the bonds it is an end of, in bond order, built once by
+//! [`crate::World::prepare`], and the pair ends it takes, in pair order, built with every
+//! neighbour list. A node therefore adds the same values in the same order whatever the
+//! blocks, and needs nothing from any other node, so the pass runs on any number of threads.
+//!
+//! A node adds what global damping took from it and what its prescribed motion or applied
+//! loads fed in to its own running totals; whether a node went non-finite is a flag whose
+//! merge is exact.
+
+use crate::bond::state;
+use crate::columns::{lanes, put3, vec3, Block, ColumnsRef, Group};
+use crate::contact::{ContactPair, PairKind, Shape, ENDS_PER_PAIR};
+use crate::node::{col, pass, Incidence, Motion, NodeInfo};
+use crate::num::{Wide, LANES, V3};
+use crate::real::{Real, Vec3};
+
+/// How a contact pair's loads reach one of its nodes (the low bits of an incidence entry).
+mod role {
+    /// The whole load of the pair's first side (a sphere, or the node of a node–wall pair).
+    pub const FIRST: u32 = 0;
+    /// The first side's segment, its first node: weight `1 − s`.
+    pub const FIRST_A: u32 = 1;
+    /// The first side's segment, its second node: weight `s`.
+    pub const FIRST_B: u32 = 2;
+    /// The whole (opposite) load of the second side, a sphere.
+    pub const SECOND: u32 = 3;
+    /// The second side's segment, its first node: weight `1 − t`.
+    pub const SECOND_A: u32 = 4;
+    /// The second side's segment, its second node: weight `t`.
+    pub const SECOND_B: u32 = 5;
+    /// Bits of the role in an entry.
+    pub const BITS: u32 = 3;
+}
+
+/// The nodes a pair loads and how, in a fixed order.
+fn pair_ends(pair: &ContactPair, shapes: &[Shape]) -> ([(u32, u32); ENDS_PER_PAIR], usize) {
+    let mut out = [(0u32, 0u32); ENDS_PER_PAIR];
+    let mut k = 0;
+    match pair.kind {
+        PairKind::NodeWall => {
+            out[0] = (pair.i, role::FIRST);
+            k = 1;
+        }
+        PairKind::Shapes => {
+            let sides = [
+                (shapes[pair.i as usize], role::FIRST),
+                (shapes[pair.j as usize], role::SECOND),
+            ];
+            for (sh, whole) in sides {
+                if sh.a == sh.b {
+                    out[k] = (sh.a, whole);
+                    k += 1;
+                } else {
+                    out[k] = (sh.a, whole + 1);
+                    out[k + 1] = (sh.b, whole + 2);
+                    k += 2;
+                }
+            }
+        }
+    }
+    (out, k)
+}
+
+/// Builds the bond incidence list: for every node, `bond << 1 | end` (end 0: the bond's
+/// `a`) of the bonds it is an end of, in bond order.
+pub(super) fn build_bond_incidence(nodes: &mut [NodeInfo], ends: &[[u32; 2]], list: &mut [u32]) {
+    build_incidence(
+        nodes,
+        list,
+        |inc| &mut inc.bonds,
+        |visit| {
+            for (k, &[a, b]) in ends.iter().enumerate() {
+                visit(a, (k as u32) << 1);
+                visit(b, (k as u32) << 1 | 1);
+            }
+        },
+    );
+}
+
+/// Builds the contact incidence list: for every node, `pair << 3 | role` of the pair ends it
+/// takes, in pair order.
+pub(super) fn build_contact_incidence(
+    nodes: &mut [NodeInfo],
+    pairs: &[ContactPair],
+    shapes: &[Shape],
+    list: &mut [u32],
+) {
+    build_incidence(
+        nodes,
+        list,
+        |inc| &mut inc.contacts,
+        |visit| {
+            for (index, p) in pairs.iter().enumerate() {
+                let (ends, k) = pair_ends(p, shapes);
+                for &(node, role) in &ends[..k] {
+                    visit(node, (index as u32) << role::BITS | role);
+                }
+            }
+        },
+    );
+}
+
+/// Fills an incidence list by counting sort: `entries` calls its argument with
+/// `(node, entry)` for every entry in item order (twice: once to count, once to place), and
+/// each node's `range` of `list` receives its entries in that order.
+fn build_incidence(
+    nodes: &mut [NodeInfo],
+    list: &mut [u32],
+    range: fn(&mut Incidence) -> &mut [u32; 2],
+    entries: impl Fn(&mut dyn FnMut(u32, u32)),
+) {
+    for n in nodes.iter_mut() {
+        *range(&mut n.incidence) = [0; 2];
+    }
+    entries(&mut |node, _| range(&mut nodes[node as usize].incidence)[1] += 1);
+    let mut start = 0u32;
+    for n in nodes.iter_mut() {
+        let r = range(&mut n.incidence);
+        let count = r[1];
+        *r = [start, start];
+        start += count;
+    }
+    entries(&mut |node, entry| {
+        let r = range(&mut nodes[node as usize].incidence);
+        list[r[1] as usize] = entry;
+        r[1] += 1;
+    });
+}
+
+/// A block of consecutive nodes: their hot columns and their records.
+pub(crate) struct NodeBlock<'a> {
+    pub cols: Block<'a, { col::COUNT }>,
+    pub info: &'a mut [NodeInfo],
+}
+
+/// What every node of a pass reads: the loads of the step and its parameters.
+pub(super) struct NodePass<'w> {
+    pub bond_state: ColumnsRef<'w, { state::COUNT }>,
+    pub bond_incidence: &'w [u32],
+    pub pairs: &'w [ContactPair],
+    pub contact_incidence: &'w [u32],
+    pub gravity: Vec3,
+    pub damping: Real,
+    pub dt: Real,
+    /// Take the second half kick (not when preparing).
+    pub kick: bool,
+}
+
+/// Power a node's prescribed motion or applied loads feed in at forces `f`, `t`, W (the sign
+/// as the boundary work counts it).
+#[inline]
+fn boundary_power(n: &NodeInfo, f: Vec3, t: Vec3, v: Vec3, w: Vec3) -> Real {
+    match n.motion {
+        Motion::Prescribed { .. } => -(f.dot(v) + t.dot(w)),
+        Motion::Free => n.applied_force.dot(v) + n.applied_torque.dot(w),
+        Motion::Pinned => n.applied_torque.dot(w),
+        Motion::Fixed => 0.0,
+    }
+}
+
+impl NodePass<'_> {
+    /// Every node's pass in `block`: new forces (gravity, applied loads, global damping, then
+    /// bond loads in bond order, then contact loads in pair order), the boundary power before
+    /// and after, the second half kick; returns true if a node went non-finite.
+    pub(super) fn run(&self, block: &mut NodeBlock<'_>) -> bool {
+        pass_stage(self, block)
+    }
+
+    #[inline(always)]
+    fn run_inline<W: Wide>(&self, block: &mut NodeBlock<'_>) -> bool {
+        let n = block.info.len();
+        let mut non_finite = false;
+        for g in 0..n.div_ceil(LANES) {
+            let i = g * LANES;
+            if i + LANES <= n {
+                if let Some(chain) = group_kind(block.cols.cols.group(g)) {
+                    non_finite |= self.group::<W>(block, g, chain);
+                    continue;
+                }
+            }
+            for i in i..(i + LANES).min(n) {
+                non_finite |= self.single(block, i);
+            }
+        }
+        non_finite
+    }
+
+    /// The bond-state field `c..c + 3` of bonds `idx` (plain loads if consecutive).
+    #[inline(always)]
+    fn bond3<W: Wide>(&self, c: usize, idx: [Real; LANES]) -> V3<W> {
+        let st = &self.bond_state;
+        let j = idx[0];
+        if idx[1] == j + 1.0 && idx[2] == j + 2.0 && idx[3] == j + 3.0 {
+            let w = st.window(j as usize);
+            V3::new(
+                W::from_array(w.lanes(c).0),
+                W::from_array(w.lanes(c + 1).0),
+                W::from_array(w.lanes(c + 2).0),
+            )
+        } else {
+            V3::new(
+                W::from_array(gather(st, c, idx)),
+                W::from_array(gather(st, c + 1, idx)),
+                W::from_array(gather(st, c + 2, idx)),
+            )
+        }
+    }
+
+    /// The lane path for the block's group `g` (four nodes that are all chain nodes, `chain`,
+    /// or all without bonds); the same operations in the same order as [`NodePass::single`].
+    #[inline(always)]
+    fn group<W: Wide>(&self, block: &mut NodeBlock<'_>, g: usize, chain: bool) -> bool {
+        let c = block.cols.cols.group_mut(g);
+        let (damping, dt) = (W::splat(self.damping), W::splat(self.dt));
+        let half = W::splat(0.5 * self.dt);
+        let v: V3<W> = vec3(c, col::VEL);
+        let w: V3<W> = vec3(c, col::SPIN);
+        let (mass, inertia): (W, W) = (lanes(c, col::MASS), lanes(c, col::INERTIA));
+        let gravity = V3::new(
+            W::splat(self.gravity.x),
+            W::splat(self.gravity.y),
+            W::splat(self.gravity.z),
+        );
+        let mut force = gravity.scale(mass);
+        let mut torque = V3::<W>::zero();
+        if self.damping > 0.0 {
+            force = force - v.scale(damping * mass);
+            torque = torque - w.scale(damping * inertia);
+            let work = lanes::<W, { col::COUNT }>(c, col::DAMPING_WORK)
+                + damping * (mass * v.dot(v) + inertia * w.dot(w)) * dt;
+            c[col::DAMPING_WORK] = work.to_array();
+        }
+        if chain {
+            // As the b end of one bond, then as the a end of the other.
+            let (prev, next) = (c[col::CHAIN], c[col::NEXT]);
+            force = force + self.bond3(state::FORCE_B, prev);
+            torque = torque + self.bond3(state::TORQUE_B, prev);
+            force = force - self.bond3(state::FORCE_B, next);
+            torque = torque + self.bond3(state::TORQUE_A, next);
+        }
+        // Contacts lane by lane, after the bonds, as the single path adds them.
+        let contacts = c[col::CONTACTS];
+        if contacts[0] + contacts[1] + contacts[2] + contacts[3] > 0.0 {
+            let (mut f, mut t) = (
+                [force.x.to_array(), force.y.to_array(), force.z.to_array()],
+                [
+                    torque.x.to_array(),
+                    torque.y.to_array(),
+                    torque.z.to_array(),
+                ],
+            );
+            for k in 0..LANES {
+                let r = block.info[g * LANES + k].incidence.contacts;
+                if r[1] > r[0] {
+                    let (fk, tk) = self.add_contacts(
+                        r,
+                        Vec3::new(f[0][k], f[1][k], f[2][k]),
+                        Vec3::new(t[0][k], t[1][k], t[2][k]),
+                    );
+                    (f[0][k], f[1][k], f[2][k]) = (fk.x, fk.y, fk.z);
+                    (t[0][k], t[1][k], t[2][k]) = (tk.x, tk.y, tk.z);
+                }
+            }
+            force = V3::new(
+                W::from_array(f[0]),
+                W::from_array(f[1]),
+                W::from_array(f[2]),
+            );
+            torque = V3::new(
+                W::from_array(t[0]),
+                W::from_array(t[1]),
+                W::from_array(t[2]),
+            );
+        }
+        put3(c, col::FORCE, force);
+        put3(c, col::TORQUE, torque);
+        if !self.kick {
+            return false;
+        }
+        let zero = W::splat(0.0);
+        let (inv_m, inv_i): (W, W) = (lanes(c, col::INV_MASS), lanes(c, col::INV_INERTIA));
+        let v = V3::select(zero.lt(inv_m), v + force.scale(half * inv_m), v);
+        let w = V3::select(zero.lt(inv_i), w + torque.scale(half * inv_i), w);
+        put3(c, col::VEL, v);
+        put3(c, col::SPIN, w);
+        let p: V3<W> = vec3(c, col::POS);
+        // Non-finite: x − x is 0 for a finite x and NaN otherwise (and NaN != 0).
+        let all = p.dot(p) + v.dot(v) + w.dot(w);
+        let bad = (all - all).to_array();
+        let rotates = inv_i.to_array();
+        (0..LANES).any(|k| bad[k] != 0.0 && rotates[k] > 0.0)
+    }
+
+    /// Adds the contact loads of incidence range `r` to `force`, `torque` (in pair order).
+    #[inline(always)]
+    fn add_contacts(&self, r: [u32; 2], mut force: Vec3, mut torque: Vec3) -> (Vec3, Vec3) {
+        for &e in &self.contact_incidence[r[0] as usize..r[1] as usize] {
+            let p = &self.pairs[(e >> role::BITS) as usize];
+            if !p.touching {
+                continue;
+            }
+            let l = &p.loads;
+            let (f, t, wt) = match e & ((1 << role::BITS) - 1) {
+                role::FIRST => {
+                    force += l.force;
+                    torque += l.torque_1;
+                    continue;
+                }
+                role::FIRST_A => (l.force, l.torque_1, 1.0 - p.s),
+                role::FIRST_B => (l.force, l.torque_1, p.s),
+                role::SECOND => {
+                    force += -l.force;
+                    torque += l.torque_2;
+                    continue;
+                }
+                role::SECOND_A => (-l.force, l.torque_2, 1.0 - p.t),
+                role::SECOND_B => (-l.force, l.torque_2, p.t),
+                _ => continue, // no other roles are made
+            };
+            force += f * wt;
+            torque += t * wt;
+        }
+        (force, torque)
+    }
+
+    /// Node `i` of a block alone: new forces (gravity, applied loads, global damping, then
+    /// bond loads in bond order, then contact loads in pair order), the boundary power before
+    /// and after, the second half kick; returns true if it went non-finite.
+    #[inline(always)]
+    fn single(&self, block: &mut NodeBlock<'_>, i: usize) -> bool {
+        let c = &mut block.cols.cols;
+        let n = &mut block.info[i];
+        let st = &self.bond_state;
+        let (damping, dt) = (self.damping, self.dt);
+        let half = 0.5 * dt;
+        let v = Vec3::from_array(c.get3(col::VEL, i));
+        let w = Vec3::from_array(c.get3(col::SPIN, i));
+        let boundary = n.pass & pass::BOUNDARY != 0;
+        let power_before = if boundary {
+            let f = Vec3::from_array(c.get3(col::FORCE, i));
+            let t = Vec3::from_array(c.get3(col::TORQUE, i));
+            boundary_power(n, f, t, v, w)
+        } else {
+            0.0
+        };
+        let (mass, inertia) = (c.get(col::MASS, i), c.get(col::INERTIA, i));
+        let mut force = self.gravity * mass;
+        let mut torque = Vec3::ZERO;
+        if boundary {
+            if n.is_free() {
+                force += n.applied_force;
+            }
+            if n.rotates() {
+                torque = n.applied_torque;
+            }
+        }
+        if damping > 0.0 {
+            force -= v * (damping * mass);
+            torque -= w * (damping * inertia);
+            let work =
+                c.get(col::DAMPING_WORK, i) + damping * (mass * v.dot(v) + inertia * w.dot(w)) * dt;
+            c.set(col::DAMPING_WORK, i, work);
+        }
+        let chain = c.get(col::CHAIN, i);
+        if chain >= 0.0 {
+            // A chain node: as the b end of one bond, then as the a end of the other (the lane
+            // path's order).
+            let (prev, next) = (chain as usize, c.get(col::NEXT, i) as usize);
+            force += Vec3::from_array(st.get3(state::FORCE_B, prev));
+            torque += Vec3::from_array(st.get3(state::TORQUE_B, prev));
+            force -= Vec3::from_array(st.get3(state::FORCE_B, next));
+            torque += Vec3::from_array(st.get3(state::TORQUE_A, next));
+        } else {
+            let [b0, b1] = n.incidence.bonds;
+            for &e in &self.bond_incidence[b0 as usize..b1 as usize] {
+                let b = (e >> 1) as usize;
+                let fb = Vec3::from_array(st.get3(state::FORCE_B, b));
+                if e & 1 == 0 {
+                    force -= fb;
+                    torque += Vec3::from_array(st.get3(state::TORQUE_A, b));
+                } else {
+                    force += fb;
+                    torque += Vec3::from_array(st.get3(state::TORQUE_B, b));
+                }
+            }
+        }
+        let (force, torque) = self.add_contacts(n.incidence.contacts, force, torque);
+        c.set3(col::FORCE, i, force.to_array());
+        c.set3(col::TORQUE, i, torque.to_array());
+        if boundary {
+            n.boundary_work += power_before * half + boundary_power(n, force, torque, v, w) * half;
+        }
+        if !self.kick {
+            return false;
+        }
+        if n.is_free() {
+            let v = v + force * (half * c.get(col::INV_MASS, i));
+            c.set3(col::VEL, i, v.to_array());
+        }
+        if n.rotates() {
+            let w = w + torque * (half * c.get(col::INV_INERTIA, i));
+            c.set3(col::SPIN, i, w.to_array());
+            let pos = Vec3::from_array(c.get3(col::POS, i));
+            let v = Vec3::from_array(c.get3(col::VEL, i));
+            return !(pos.is_finite() && v.is_finite() && w.is_finite());
+        }
+        false
+    }
+}
+
+/// Field `c` of bonds `idx`.
+#[inline(always)]
+fn gather(st: &ColumnsRef<'_, { state::COUNT }>, c: usize, idx: [Real; LANES]) -> [Real; LANES] {
+    [
+        st.get(c, idx[0] as usize),
+        st.get(c, idx[1] as usize),
+        st.get(c, idx[2] as usize),
+        st.get(c, idx[3] as usize),
+    ]
+}
+
+/// Whether a group of four nodes can take the lane path: `Some(true)` if all are chain
+/// nodes, `Some(false)` if none has bonds, `None` otherwise.
+#[inline(always)]
+fn group_kind(c: &Group<{ col::COUNT }>) -> Option<bool> {
+    let chain = c[col::CHAIN];
+    let none = col::NO_BONDS as Real;
+    if chain[0] == none && chain[1] == none && chain[2] == none && chain[3] == none {
+        return Some(false);
+    }
+    (chain[0] >= 0.0 && chain[1] >= 0.0 && chain[2] >= 0.0 && chain[3] >= 0.0).then_some(true)
+}
+
+/// The [`col::CHAIN`] and [`col::NEXT`] values of a node from its bond incidence entries: a
+/// chain node is the b end of one bond and the a end of another, nothing else.
+pub(super) fn chain_of(n: &NodeInfo, bond_incidence: &[u32]) -> (Real, Real) {
+    let [b0, b1] = n.incidence.bonds;
+    let entries = &bond_incidence[b0 as usize..b1 as usize];
+    let irregular = (col::IRREGULAR as Real, 0.0);
+    if n.pass & pass::BOUNDARY != 0 {
+        return irregular;
+    }
+    match *entries {
+        [] => (col::NO_BONDS as Real, 0.0),
+        [x, y] if (x ^ y) & 1 == 1 => {
+            let (as_b, as_a) = if x & 1 == 1 { (x, y) } else { (y, x) };
+            ((as_b >> 1) as Real, (as_a >> 1) as Real)
+        }
+        _ => irregular,
+    }
+}
+
+/// [`NodePass::run_inline`] on lanes of `W`.
+#[inline(always)]
+fn pass_with<W: Wide>(pass: &NodePass<'_>, block: &mut NodeBlock<'_>) -> bool {
+    pass.run_inline::<W>(block)
+}
+
+crate::simd::with_avx2_lanes! {
+    /// [`NodePass::run`], built for the baseline and for AVX2 ([`crate::simd`]).
+    fn pass_stage<'s, 'b, 'c>(pass: &'s NodePass<'c>, block: &'s mut NodeBlock<'b>) -> bool = pass_with
+}
