@@ -268,6 +268,12 @@ pub struct Window<'a, const K: usize> {
 }
 
 impl<const K: usize> Window<'_, K> {
+    /// Field `c` of the four items, as any lane type.
+    #[inline(always)]
+    pub fn wide<W: Wide>(&self, c: usize) -> W {
+        W::window(&self.a[c], &self.b[c], self.r)
+    }
+
     /// Field `c` of the four items.
     #[inline(always)]
     pub fn lanes(&self, c: usize) -> Lanes {

@@ -150,6 +150,11 @@ impl Node {
         self.flags = flags;
         self
     }
+    /// Sets the orientation.
+    pub fn with_rotation(mut self, rot: Quat) -> Self {
+        self.rot = rot;
+        self
+    }
     /// Sets the velocity.
     pub fn with_velocity(mut self, vel: Vec3) -> Self {
         self.vel = vel;

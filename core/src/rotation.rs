@@ -4,6 +4,28 @@
 use crate::num::{Num, Q4, V3};
 use crate::real::{m, Quat, Real, Vec3};
 
+/// The smallest rotation taking unit vector `from` to unit vector `to`:
+/// `normalize(from × to, 1 + from·to)`, which keeps full relative precision at small angles
+/// (glam's `Quat::from_rotation_arc` returns the identity below about √(4ε)).
+pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
+    let w = 1.0 + from.dot(to);
+    if w < 1e-6 {
+        // Nearly opposite: turn by π about any axis normal to `from`.
+        let axis = from.any_orthonormal_vector();
+        return Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0);
+    }
+    let c = from.cross(to);
+    Quat::from_xyzw(c.x, c.y, c.z, w).normalize()
+}
+
+/// The frame of a wire segment from `from` to `to`: the smallest rotation taking x onto it.
+/// Model builders give each wire node the frame of its outgoing segment (its inertia is
+/// isotropic, so any body frame will do), so that the bond's frame relative to the node is
+/// the identity.
+pub fn segment_frame(from: Vec3, to: Vec3) -> Quat {
+    rotation_arc(Vec3::X, (to - from).normalize())
+}
+
 /// Rotation vector of a unit quaternion (its logarithm times two), taking the short way
 /// round: `2·atan2(|v|, w)·v/|v|`.
 pub fn rotation_vector(q: Quat) -> Vec3 {

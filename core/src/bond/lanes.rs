@@ -58,15 +58,26 @@ impl BondStage<'_> {
             let k = &self.params.group(first_group + g)[param::KIND];
             if i + LANES <= n && k[0] <= lane && k[1] <= lane && k[2] <= lane && k[3] <= lane {
                 let hinged = k[0] + k[1] + k[2] + k[3] > 0.0;
+                let al = &self.params.group(first_group + g)[param::ALIGNED];
+                let aligned = al[0] + al[1] + al[2] + al[3] == 4.0;
                 let ends = self.ends_kind(block.state.start + i);
                 // One straight-line instantiation per case: no lane is indexed at run time.
-                breaks |= match (ends, hinged) {
-                    (Ends4::Run, false) => self.group::<W, RUN, false>(block, g),
-                    (Ends4::Closing, false) => self.group::<W, CLOSING, false>(block, g),
-                    (Ends4::Gather, false) => self.group::<W, GATHER, false>(block, g),
-                    (Ends4::Run, true) => self.group::<W, RUN, true>(block, g),
-                    (Ends4::Closing, true) => self.group::<W, CLOSING, true>(block, g),
-                    (Ends4::Gather, true) => self.group::<W, GATHER, true>(block, g),
+                breaks |= match (ends, hinged, aligned) {
+                    (Ends4::Run, false, true) => self.group::<W, RUN, false, true>(block, g),
+                    (Ends4::Closing, false, true) => {
+                        self.group::<W, CLOSING, false, true>(block, g)
+                    }
+                    (Ends4::Gather, false, true) => self.group::<W, GATHER, false, true>(block, g),
+                    (Ends4::Run, false, false) => self.group::<W, RUN, false, false>(block, g),
+                    (Ends4::Closing, false, false) => {
+                        self.group::<W, CLOSING, false, false>(block, g)
+                    }
+                    (Ends4::Gather, false, false) => {
+                        self.group::<W, GATHER, false, false>(block, g)
+                    }
+                    (Ends4::Run, true, _) => self.group::<W, RUN, true, false>(block, g),
+                    (Ends4::Closing, true, _) => self.group::<W, CLOSING, true, false>(block, g),
+                    (Ends4::Gather, true, _) => self.group::<W, GATHER, true, false>(block, g),
                 };
             } else {
                 for i in i..(i + LANES).min(n) {
@@ -101,45 +112,45 @@ impl BondStage<'_> {
     /// with node `last` in lane 3 for [`CLOSING`], `idx` for [`GATHER`].
     #[inline(always)]
     fn nodes4<W: Wide, const ENDS: u8>(&self, idx: [u32; LANES]) -> (V3<W>, Q4<W>) {
-        let f = |column: usize| self.node_field::<ENDS>(column, idx);
         (
             V3::new(
-                W::from_array(f(col::POS)),
-                W::from_array(f(col::POS + 1)),
-                W::from_array(f(col::POS + 2)),
+                self.node_field::<W, ENDS>(col::POS, idx),
+                self.node_field::<W, ENDS>(col::POS + 1, idx),
+                self.node_field::<W, ENDS>(col::POS + 2, idx),
             ),
             Q4::new(
-                W::from_array(f(col::ROT)),
-                W::from_array(f(col::ROT + 1)),
-                W::from_array(f(col::ROT + 2)),
-                W::from_array(f(col::ROT + 3)),
+                self.node_field::<W, ENDS>(col::ROT, idx),
+                self.node_field::<W, ENDS>(col::ROT + 1, idx),
+                self.node_field::<W, ENDS>(col::ROT + 2, idx),
+                self.node_field::<W, ENDS>(col::ROT + 3, idx),
             ),
         )
     }
 
     /// Node field `column` of lanes `idx` (see [`BondStage::nodes4`]).
     #[inline(always)]
-    fn node_field<const ENDS: u8>(&self, column: usize, idx: [u32; LANES]) -> [Real; LANES] {
+    fn node_field<W: Wide, const ENDS: u8>(&self, column: usize, idx: [u32; LANES]) -> W {
         let c = &self.nodes;
         if ENDS == GATHER {
-            return [
+            return W::set(
                 c.get(column, idx[0] as usize),
                 c.get(column, idx[1] as usize),
                 c.get(column, idx[2] as usize),
                 c.get(column, idx[3] as usize),
-            ];
+            );
         }
-        let mut l = c.window(idx[0] as usize).lanes(column);
+        let l: W = c.window(idx[0] as usize).wide(column);
         if ENDS == CLOSING {
-            l.0[3] = c.get(column, idx[3] as usize);
+            l.with_last(c.get(column, idx[3] as usize))
+        } else {
+            l
         }
-        l.0
     }
 
     /// The lane kernel on the block's group `g` (four bonds, their nodes lying as `ENDS`
     /// says, `HINGED` if one has plastic hinges); true if one breaks.
     #[inline(always)]
-    fn group<W: Wide, const ENDS: u8, const HINGED: bool>(
+    fn group<W: Wide, const ENDS: u8, const HINGED: bool, const ALIGNED: bool>(
         &self,
         block: &mut BondBlock<'_>,
         g: usize,
@@ -149,7 +160,18 @@ impl BondStage<'_> {
         let e = &self.ends[first..first + LANES];
         let (pa, qa) = self.nodes4::<W, ENDS>([e[0][0], e[1][0], e[2][0], e[3][0]]);
         let (pb, qb) = self.nodes4::<W, ENDS>([e[0][1], e[1][1], e[2][1], e[3][1]]);
-        let fa = qa.mul(quat::<W, { param::COUNT }>(p, param::REF_A));
+        // A lane whose reference at a is the identity takes node a's frame as it is (the
+        // scalar path's rule, so the bits are the same however the bonds are grouped).
+        let fa = if ALIGNED {
+            qa
+        } else {
+            let aligned = W::splat(0.5).lt(lanes(p, param::ALIGNED));
+            Q4::select(
+                aligned,
+                qa,
+                qa.mul(quat::<W, { param::COUNT }>(p, param::REF_A)),
+            )
+        };
         let fb = qb.mul(quat::<W, { param::COUNT }>(p, param::REF_B));
         let ld = |c: usize| -> W { lanes(p, c) };
         let fr = frame::measure(pa, pb, fa, fb);

@@ -131,8 +131,11 @@ pub mod param {
     pub const INV_SHEAR: usize = 17;
     /// What computes the bond ([`super::kind`]).
     pub const KIND: usize = 18;
+    /// 1 if the frame's reference relative to node a is the identity (the node's frame is
+    /// the bond's: the update skips a quaternion product), else 0.
+    pub const ALIGNED: usize = 19;
     /// Number of columns.
-    pub const COUNT: usize = 19;
+    pub const COUNT: usize = 20;
 }
 
 /// Column indices of a bond's state ([`crate::storage::Buffers::bond_state`]).
@@ -243,7 +246,11 @@ impl Bond {
         prev: Option<&Deformation<Real>>,
         beta_dt: Real,
     ) -> Updated {
-        let fa = ends.qa.mul(Q4::from_quat(self.ref_a));
+        let fa = if self.ref_a == Quat::IDENTITY {
+            ends.qa
+        } else {
+            ends.qa.mul(Q4::from_quat(self.ref_a))
+        };
         let fb = ends.qb.mul(Q4::from_quat(self.ref_b));
         let fr = frame::measure(ends.pa, ends.pb, fa, fb);
         let now = Deformation {

@@ -2,7 +2,8 @@
 //! spring with Coulomb limit and history, and rolling resistance (elastic–plastic spring).
 
 use super::material::PairLaw;
-use crate::real::{m, Real, Vec3};
+use crate::num::{Num, V3};
+use crate::real::{Real, Vec3};
 
 /// Kinematics of one contact point, as the narrow phase sees it.
 #[derive(Clone, Copy, Debug)]
@@ -71,116 +72,237 @@ impl ContactLoads {
     };
 }
 
-/// Keeps a history vector in the tangent plane of `n`, with its length unchanged.
-#[inline]
-fn rotate_into_plane(h: Vec3, n: Vec3) -> Vec3 {
-    let len2 = h.length_squared();
-    if len2 == 0.0 {
-        return h;
+/// The contact law's constants for one pair of materials (or four lanes of them).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LawParams<T> {
+    /// Hertz: E*. Linear: k_n.
+    pub stiffness: T,
+    /// Hertz: G*. Linear: k_t/k_n.
+    pub tangential: T,
+    /// Dashpot coefficient α.
+    pub alpha: T,
+    /// √(k_t/k_n).
+    pub damping_ratio: T,
+    /// Coulomb friction coefficient.
+    pub friction: T,
+    /// Rolling resistance coefficient.
+    pub rolling: T,
+}
+
+impl LawParams<Real> {
+    /// The constants of a pair law.
+    pub(crate) fn of(law: &PairLaw) -> Self {
+        LawParams {
+            stiffness: law.stiffness,
+            tangential: law.tangential,
+            alpha: law.alpha,
+            damping_ratio: law.tangential_damping_ratio,
+            friction: law.friction,
+            rolling: law.rolling,
+        }
     }
-    let p = h - n * h.dot(n);
-    let p2 = p.length_squared();
-    if p2 == 0.0 {
-        Vec3::ZERO
+}
+
+/// A contact point (or four lanes of them), as [`ContactPoint`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Point<T> {
+    pub normal: V3<T>,
+    pub overlap: T,
+    pub lever_1: V3<T>,
+    pub lever_2: V3<T>,
+    pub rel_velocity: V3<T>,
+    pub rel_angvel: V3<T>,
+    pub inv_mass: T,
+    pub radius: T,
+}
+
+/// A contact's history (or four lanes of them), as [`History`], with its last force.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Hist<T> {
+    pub tangential: V3<T>,
+    pub rolling: V3<T>,
+    pub energy: T,
+    pub rolling_torque: V3<T>,
+    pub last_force: V3<T>,
+}
+
+/// A contact's result (or four lanes of them): force on body 1, torques, normal force, and
+/// the energy dissipated in the step.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Out<T> {
+    pub force: V3<T>,
+    pub torque_1: V3<T>,
+    pub torque_2: V3<T>,
+    pub normal_force: T,
+    pub dissipated: T,
+}
+
+/// Keeps a history vector in the tangent plane of `n`, with its length unchanged (zero if it
+/// was zero or normal to the plane).
+#[inline(always)]
+fn rotate_into_plane<T: Num>(h: V3<T>, n: V3<T>) -> V3<T> {
+    let zero = T::splat(0.0);
+    let len2 = h.dot(h);
+    let p = h - n.scale(h.dot(n));
+    let p2 = p.dot(p);
+    let keep = zero.lt(p2);
+    // A zero or normal `h` gives 0; `len2/p2` is only used where p2 > 0.
+    let scale = T::select(
+        keep,
+        (len2 / T::select(keep, p2, T::splat(1.0))).sqrt(),
+        zero,
+    );
+    p.scale(scale)
+}
+
+/// The contact law for one contact point over a step `dt` (or four side by side): normal
+/// (Hertz if `HERTZ`, else linear) with its dashpot, tangential spring with Coulomb limit
+/// and history, rolling resistance if `ROLLING`. Updates `hist`; returns the loads and the
+/// energy dissipated in this step: the work the contact's forces took from the bodies (the
+/// mean of last step's and this step's loads over this step's motion, as velocity Verlet's
+/// kinetic energy change does) minus the change of its stored energy, so that damping,
+/// sliding, rolling slip and the Mindlin stiffness change all land there and the energy
+/// balance closes by construction.
+#[inline(always)]
+pub(crate) fn law<T: Num, const HERTZ: bool, const ROLLING: bool>(
+    law: &LawParams<T>,
+    cp: &Point<T>,
+    hist: &mut Hist<T>,
+    dt: T,
+) -> Out<T> {
+    let zero = T::splat(0.0);
+    let half = T::splat(0.5);
+    let n = cp.normal;
+    let delta = cp.overlap;
+    // Normal: elastic force, tangent stiffness, stored energy.
+    let (f_el, k_tan, e_n, k_t) = if HERTZ {
+        let sd = (cp.radius * delta).sqrt();
+        let f = T::splat(4.0 / 3.0) * law.stiffness * sd * delta;
+        (
+            f,
+            T::splat(2.0) * law.stiffness * sd,
+            T::splat(0.4) * f * delta,
+            T::splat(8.0) * law.tangential * sd,
+        )
     } else {
-        p * m::sqrt(len2 / p2)
+        let k = law.stiffness;
+        (k * delta, k, half * k * delta * delta, law.tangential * k)
+    };
+    let vn = cp.rel_velocity.dot(n);
+    // Dashpots α·√(m*·k): the tangential one from the normal one by √(k_t/k_n).
+    let c_n = law.alpha * (k_tan / cp.inv_mass).sqrt();
+    let c_t = c_n * law.damping_ratio;
+    let f_n = (f_el - c_n * vn).max(zero);
+
+    // Tangential spring with Coulomb limit.
+    let vt = cp.rel_velocity - n.scale(vn);
+    let xi = rotate_into_plane(hist.tangential, n) + vt.scale(dt);
+    let f_t = -(xi.scale(k_t)) - vt.scale(c_t);
+    let limit = law.friction * f_n;
+    let ft2 = f_t.dot(f_t);
+    let slides = (limit * limit).lt(ft2);
+    let grip = zero.lt(limit);
+    // Sliding: scaled back onto the cone (or zero without friction), and the spring set so
+    // that it holds the sliding force.
+    let shrink = T::select(
+        grip,
+        limit / T::select(slides, ft2, T::splat(1.0)).sqrt(),
+        zero,
+    );
+    let f_t = V3::select(slides, f_t.scale(shrink), f_t);
+    let held = (f_t + vt.scale(c_t)).scale(-(T::splat(1.0) / k_t));
+    let xi = V3::select(slides, V3::select(grip, held, V3::zero()), xi);
+    let e_t = half * k_t * xi.dot(xi);
+    hist.tangential = xi;
+
+    // Rolling resistance: elastic–plastic spring, k_r = 2.25·k_n·μ_r²·R*² (Ai et al. 2011),
+    // limited to μ_r·R*·F_n.
+    let (m_r, e_r) = if ROLLING {
+        let w = cp.rel_angvel - n.scale(cp.rel_angvel.dot(n));
+        let k_r = T::splat(2.25) * k_tan * law.rolling * law.rolling * cp.radius * cp.radius;
+        let th = rotate_into_plane(hist.rolling, n) + w.scale(dt);
+        let m_r = -(th.scale(k_r));
+        let lim = law.rolling * cp.radius * f_n;
+        let mr2 = m_r.dot(m_r);
+        let over = (lim * lim).lt(mr2);
+        let grip = zero.lt(lim);
+        let shrink = T::select(grip, lim / T::select(over, mr2, T::splat(1.0)).sqrt(), zero);
+        let m_r = V3::select(over, m_r.scale(shrink), m_r);
+        let th = V3::select(over, m_r.scale(-(T::splat(1.0) / k_r)), th);
+        hist.rolling = th;
+        (m_r, half * k_r * th.dot(th))
+    } else {
+        (V3::zero(), zero)
+    };
+
+    let force = n.scale(f_n) + f_t;
+    let energy = e_n + e_t + e_r;
+    let mut power = (force + hist.last_force).dot(cp.rel_velocity) * half;
+    if ROLLING {
+        power = power + (m_r + hist.rolling_torque).dot(cp.rel_angvel) * half;
+    }
+    let dissipated = -(power * dt) - (energy - hist.energy);
+    hist.energy = energy;
+    hist.rolling_torque = m_r;
+    hist.last_force = force;
+    Out {
+        force,
+        torque_1: cp.lever_1.cross(f_t) + m_r,
+        torque_2: cp.lever_2.cross(-f_t) - m_r,
+        normal_force: f_n,
+        dissipated,
     }
 }
 
 /// Evaluates the contact law for one contact point over a step `dt`, updating `hist`;
 /// `last_force` is the force of the last step (zero for a new contact). Returns the loads
-/// and the energy dissipated in this step: the work the contact's forces took from the
-/// bodies (the mean of last step's and this step's loads over this step's motion, as
-/// velocity Verlet's kinetic energy change does) minus the change of its stored energy, so
-/// that damping, sliding, rolling slip and the Mindlin stiffness change all land there and
-/// the energy balance closes by construction.
+/// and the energy dissipated in this step ([`law`]).
 #[inline]
 pub fn resolve(
-    law: &PairLaw,
+    pair_law: &PairLaw,
     cp: &ContactPoint,
     hist: &mut History,
     last_force: Vec3,
     dt: Real,
 ) -> (ContactLoads, Real) {
-    let n = cp.normal;
-    let delta = cp.overlap;
-    let m_eff = 1.0 / cp.inv_mass;
-    // Normal: elastic force, tangent stiffness, stored energy.
-    let (f_el, k_tan, e_n, k_t) = if law.hertz {
-        let sd = m::sqrt(cp.radius * delta);
-        let f = (4.0 / 3.0) * law.stiffness * sd * delta;
-        (
-            f,
-            2.0 * law.stiffness * sd,
-            0.4 * f * delta,
-            8.0 * law.tangential * sd,
-        )
-    } else {
-        let k = law.stiffness;
-        (k * delta, k, 0.5 * k * delta * delta, law.tangential * k)
+    let v = V3::from_vec;
+    let p = Point {
+        normal: v(cp.normal),
+        overlap: cp.overlap,
+        lever_1: v(cp.lever_1),
+        lever_2: v(cp.lever_2),
+        rel_velocity: v(cp.rel_velocity),
+        rel_angvel: v(cp.rel_angvel),
+        inv_mass: cp.inv_mass,
+        radius: cp.radius,
     };
-    let vn = cp.rel_velocity.dot(n);
-    // Dashpots α·√(m*·k): the tangential one from the normal one by √(k_t/k_n).
-    let c_n = law.alpha * m::sqrt(m_eff * k_tan);
-    let c_t = c_n * law.tangential_damping_ratio;
-    let f_n = (f_el - c_n * vn).max(0.0);
-
-    // Tangential spring with Coulomb limit.
-    let vt = cp.rel_velocity - n * vn;
-    let mut xi = rotate_into_plane(hist.tangential, n) + vt * dt;
-    let mut f_t = -(xi * k_t) - vt * c_t;
-    let limit = law.friction * f_n;
-    let ft2 = f_t.length_squared();
-    if ft2 > limit * limit {
-        if limit > 0.0 {
-            f_t *= limit / m::sqrt(ft2);
-            xi = -(f_t + vt * c_t) / k_t;
-        } else {
-            f_t = Vec3::ZERO;
-            xi = Vec3::ZERO;
-        }
-    }
-    let e_t = 0.5 * k_t * xi.length_squared();
-    hist.tangential = xi;
-
-    // Rolling resistance: elastic–plastic spring, k_r = 2.25·k_n·μ_r²·R*² (Ai et al. 2011),
-    // limited to μ_r·R*·F_n.
-    let mut m_r = Vec3::ZERO;
-    let mut e_r = 0.0;
-    if law.rolling > 0.0 {
-        let w = cp.rel_angvel - n * cp.rel_angvel.dot(n);
-        let k_r = 2.25 * k_tan * law.rolling * law.rolling * cp.radius * cp.radius;
-        let mut th = rotate_into_plane(hist.rolling, n) + w * dt;
-        m_r = -(th * k_r);
-        let lim = law.rolling * cp.radius * f_n;
-        let mr2 = m_r.length_squared();
-        if mr2 > lim * lim {
-            if lim > 0.0 {
-                m_r *= lim / m::sqrt(mr2);
-                th = -m_r / k_r;
-            } else {
-                m_r = Vec3::ZERO;
-                th = Vec3::ZERO;
-            }
-        }
-        e_r = 0.5 * k_r * th.length_squared();
-        hist.rolling = th;
-    }
-
-    let force = n * f_n + f_t;
-    let energy = e_n + e_t + e_r;
-    let power = (force + last_force).dot(cp.rel_velocity) * 0.5
-        + (m_r + hist.rolling_torque).dot(cp.rel_angvel) * 0.5;
-    let dissipated = -power * dt - (energy - hist.energy);
-    hist.energy = energy;
-    hist.rolling_torque = m_r;
+    let mut h = Hist {
+        tangential: v(hist.tangential),
+        rolling: v(hist.rolling),
+        energy: hist.energy,
+        rolling_torque: v(hist.rolling_torque),
+        last_force: v(last_force),
+    };
+    let lp = LawParams::of(pair_law);
+    let out = match (pair_law.hertz, pair_law.rolling > 0.0) {
+        (true, false) => law::<Real, true, false>(&lp, &p, &mut h, dt),
+        (true, true) => law::<Real, true, true>(&lp, &p, &mut h, dt),
+        (false, false) => law::<Real, false, false>(&lp, &p, &mut h, dt),
+        (false, true) => law::<Real, false, true>(&lp, &p, &mut h, dt),
+    };
+    *hist = History {
+        tangential: h.tangential.vec(),
+        rolling: h.rolling.vec(),
+        energy: h.energy,
+        rolling_torque: h.rolling_torque.vec(),
+    };
     (
         ContactLoads {
-            force,
-            torque_1: cp.lever_1.cross(f_t) + m_r,
-            torque_2: cp.lever_2.cross(-f_t) - m_r,
-            normal_force: f_n,
+            force: out.force.vec(),
+            torque_1: out.torque_1.vec(),
+            torque_2: out.torque_2.vec(),
+            normal_force: out.normal_force,
         },
-        dissipated,
+        out.dissipated,
     )
 }

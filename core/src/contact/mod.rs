@@ -54,6 +54,7 @@ impl Shape {
 /// What a candidate pair joins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 #[cfg_attr(feature = "defmt", derive(defmt::Format))]
+#[repr(u8)]
 pub enum PairKind {
     /// Two shapes (`i`, `j` shape indices, `i < j`).
     Shapes = 0,
@@ -63,6 +64,7 @@ pub enum PairKind {
 
 /// Which narrow-phase query a pair takes (set when the pair is made).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[repr(u8)]
 pub(crate) enum Geometry {
     /// Two spheres.
     SphereSphere,
@@ -77,16 +79,28 @@ pub(crate) enum Geometry {
 }
 
 /// A candidate contact pair of the neighbour list, with its history and last result.
+///
+/// Laid out (`repr(C)`) with what the narrow phase reads of every candidate first, in one
+/// cache line; the history and loads after it are read and written only while it touches.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C)]
 pub struct ContactPair {
     /// Kind.
     pub kind: PairKind,
+    /// The narrow-phase query.
+    pub(crate) geometry: Geometry,
+    /// Material pair (row · [`crate::world::MAX_MATERIALS`] + column of the law table).
+    pub(crate) law: u8,
+    /// Touching in the last force pass.
+    pub touching: bool,
     /// First index (shape or node).
     pub i: u32,
     /// Second index (shape or wall).
     pub j: u32,
-    /// Touching in the last force pass.
-    pub touching: bool,
+    /// End nodes `(a_i, b_i, a_j, b_j)` of the two shapes (a node–wall pair: the node first).
+    pub(crate) nodes: [u32; 4],
+    /// Radii of the two shapes, m.
+    pub(crate) radii: [Real; 2],
     /// Weight of the second end node of shape `i` at the contact point.
     pub s: Real,
     /// Weight of the second end node of shape `j` at the contact point.
@@ -95,14 +109,6 @@ pub struct ContactPair {
     pub history: History,
     /// Loads of the last force pass.
     pub loads: ContactLoads,
-    /// The narrow-phase query.
-    pub(crate) geometry: Geometry,
-    /// Material pair (row · [`crate::world::MAX_MATERIALS`] + column of the law table).
-    pub(crate) law: u8,
-    /// End nodes `(a_i, b_i, a_j, b_j)` of the two shapes (a node–wall pair: the node first).
-    pub(crate) nodes: [u32; 4],
-    /// Radii of the two shapes, m.
-    pub(crate) radii: [Real; 2],
     /// Energy this pair has dissipated since it entered the neighbour list, J.
     pub(crate) dissipated: Real,
 }

@@ -6,11 +6,12 @@
 //! compared on squares, with no segment closest-point query and no look-up of its shapes.
 
 use super::geometry::{closest_between_segments, closest_on_segment};
-use super::law::{resolve, ContactPoint, History};
+use super::law::{law, resolve, ContactPoint, Hist, History, LawParams, Point};
 use super::{ContactLoads, ContactPair, Geometry, PairLaw, Shape};
 use crate::bond::{kind, param};
 use crate::columns::ColumnsRef;
 use crate::node::{col, NodeInfo};
+use crate::num::{Wide, LANES, V3};
 use crate::real::{m, Real, Vec3};
 use crate::wall::Wall;
 use crate::world::MAX_MATERIALS;
@@ -23,6 +24,68 @@ pub(crate) struct Narrow<'w> {
     pub bond_params: ColumnsRef<'w, { param::COUNT }>,
     pub walls: &'w [Wall],
     pub laws: &'w [PairLaw; MAX_MATERIALS * MAX_MATERIALS],
+}
+
+/// A pair that stopped touching: whatever its springs still held is lost with its history
+/// (returned as dissipated).
+#[inline(always)]
+fn separate(pair: &mut ContactPair) -> Real {
+    let lost = pair.history.energy;
+    pair.loads = ContactLoads::EMPTY;
+    pair.touching = false;
+    pair.history = History::EMPTY;
+    lost
+}
+
+/// The lanes of a vector.
+#[inline(always)]
+fn arrays<W: Wide>(x: V3<W>) -> [[Real; LANES]; 3] {
+    [x.x.to_array(), x.y.to_array(), x.z.to_array()]
+}
+
+/// Up to four touching contacts waiting for the law.
+#[derive(Clone, Copy)]
+struct Lane4 {
+    pair: [usize; LANES],
+    point: [ContactPoint; LANES],
+    len: usize,
+}
+
+impl Lane4 {
+    const EMPTY: Lane4 = Lane4 {
+        pair: [0; LANES],
+        point: [ContactPoint {
+            normal: Vec3::Z,
+            overlap: 0.0,
+            lever_1: Vec3::ZERO,
+            lever_2: Vec3::ZERO,
+            rel_velocity: Vec3::ZERO,
+            rel_angvel: Vec3::ZERO,
+            inv_mass: 1.0,
+            radius: 1.0,
+        }; LANES],
+        len: 0,
+    };
+
+    #[inline(always)]
+    fn push(&mut self, pair: usize, point: ContactPoint) {
+        self.pair[self.len] = pair;
+        self.point[self.len] = point;
+        self.len += 1;
+    }
+}
+
+/// The waiting contacts, by normal law.
+struct Batch {
+    hertz: Lane4,
+    linear: Lane4,
+}
+
+impl Batch {
+    const EMPTY: Batch = Batch {
+        hertz: Lane4::EMPTY,
+        linear: Lane4::EMPTY,
+    };
 }
 
 /// The kinematics of a node the narrow phase reads.
@@ -71,14 +134,174 @@ impl Narrow<'_> {
                 pair.touching = true;
                 dissipated
             }
-            None => {
-                // Separation: whatever the springs still held is lost with the history.
-                let lost = pair.history.energy;
-                pair.loads = ContactLoads::EMPTY;
-                pair.touching = false;
-                pair.history = History::EMPTY;
-                lost
+            None if pair.touching => separate(pair),
+            None => 0.0,
+        }
+    }
+
+    /// Narrow phase and contact law of every pair of a block: touching sphere–sphere and
+    /// node–wall contacts without rolling resistance go through the law four at a time
+    /// ([`law::law`] over lanes of `W`), the rest one at a time; either way each pair gets the
+    /// bits of [`Narrow::resolve`]'s law. Adds each pair's dissipation to its total and
+    /// returns how many touch.
+    #[inline(always)]
+    pub(crate) fn resolve_block<W: Wide>(&self, pairs: &mut [ContactPair], dt: Real) -> u32 {
+        let mut batch = Batch::EMPTY;
+        let mut touching = 0u32;
+        for k in 0..pairs.len() {
+            let pair = &mut pairs[k];
+            let batched = match pair.geometry {
+                Geometry::SphereSphere | Geometry::NodeWall => {
+                    let law = &self.laws[pair.law as usize];
+                    if law.rolling > 0.0 {
+                        None
+                    } else {
+                        Some(law.hertz)
+                    }
+                }
+                _ => None,
+            };
+            let Some(hertz) = batched else {
+                pair.dissipated += self.resolve(pair, dt);
+                touching += pair.touching as u32;
+                continue;
+            };
+            let point = match pair.geometry {
+                Geometry::SphereSphere => self.spheres(pair),
+                _ => self.wall(pair),
+            };
+            match point {
+                Some(cp) => {
+                    touching += 1;
+                    let slot = if hertz {
+                        &mut batch.hertz
+                    } else {
+                        &mut batch.linear
+                    };
+                    slot.push(k, cp);
+                    if slot.len == LANES {
+                        let full = core::mem::replace(slot, Lane4::EMPTY);
+                        self.laws4::<W>(pairs, &full, hertz, dt);
+                    }
+                }
+                None => {
+                    if pair.touching {
+                        pair.dissipated += separate(pair);
+                    }
+                }
             }
+        }
+        for (part, hertz) in [(batch.hertz, true), (batch.linear, false)] {
+            if part.len > 0 {
+                self.laws4::<W>(pairs, &part, hertz, dt);
+            }
+        }
+        touching
+    }
+
+    /// The contact law of up to four touching pairs of `pairs` side by side (empty lanes
+    /// repeat the first and are not written back).
+    #[inline(always)]
+    fn laws4<W: Wide>(&self, pairs: &mut [ContactPair], b: &Lane4, hertz: bool, dt: Real) {
+        let idx: [usize; LANES] = core::array::from_fn(|k| b.pair[if k < b.len { k } else { 0 }]);
+        let cps: [&ContactPoint; LANES] =
+            core::array::from_fn(|k| &b.point[if k < b.len { k } else { 0 }]);
+        let laws: [LawParams<Real>; LANES] =
+            core::array::from_fn(|k| LawParams::of(&self.laws[pairs[idx[k]].law as usize]));
+        let hist: [(History, Vec3); LANES] = core::array::from_fn(|k| {
+            let p = &pairs[idx[k]];
+            (
+                p.history,
+                if p.touching {
+                    p.loads.force
+                } else {
+                    Vec3::ZERO
+                },
+            )
+        });
+        // Four lanes of an expression in `k` (written out: no closure, so that the lane type's
+        // instructions are inlined into the AVX2 build).
+        macro_rules! s {
+            ($k:ident => $e:expr) => {
+                W::set(
+                    {
+                        let $k = 0;
+                        $e
+                    },
+                    {
+                        let $k = 1;
+                        $e
+                    },
+                    {
+                        let $k = 2;
+                        $e
+                    },
+                    {
+                        let $k = 3;
+                        $e
+                    },
+                )
+            };
+        }
+        macro_rules! v {
+            ($k:ident => $e:expr) => {
+                V3::new(s!($k => $e.x), s!($k => $e.y), s!($k => $e.z))
+            };
+        }
+        let lp = LawParams {
+            stiffness: s!(k => laws[k].stiffness),
+            tangential: s!(k => laws[k].tangential),
+            alpha: s!(k => laws[k].alpha),
+            damping_ratio: s!(k => laws[k].damping_ratio),
+            friction: s!(k => laws[k].friction),
+            rolling: W::splat(0.0),
+        };
+        let point = Point {
+            normal: v!(k => cps[k].normal),
+            overlap: s!(k => cps[k].overlap),
+            lever_1: v!(k => cps[k].lever_1),
+            lever_2: v!(k => cps[k].lever_2),
+            rel_velocity: v!(k => cps[k].rel_velocity),
+            rel_angvel: v!(k => cps[k].rel_angvel),
+            inv_mass: s!(k => cps[k].inv_mass),
+            radius: s!(k => cps[k].radius),
+        };
+        let mut h = Hist {
+            tangential: v!(k => hist[k].0.tangential),
+            rolling: V3::zero(),
+            energy: s!(k => hist[k].0.energy),
+            rolling_torque: V3::zero(),
+            last_force: v!(k => hist[k].1),
+        };
+        let out = if hertz {
+            law::<W, true, false>(&lp, &point, &mut h, W::splat(dt))
+        } else {
+            law::<W, false, false>(&lp, &point, &mut h, W::splat(dt))
+        };
+        let (force, t1, t2) = (
+            arrays(out.force),
+            arrays(out.torque_1),
+            arrays(out.torque_2),
+        );
+        let (xi, energy) = (arrays(h.tangential), h.energy.to_array());
+        let (fnorm, diss) = (out.normal_force.to_array(), out.dissipated.to_array());
+        let at = |x: &[[Real; LANES]; 3], k: usize| Vec3::new(x[0][k], x[1][k], x[2][k]);
+        for k in 0..b.len {
+            let p = &mut pairs[idx[k]];
+            p.loads = ContactLoads {
+                force: at(&force, k),
+                torque_1: at(&t1, k),
+                torque_2: at(&t2, k),
+                normal_force: fnorm[k],
+            };
+            p.history = History {
+                tangential: at(&xi, k),
+                rolling: Vec3::ZERO,
+                energy: energy[k],
+                rolling_torque: Vec3::ZERO,
+            };
+            p.touching = true;
+            p.dissipated += diss[k];
         }
     }
 

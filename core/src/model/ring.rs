@@ -10,6 +10,7 @@ use crate::bond::BeamParams;
 use crate::error::{Error, Result};
 use crate::node::{flags, Node};
 use crate::real::{m, Real, Vec3, PI};
+use crate::rotation::segment_frame;
 use crate::world::{BondSpec, World};
 
 /// Node and bond index ranges of a ring.
@@ -109,8 +110,10 @@ pub fn add_ring(
     let first_node = world.node_count() as u32;
     for k in 0..n {
         let pos = point(center, axes, p, 2.0 * PI * k as Real / n as Real);
+        let next = point(center, axes, p, 2.0 * PI * (k + 1) as Real / n as Real);
         world.add_node(
             Node::new(pos, radius, mass, inertia)
+                .with_rotation(segment_frame(pos, next))
                 .with_flags(flags::WALLS)
                 .with_material(material)
                 .with_tag(tag),

@@ -20,6 +20,7 @@ use crate::bond::BeamParams;
 use crate::error::{Error, Result};
 use crate::node::{flags, Motion, Node};
 use crate::real::{m, Real, Vec3, PI};
+use crate::rotation::segment_frame;
 use crate::world::{BondSpec, World};
 
 /// Clearance between a wire and the rod of the hoop it passes through, m.
@@ -75,9 +76,11 @@ fn add_loop(
     let seg = length / n as Real;
     let node_mass = mass / n as Real;
     let first = world.node_count() as u32;
-    for p in points {
+    for (k, p) in points.iter().enumerate() {
+        let next = points[(k + 1) % points.len()];
         world.add_node(
             Node::new(*p, rod_radius, node_mass, node_mass * seg * seg / 12.0)
+                .with_rotation(segment_frame(*p, next))
                 .with_motion(motion)
                 .with_flags(flags::WALLS)
                 .with_material(material)
@@ -237,6 +240,7 @@ pub fn add_rope(
             let pos = a + (b - a) * (k as Real / pieces as Real);
             world.add_node(
                 Node::new(pos, r, mass, mass * seg * seg / 12.0)
+                    .with_rotation(segment_frame(a, b))
                     .with_flags(flags::WALLS)
                     .with_material(material)
                     .with_tag(tag),

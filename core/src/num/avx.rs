@@ -123,6 +123,30 @@ impl Wide for Avx4 {
         unsafe { _mm256_movemask_pd(m) == 0b1111 }
     }
     #[inline(always)]
+    fn set(a: f64, b: f64, c: f64, d: f64) -> Self {
+        // SAFETY: see the module doc.
+        Avx4(unsafe { _mm256_set_pd(d, c, b, a) })
+    }
+    #[inline(always)]
+    fn window(lo: &[f64; LANES], hi: &[f64; LANES], r: usize) -> Self {
+        // SAFETY: see the module doc; `lo` and `hi` are four valid f64 each. Blend the low
+        // `r` lanes of `hi` into `lo`, then rotate the lanes down by `r`.
+        unsafe {
+            let (a, b) = (_mm256_loadu_pd(lo.as_ptr()), _mm256_loadu_pd(hi.as_ptr()));
+            Avx4(match r {
+                0 => a,
+                1 => _mm256_permute4x64_pd::<0b00_11_10_01>(_mm256_blend_pd::<0b0001>(a, b)),
+                2 => _mm256_permute4x64_pd::<0b01_00_11_10>(_mm256_blend_pd::<0b0011>(a, b)),
+                _ => _mm256_permute4x64_pd::<0b10_01_00_11>(_mm256_blend_pd::<0b0111>(a, b)),
+            })
+        }
+    }
+    #[inline(always)]
+    fn with_last(self, x: f64) -> Self {
+        // SAFETY: see the module doc.
+        Avx4(unsafe { _mm256_blend_pd::<0b1000>(self.0, _mm256_set1_pd(x)) })
+    }
+    #[inline(always)]
     fn mask_lane(m: __m256d, k: usize) -> bool {
         // SAFETY: see the module doc.
         unsafe { _mm256_movemask_pd(m) >> k & 1 == 1 }

@@ -27,6 +27,13 @@ pub trait Wide: Num {
     fn mask_lane(m: Self::Mask, k: usize) -> bool;
     /// True if the mask is set in every lane.
     fn all(m: Self::Mask) -> bool;
+    /// Four scattered values.
+    fn set(a: Real, b: Real, c: Real, d: Real) -> Self;
+    /// Lanes `r..4` of `lo` followed by lanes `0..r` of `hi` (four consecutive items that
+    /// straddle two groups), `r < 4`.
+    fn window(lo: &[Real; LANES], hi: &[Real; LANES], r: usize) -> Self;
+    /// `self` with lane 3 replaced by `x`.
+    fn with_last(self, x: Real) -> Self;
 }
 
 impl Wide for Lanes {
@@ -45,6 +52,24 @@ impl Wide for Lanes {
     #[inline(always)]
     fn all(m: Mask) -> bool {
         (m[0] & m[1] & m[2] & m[3]) != 0
+    }
+    #[inline(always)]
+    fn set(a: Real, b: Real, c: Real, d: Real) -> Self {
+        Lanes([a, b, c, d])
+    }
+    #[inline(always)]
+    fn window(a: &[Real; LANES], b: &[Real; LANES], r: usize) -> Self {
+        Lanes(match r {
+            0 => *a,
+            1 => [a[1], a[2], a[3], b[0]],
+            2 => [a[2], a[3], b[0], b[1]],
+            _ => [a[3], b[0], b[1], b[2]],
+        })
+    }
+    #[inline(always)]
+    fn with_last(self, x: Real) -> Self {
+        let a = self.0;
+        Lanes([a[0], a[1], a[2], x])
     }
 }
 pub use vec::{M3, Q4, V3};

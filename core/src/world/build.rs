@@ -148,20 +148,6 @@ impl World<'_> {
     }
 }
 
-/// The smallest rotation taking unit vector `from` to unit vector `to`:
-/// `normalize(from × to, 1 + from·to)`, which keeps full relative precision at small angles
-/// (glam's `Quat::from_rotation_arc` returns the identity below about √(4ε)).
-pub fn rotation_arc(from: Vec3, to: Vec3) -> Quat {
-    let w = 1.0 + from.dot(to);
-    if w < 1e-6 {
-        // Nearly opposite: turn by π about any axis normal to `from`.
-        let axis = from.any_orthonormal_vector();
-        return Quat::from_xyzw(axis.x, axis.y, axis.z, 0.0);
-    }
-    let c = from.cross(to);
-    Quat::from_xyzw(c.x, c.y, c.z, w).normalize()
-}
-
 /// The reference orientations of the ends for a bond made now between `a` and `b`
 /// (returns `(ref_a, ref_b, L0)`), or `None` if the nodes coincide. The bond's frame has its
 /// x axis on the chord.
@@ -171,9 +157,20 @@ pub fn make_reference(a: &Node, b: &Node) -> Option<(Quat, Quat, Real)> {
     if !(len > 0.0) {
         return None;
     }
-    let frame0 = rotation_arc(Vec3::X, d / len);
-    let rel = |q: Quat| Q4::from_quat(q).conj_mul(Q4::from_quat(frame0)).quat();
+    let frame0 = crate::rotation::rotation_arc(Vec3::X, d / len);
+    let rel = |q: Quat| snap(Q4::from_quat(q).conj_mul(Q4::from_quat(frame0)).quat());
     Some((rel(a.rot), rel(b.rot), len))
+}
+
+/// The identity if `q` is within rounding of it (a node whose frame is the bond's, as the
+/// model builders lay wire nodes: its bonds then skip a quaternion product every step).
+fn snap(q: Quat) -> Quat {
+    let tiny = 8.0 * crate::real::EPS;
+    if q.x.abs() <= tiny && q.y.abs() <= tiny && q.z.abs() <= tiny && (q.w - 1.0).abs() <= tiny {
+        Quat::IDENTITY
+    } else {
+        q
+    }
 }
 
 fn reduced_mass(a: &Node, b: &Node) -> Real {

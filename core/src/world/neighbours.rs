@@ -98,8 +98,19 @@ impl World<'_> {
         for e in 0..ne {
             let start = np;
             let x = grid.entry(e).shape;
+            let sx = &shapes[x as usize];
             grid.neighbours(e, |j| {
                 let y = grid.entry(j).shape;
+                let sy = &shapes[y as usize];
+                // Two spheres: the boxes of diagonal neighbours overlap, their spheres do not
+                // come within the margins (compared on squares).
+                if !sx.is_segment() && !sy.is_segment() {
+                    let d = pos_of(sx.a) - pos_of(sy.a);
+                    let reach = sx.radius + sy.radius + margin_of(sx.a) + margin_of(sy.a);
+                    if !(d.length_squared() < reach * reach) {
+                        return;
+                    }
+                }
                 if excluded(x, y, shapes, info, keys, |b| bonds[b as usize].broken) {
                     return;
                 }

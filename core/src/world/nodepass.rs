@@ -196,16 +196,12 @@ impl NodePass<'_> {
         let j = idx[0];
         if idx[1] == j + 1.0 && idx[2] == j + 2.0 && idx[3] == j + 3.0 {
             let w = st.window(j as usize);
-            V3::new(
-                W::from_array(w.lanes(c).0),
-                W::from_array(w.lanes(c + 1).0),
-                W::from_array(w.lanes(c + 2).0),
-            )
+            V3::new(w.wide(c), w.wide(c + 1), w.wide(c + 2))
         } else {
             V3::new(
-                W::from_array(gather(st, c, idx)),
-                W::from_array(gather(st, c + 1, idx)),
-                W::from_array(gather(st, c + 2, idx)),
+                gather(st, c, idx),
+                gather(st, c + 1, idx),
+                gather(st, c + 2, idx),
             )
         }
     }
@@ -288,11 +284,11 @@ impl NodePass<'_> {
         put3(c, col::VEL, v);
         put3(c, col::SPIN, w);
         let p: V3<W> = vec3(c, col::POS);
-        // Non-finite: x − x is 0 for a finite x and NaN otherwise (and NaN != 0).
+        // A rotating node went non-finite if the sum of squares of its state is not below
+        // infinity (NaN compares false).
         let all = p.dot(p) + v.dot(v) + w.dot(w);
-        let bad = (all - all).to_array();
-        let rotates = inv_i.to_array();
-        (0..LANES).any(|k| bad[k] != 0.0 && rotates[k] > 0.0)
+        let ok = W::or(all.lt(W::splat(Real::INFINITY)), inv_i.le(zero));
+        !W::all_of(ok)
     }
 
     /// Adds the contact loads of incidence range `r` to `force`, `torque` (in pair order).
@@ -414,13 +410,13 @@ impl NodePass<'_> {
 
 /// Field `c` of bonds `idx`.
 #[inline(always)]
-fn gather(st: &ColumnsRef<'_, { state::COUNT }>, c: usize, idx: [Real; LANES]) -> [Real; LANES] {
-    [
+fn gather<W: Wide>(st: &ColumnsRef<'_, { state::COUNT }>, c: usize, idx: [Real; LANES]) -> W {
+    W::set(
         st.get(c, idx[0] as usize),
         st.get(c, idx[1] as usize),
         st.get(c, idx[2] as usize),
         st.get(c, idx[3] as usize),
-    ]
+    )
 }
 
 /// Whether a group of four nodes can take the lane path: `Some(true)` if all are chain

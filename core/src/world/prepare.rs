@@ -11,7 +11,7 @@ use crate::contact::{PairLaw, Shape};
 use crate::error::{Error, Result, Store};
 use crate::executor::Serial;
 use crate::node::{col, flags, Node};
-use crate::real::Real;
+use crate::real::{Quat, Real};
 
 /// Checks a node description.
 pub(super) fn check_node(node: &Node) -> Result<()> {
@@ -207,6 +207,7 @@ impl World<'_> {
             c.set4(param::REF_B, i, b.ref_b.to_array());
             c.set(param::REST_LENGTH, i, b.rest_length);
             c.set(param::KIND, i, b.kind());
+            c.set(param::ALIGNED, i, (b.ref_a == Quat::IDENTITY) as u8 as Real);
             let beta = match &b.law {
                 BondLaw::Beam(beam) => {
                     let k = beam.stiffness();

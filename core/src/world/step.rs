@@ -190,10 +190,7 @@ impl World<'_> {
                 let _ = blocks.push(head);
             }
             let active: Count = executor.reduce(&mut blocks, &|ps, count| {
-                for p in ps.iter_mut() {
-                    p.dissipated += narrow.resolve(p, dt);
-                    count.0 += p.touching as u32;
-                }
+                count.0 += contact_block(&narrow, ps, dt);
             });
             self.stats.active_contacts = active.0;
         }
@@ -279,6 +276,17 @@ impl World<'_> {
             self.hand_over_vertices(bi as u32);
         }
     }
+}
+
+/// [`Narrow::resolve_block`] on lanes of `W`.
+#[inline(always)]
+fn contacts_with<W: Wide>(narrow: &Narrow<'_>, pairs: &mut [ContactPair], dt: Real) -> u32 {
+    narrow.resolve_block::<W>(pairs, dt)
+}
+
+crate::simd::with_avx2_lanes! {
+    /// The narrow phase and contact laws of a block of pairs; returns how many touch.
+    fn contact_block<'n, 'p, 'q>(narrow: &'n Narrow<'q>, pairs: &'p mut [ContactPair], dt: Real) -> u32 = contacts_with
 }
 
 crate::simd::with_avx2_lanes! {
@@ -392,11 +400,12 @@ mod stage_timing {
             .ok()
             .and_then(|v| v.parse().ok())
             .unwrap_or(40);
-        let n = rings * 24;
+        let pack = std::env::var("PACK").is_ok();
+        let n = if pack { 1000 } else { rings * 24 };
         let mut st = VecStorage::new(Capacity {
             nodes: n,
             bonds: n,
-            walls: 0,
+            walls: 1,
             shapes: n,
             pairs: 16 * n,
         });
@@ -404,7 +413,24 @@ mod stage_timing {
         w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))
             .unwrap();
         let ring = RingParams::default();
-        if std::env::var("CHAIN").is_ok() {
+        if pack {
+            w.add_wall(crate::Wall::plane(Vec3::ZERO, Vec3::Z).with_material(0))
+                .unwrap();
+            let r = 0.01;
+            let pitch = 2.0 * r - 2e-7;
+            for i in 0..10 {
+                for j in 0..10 {
+                    for k in 0..10 {
+                        let pos = Vec3::new(
+                            i as Real * pitch,
+                            j as Real * pitch,
+                            r - 1e-7 + k as Real * pitch,
+                        );
+                        w.add_node(crate::Node::sphere(pos, r, 7850.0)).unwrap();
+                    }
+                }
+            }
+        } else if std::env::var("CHAIN").is_ok() {
             let beam = crate::bond::BeamParams::elastic(1.6e11, 0.3, 0.002);
             for k in 0..n {
                 let node =
@@ -431,20 +457,42 @@ mod stage_timing {
             };
             add_net(&mut w, Vec3::ZERO, &Axes::WORLD, &net, &ring, 0, 0).unwrap();
         }
-        for b in w.bonds_mut() {
-            b.capsule_radius = 0.0;
+        if !pack {
+            for b in w.bonds_mut() {
+                b.capsule_radius = 0.0;
+            }
+            w.edit_node(6, |x| x.motion = Motion::Pinned).unwrap();
         }
-        w.edit_node(6, |x| x.motion = Motion::Pinned).unwrap();
         let mut p = *w.params();
         p.dt = 1.0;
+        p.max_contact_speed = 1.0;
+        p.skin = if pack { 0.001 } else { 0.002 };
         w.set_params(p);
         p.dt = w.critical_dt();
-        p.global_damping = 2.0;
-        p.gravity = Vec3::new(0.0, -9.81, 0.0);
+        p.global_damping = if pack { 0.0 } else { 2.0 };
+        p.gravity = if pack {
+            Vec3::new(0.0, 0.0, -9.81)
+        } else {
+            Vec3::new(0.0, -9.81, 0.0)
+        };
         w.set_params(p);
         w.prepare().unwrap();
         w.run(2000).unwrap();
         let reps = 20000;
+        let t = std::time::Instant::now();
+        let mut touching = 0;
+        for _ in 0..reps {
+            let narrow = Narrow {
+                nodes: w.nodes.view(),
+                info: &w.info[..w.n_nodes],
+                shapes: &w.shapes[..w.n_shapes],
+                bond_params: w.bond_params.view(),
+                walls: &w.walls[..w.n_walls],
+                laws: &w.laws,
+            };
+            touching = contact_block(&narrow, &mut w.pairs[..w.n_pairs], p.dt);
+        }
+        let contacts = t.elapsed().as_secs_f64();
         let t = std::time::Instant::now();
         for _ in 0..reps {
             w.kick_drift(p.dt, &Serial);
@@ -474,10 +522,13 @@ mod stage_timing {
         let bonds = t.elapsed().as_secs_f64();
         let per = |x: f64| x / reps as f64 / n as f64 * 1e9;
         std::println!(
-            "drift {:.2} ns/node, force pass {:.2} ns/bond, of which bond stage {:.2}",
+            "drift {:.2} ns/node, force pass {:.2} ns/bond, of which bond stage {:.2}; contacts {:.1} µs ({} pairs, {} touching)",
             per(drift),
             per(force),
-            per(bonds)
+            per(bonds),
+            contacts / reps as f64 * 1e6,
+            w.n_pairs,
+            touching
         );
     }
 }
