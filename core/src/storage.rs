@@ -57,6 +57,9 @@ pub struct Buffers<'a> {
     pub pairs: &'a mut [ContactPair],
     /// Candidate pairs (list being built); same length as `pairs`.
     pub pairs_scratch: &'a mut [ContactPair],
+    /// Whether each candidate pair touches (what the node pass reads before a pair's loads);
+    /// one per pair.
+    pub pair_flags: &'a mut [u8],
     /// Broad-phase boxes; one per shape.
     pub grid: &'a mut [BroadEntry],
     /// Broad-phase tables; [`GRID_TABLES_PER_SHAPE`] per shape.
@@ -91,6 +94,7 @@ pub struct StaticStorage<
     shapes: [Shape; S],
     pairs: [ContactPair; P],
     pairs_scratch: [ContactPair; P],
+    pair_flags: [u8; P],
     grid: [BroadEntry; S],
     grid_tables: [[u32; S]; GRID_TABLES_PER_SHAPE],
     bond_keys: [BondKey; B],
@@ -128,6 +132,7 @@ impl<const N: usize, const B: usize, const W: usize, const S: usize, const P: us
             shapes: [Shape::EMPTY; S],
             pairs: [ContactPair::EMPTY; P],
             pairs_scratch: [ContactPair::EMPTY; P],
+            pair_flags: [0; P],
             grid: [BroadEntry::EMPTY; S],
             grid_tables: [[0; S]; GRID_TABLES_PER_SHAPE],
             bond_keys: [BondKey::EMPTY; B],
@@ -149,6 +154,7 @@ impl<const N: usize, const B: usize, const W: usize, const S: usize, const P: us
             shapes: &mut self.shapes,
             pairs: &mut self.pairs,
             pairs_scratch: &mut self.pairs_scratch,
+            pair_flags: &mut self.pair_flags,
             grid: &mut self.grid,
             grid_tables: self.grid_tables.as_flattened_mut(),
             bond_keys: &mut self.bond_keys,
@@ -181,6 +187,7 @@ mod heap {
         shapes: Vec<Shape>,
         pairs: Vec<ContactPair>,
         scratch: Vec<ContactPair>,
+        flags: Vec<u8>,
         grid: Vec<BroadEntry>,
         grid_tables: Vec<u32>,
         keys: Vec<BondKey>,
@@ -202,6 +209,7 @@ mod heap {
                 shapes: vec![Shape::EMPTY; cap.shapes],
                 pairs: vec![ContactPair::EMPTY; cap.pairs],
                 scratch: vec![ContactPair::EMPTY; cap.pairs],
+                flags: vec![0; cap.pairs],
                 grid: vec![BroadEntry::EMPTY; cap.shapes],
                 grid_tables: vec![0; GRID_TABLES_PER_SHAPE * cap.shapes],
                 keys: vec![BondKey::EMPTY; cap.bonds],
@@ -223,6 +231,7 @@ mod heap {
                 shapes: &mut self.shapes,
                 pairs: &mut self.pairs,
                 pairs_scratch: &mut self.scratch,
+                pair_flags: &mut self.flags,
                 grid: &mut self.grid,
                 grid_tables: &mut self.grid_tables,
                 bond_keys: &mut self.keys,
@@ -244,6 +253,7 @@ mod heap {
                 + size_of_val(&self.shapes[..])
                 + size_of_val(&self.pairs[..])
                 + size_of_val(&self.scratch[..])
+                + size_of_val(&self.flags[..])
                 + size_of_val(&self.grid[..])
                 + size_of_val(&self.grid_tables[..])
                 + size_of_val(&self.keys[..])

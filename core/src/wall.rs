@@ -94,6 +94,7 @@ impl Wall {
 
     /// Closest point of the wall to `x` and the unit normal pointing from the wall to `x`,
     /// with the signed distance along it (negative: `x` is inside a plane's solid side).
+    #[inline]
     pub fn closest(&self, x: Vec3) -> (Vec3, Vec3, Real) {
         match self.shape {
             WallShape::Plane => {

@@ -1,7 +1,7 @@
 //! The contact force laws: normal (Hertz or linear) with restitution damping, tangential
 //! spring with Coulomb limit and history, and rolling resistance (elastic–plastic spring).
 
-use super::material::PairLaw;
+use super::material::{NormalKind, PairLaw};
 use crate::num::{Num, V3};
 use crate::real::{Real, Vec3};
 
@@ -70,6 +70,22 @@ impl ContactLoads {
         torque_2: Vec3::ZERO,
         normal_force: 0.0,
     };
+}
+
+/// [`law`]'s normal law: Hertz–Mindlin.
+pub(crate) const HERTZ: u8 = 0;
+/// [`law`]'s normal law: linear, clamped.
+pub(crate) const LINEAR: u8 = 1;
+/// [`law`]'s normal law: the classic spring–dashpot.
+pub(crate) const DASHPOT: u8 = 2;
+
+/// The normal law's code for [`law`].
+pub(crate) fn normal_code(kind: NormalKind) -> u8 {
+    match kind {
+        NormalKind::Hertz => HERTZ,
+        NormalKind::Linear => LINEAR,
+        NormalKind::SpringDashpot => DASHPOT,
+    }
 }
 
 /// The contact law's constants for one pair of materials (or four lanes of them).
@@ -156,7 +172,7 @@ fn rotate_into_plane<T: Num>(h: V3<T>, n: V3<T>) -> V3<T> {
 }
 
 /// The contact law for one contact point over a step `dt` (or four side by side): normal
-/// (Hertz if `HERTZ`, else linear) with its dashpot, tangential spring with Coulomb limit
+/// (`NORMAL`: [`HERTZ`], [`LINEAR`] or [`DASHPOT`]) with its dashpot, tangential spring with Coulomb limit
 /// and history, rolling resistance if `ROLLING`. Updates `hist`; returns the loads and the
 /// energy dissipated in this step: the work the contact's forces took from the bodies (the
 /// mean of last step's and this step's loads over this step's motion, as velocity Verlet's
@@ -164,7 +180,7 @@ fn rotate_into_plane<T: Num>(h: V3<T>, n: V3<T>) -> V3<T> {
 /// sliding, rolling slip and the Mindlin stiffness change all land there and the energy
 /// balance closes by construction.
 #[inline(always)]
-pub(crate) fn law<T: Num, const HERTZ: bool, const ROLLING: bool>(
+pub(crate) fn law<T: Num, const NORMAL: u8, const ROLLING: bool>(
     law: &LawParams<T>,
     cp: &Point<T>,
     hist: &mut Hist<T>,
@@ -175,7 +191,7 @@ pub(crate) fn law<T: Num, const HERTZ: bool, const ROLLING: bool>(
     let n = cp.normal;
     let delta = cp.overlap;
     // Normal: elastic force, tangent stiffness, stored energy.
-    let (f_el, k_tan, e_n, k_t) = if HERTZ {
+    let (f_el, k_tan, e_n, k_t) = if NORMAL == HERTZ {
         let sd = (cp.radius * delta).sqrt();
         let f = T::splat(4.0 / 3.0) * law.stiffness * sd * delta;
         (
@@ -192,13 +208,17 @@ pub(crate) fn law<T: Num, const HERTZ: bool, const ROLLING: bool>(
     // Dashpots α·√(m*·k): the tangential one from the normal one by √(k_t/k_n).
     let c_n = law.alpha * (k_tan / cp.inv_mass).sqrt();
     let c_t = c_n * law.damping_ratio;
-    let f_n = (f_el - c_n * vn).max(zero);
+    let f_n = if NORMAL == DASHPOT {
+        f_el - c_n * vn
+    } else {
+        (f_el - c_n * vn).max(zero)
+    };
 
     // Tangential spring with Coulomb limit.
     let vt = cp.rel_velocity - n.scale(vn);
     let xi = rotate_into_plane(hist.tangential, n) + vt.scale(dt);
     let f_t = -(xi.scale(k_t)) - vt.scale(c_t);
-    let limit = law.friction * f_n;
+    let limit = law.friction * if NORMAL == DASHPOT { f_n.abs() } else { f_n };
     let ft2 = f_t.dot(f_t);
     let slides = (limit * limit).lt(ft2);
     let grip = zero.lt(limit);
@@ -284,11 +304,13 @@ pub fn resolve(
         last_force: v(last_force),
     };
     let lp = LawParams::of(pair_law);
-    let out = match (pair_law.hertz, pair_law.rolling > 0.0) {
-        (true, false) => law::<Real, true, false>(&lp, &p, &mut h, dt),
-        (true, true) => law::<Real, true, true>(&lp, &p, &mut h, dt),
-        (false, false) => law::<Real, false, false>(&lp, &p, &mut h, dt),
-        (false, true) => law::<Real, false, true>(&lp, &p, &mut h, dt),
+    let out = match (pair_law.kind, pair_law.rolling > 0.0) {
+        (NormalKind::Hertz, false) => law::<Real, HERTZ, false>(&lp, &p, &mut h, dt),
+        (NormalKind::Hertz, true) => law::<Real, HERTZ, true>(&lp, &p, &mut h, dt),
+        (NormalKind::Linear, false) => law::<Real, LINEAR, false>(&lp, &p, &mut h, dt),
+        (NormalKind::Linear, true) => law::<Real, LINEAR, true>(&lp, &p, &mut h, dt),
+        (NormalKind::SpringDashpot, false) => law::<Real, DASHPOT, false>(&lp, &p, &mut h, dt),
+        (NormalKind::SpringDashpot, true) => law::<Real, DASHPOT, true>(&lp, &p, &mut h, dt),
     };
     *hist = History {
         tangential: h.tangential.vec(),

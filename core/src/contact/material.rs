@@ -10,6 +10,12 @@
 //! The coefficient `α(e)` is found by bisection on the dimensionless contact ODE, integrated
 //! with the same "no attraction" clamp the solver applies, so the restitution a collision
 //! shows is the configured one (not the approximation of the linear-model formula).
+//!
+//! The spring–dashpot law ([`NormalLaw::SpringDashpot`]) is the classic linear contact of
+//! LAMMPS's `hooke` and Yade's Cundall–Strack laws, for comparisons with them: no clamp (the
+//! normal force may pull at the end of a contact), `α = 2β` with `β = −ln e/√(π² + ln² e)`
+//! (exact for that unclamped oscillator), no tangential dashpot, the Coulomb limit on
+//! `μ·|F_n|`.
 
 use crate::real::{m, Real};
 
@@ -26,6 +32,26 @@ pub enum NormalLaw {
         /// k_t / k_n.
         tangential_ratio: Real,
     },
+    /// The classic linear spring–dashpot (module doc): as [`NormalLaw::Linear`], unclamped,
+    /// without a tangential dashpot.
+    SpringDashpot {
+        /// Normal stiffness, N/m.
+        normal_stiffness: Real,
+        /// k_t / k_n.
+        tangential_ratio: Real,
+    },
+}
+
+/// The normal law of a pair of materials.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "defmt", derive(defmt::Format))]
+pub enum NormalKind {
+    /// Hertz–Mindlin.
+    Hertz,
+    /// Linear, clamped at zero, tangential dashpot.
+    Linear,
+    /// The classic spring–dashpot.
+    SpringDashpot,
 }
 
 /// A contact material.
@@ -85,8 +111,8 @@ pub struct PairOverride {
 /// Contact parameters of one pair of materials.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PairLaw {
-    /// Hertz (true) or linear.
-    pub hertz: bool,
+    /// The normal law.
+    pub kind: NormalKind,
     /// Hertz: E*, Pa. Linear: k_n, N/m.
     pub stiffness: Real,
     /// Hertz: G*, Pa. Linear: k_t/k_n.
@@ -106,7 +132,7 @@ pub struct PairLaw {
 impl PairLaw {
     /// An inert pair (storage filler).
     pub const EMPTY: PairLaw = PairLaw {
-        hertz: true,
+        kind: NormalKind::Hertz,
         stiffness: 0.0,
         tangential: 0.0,
         friction: 0.0,
@@ -126,17 +152,27 @@ impl PairLaw {
                 a.rolling.min(b.rolling),
             ),
         };
-        let (hertz, stiffness, tangential) = match (a.law, b.law) {
-            (
-                NormalLaw::Linear {
-                    normal_stiffness: ka,
-                    tangential_ratio: ra,
-                },
-                NormalLaw::Linear {
-                    normal_stiffness: kb,
-                    tangential_ratio: rb,
-                },
-            ) => (false, ka * kb / (ka + kb), ra.min(rb)),
+        let linear = |law: NormalLaw| match law {
+            NormalLaw::Linear {
+                normal_stiffness,
+                tangential_ratio,
+            } => Some((NormalKind::Linear, normal_stiffness, tangential_ratio)),
+            NormalLaw::SpringDashpot {
+                normal_stiffness,
+                tangential_ratio,
+            } => Some((NormalKind::SpringDashpot, normal_stiffness, tangential_ratio)),
+            NormalLaw::Hertz => None,
+        };
+        let (kind, stiffness, tangential) = match (linear(a.law), linear(b.law)) {
+            (Some((ka_kind, ka, ra)), Some((kb_kind, kb, rb))) => {
+                // Springs in series; the spring–dashpot only between two spring–dashpots.
+                let kind = if ka_kind == kb_kind {
+                    ka_kind
+                } else {
+                    NormalKind::Linear
+                };
+                (kind, ka * kb / (ka + kb), ra.min(rb))
+            }
             _ => {
                 let es = 1.0
                     / ((1.0 - a.poisson * a.poisson) / a.young
@@ -144,24 +180,33 @@ impl PairLaw {
                 let gs = 1.0
                     / ((2.0 - a.poisson) / a.shear_modulus()
                         + (2.0 - b.poisson) / b.shear_modulus());
-                (true, es, gs)
+                (NormalKind::Hertz, es, gs)
             }
         };
         // k_t/k_n: Mindlin 8G*√(Rδ) over the tangent 2E*√(Rδ), or the linear ratio.
-        let kt_over_kn = if hertz {
-            4.0 * tangential / stiffness
-        } else {
-            tangential
+        let kt_over_kn = match kind {
+            NormalKind::Hertz => 4.0 * tangential / stiffness,
+            _ => tangential,
+        };
+        let alpha = match kind {
+            NormalKind::SpringDashpot => {
+                let ln = m::ln(restitution);
+                2.0 * (-ln) / m::sqrt(crate::real::PI * crate::real::PI + ln * ln)
+            }
+            _ => damping_for_restitution(kind == NormalKind::Hertz, restitution),
         };
         PairLaw {
-            hertz,
+            kind,
             stiffness,
             tangential,
             friction,
             rolling,
             restitution,
-            alpha: damping_for_restitution(hertz, restitution),
-            tangential_damping_ratio: m::sqrt(kt_over_kn),
+            alpha,
+            tangential_damping_ratio: match kind {
+                NormalKind::SpringDashpot => 0.0,
+                _ => m::sqrt(kt_over_kn),
+            },
         }
     }
 }

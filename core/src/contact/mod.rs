@@ -18,7 +18,7 @@ pub(crate) mod narrow;
 
 use crate::real::Real;
 pub use law::{ContactLoads, ContactPoint, History};
-pub use material::{Material, NormalLaw, PairLaw, PairOverride};
+pub use material::{Material, NormalKind, NormalLaw, PairLaw, PairOverride};
 
 /// A contact shape.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -6,7 +6,7 @@
 //! compared on squares, with no segment closest-point query and no look-up of its shapes.
 
 use super::geometry::{closest_between_segments, closest_on_segment};
-use super::law::{law, resolve, ContactPoint, Hist, History, LawParams, Point};
+use super::law::{law, normal_code, resolve, ContactPoint, Hist, History, LawParams, Point, DASHPOT, HERTZ, LINEAR};
 use super::{ContactLoads, ContactPair, Geometry, PairLaw, Shape};
 use crate::bond::{kind, param};
 use crate::columns::ColumnsRef;
@@ -75,16 +75,14 @@ impl Lane4 {
     }
 }
 
-/// The waiting contacts, by normal law.
+/// The waiting contacts, by normal law ([`normal_code`]).
 struct Batch {
-    hertz: Lane4,
-    linear: Lane4,
+    waiting: [Lane4; 3],
 }
 
 impl Batch {
     const EMPTY: Batch = Batch {
-        hertz: Lane4::EMPTY,
-        linear: Lane4::EMPTY,
+        waiting: [Lane4::EMPTY; 3],
     };
 }
 
@@ -156,12 +154,12 @@ impl Narrow<'_> {
                     if law.rolling > 0.0 {
                         None
                     } else {
-                        Some(law.hertz)
+                        Some(normal_code(law.kind))
                     }
                 }
                 _ => None,
             };
-            let Some(hertz) = batched else {
+            let Some(normal) = batched else {
                 pair.dissipated += self.resolve(pair, dt);
                 touching += pair.touching as u32;
                 continue;
@@ -173,15 +171,11 @@ impl Narrow<'_> {
             match point {
                 Some(cp) => {
                     touching += 1;
-                    let slot = if hertz {
-                        &mut batch.hertz
-                    } else {
-                        &mut batch.linear
-                    };
+                    let slot = &mut batch.waiting[normal as usize];
                     slot.push(k, cp);
                     if slot.len == LANES {
                         let full = core::mem::replace(slot, Lane4::EMPTY);
-                        self.laws4::<W>(pairs, &full, hertz, dt);
+                        self.laws4::<W>(pairs, &full, normal, dt);
                     }
                 }
                 None => {
@@ -191,9 +185,9 @@ impl Narrow<'_> {
                 }
             }
         }
-        for (part, hertz) in [(batch.hertz, true), (batch.linear, false)] {
+        for (normal, part) in batch.waiting.iter().enumerate() {
             if part.len > 0 {
-                self.laws4::<W>(pairs, &part, hertz, dt);
+                self.laws4::<W>(pairs, part, normal as u8, dt);
             }
         }
         touching
@@ -202,7 +196,7 @@ impl Narrow<'_> {
     /// The contact law of up to four touching pairs of `pairs` side by side (empty lanes
     /// repeat the first and are not written back).
     #[inline(always)]
-    fn laws4<W: Wide>(&self, pairs: &mut [ContactPair], b: &Lane4, hertz: bool, dt: Real) {
+    fn laws4<W: Wide>(&self, pairs: &mut [ContactPair], b: &Lane4, normal: u8, dt: Real) {
         let idx: [usize; LANES] = core::array::from_fn(|k| b.pair[if k < b.len { k } else { 0 }]);
         let cps: [&ContactPoint; LANES] =
             core::array::from_fn(|k| &b.point[if k < b.len { k } else { 0 }]);
@@ -273,10 +267,10 @@ impl Narrow<'_> {
             rolling_torque: V3::zero(),
             last_force: v!(k => hist[k].1),
         };
-        let out = if hertz {
-            law::<W, true, false>(&lp, &point, &mut h, W::splat(dt))
-        } else {
-            law::<W, false, false>(&lp, &point, &mut h, W::splat(dt))
+        let out = match normal {
+            HERTZ => law::<W, HERTZ, false>(&lp, &point, &mut h, W::splat(dt)),
+            LINEAR => law::<W, LINEAR, false>(&lp, &point, &mut h, W::splat(dt)),
+            _ => law::<W, DASHPOT, false>(&lp, &point, &mut h, W::splat(dt)),
         };
         let (force, t1, t2) = (
             arrays(out.force),
@@ -431,6 +425,7 @@ impl Narrow<'_> {
     }
 
     /// A node and a wall.
+    #[inline(always)]
     fn wall(&self, pair: &mut ContactPair) -> Option<ContactPoint> {
         let node = pair.nodes[0];
         let n = self.kin(node);

@@ -126,6 +126,7 @@ pub struct World<'a> {
     shapes: &'a mut [Shape],
     pairs: &'a mut [ContactPair],
     scratch: &'a mut [ContactPair],
+    pair_flags: &'a mut [u8],
     grid: &'a mut [BroadEntry],
     grid_tables: &'a mut [u32],
     bond_keys: &'a mut [BondKey],
@@ -188,6 +189,7 @@ impl<'a> World<'a> {
             ));
         }
         if short(buffers.pairs_scratch.len(), p)
+            || short(buffers.pair_flags.len(), p)
             || short(buffers.contact_incidence.len(), INCIDENCE_PER_PAIR * p)
         {
             return Err(full(Store::ContactPairs, buffers.pairs_scratch.len()));
@@ -208,6 +210,7 @@ impl<'a> World<'a> {
             shapes: buffers.shapes,
             pairs: buffers.pairs,
             scratch: buffers.pairs_scratch,
+            pair_flags: buffers.pair_flags,
             grid: buffers.grid,
             grid_tables: buffers.grid_tables,
             bond_keys: buffers.bond_keys,

@@ -173,6 +173,9 @@ impl World<'_> {
         }
         core::mem::swap(&mut self.pairs, &mut self.scratch);
         self.n_pairs = np;
+        for (f, p) in self.pair_flags.iter_mut().zip(&self.pairs[..np]) {
+            *f = p.touching as u8;
+        }
         super::nodepass::build_contact_incidence(
             &mut self.info[..self.n_nodes],
             &self.pairs[..np],

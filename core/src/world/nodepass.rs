@@ -142,6 +142,8 @@ pub(super) struct NodePass<'w> {
     pub bond_state: ColumnsRef<'w, { state::COUNT }>,
     pub bond_incidence: &'w [u32],
     pub pairs: &'w [ContactPair],
+    /// Whether each pair touches (read first: most candidates do not).
+    pub touching: &'w [u8],
     pub contact_incidence: &'w [u32],
     pub gravity: Vec3,
     pub damping: Real,
@@ -295,10 +297,11 @@ impl NodePass<'_> {
     #[inline(always)]
     fn add_contacts(&self, r: [u32; 2], mut force: Vec3, mut torque: Vec3) -> (Vec3, Vec3) {
         for &e in &self.contact_incidence[r[0] as usize..r[1] as usize] {
-            let p = &self.pairs[(e >> role::BITS) as usize];
-            if !p.touching {
+            let k = (e >> role::BITS) as usize;
+            if self.touching[k] == 0 {
                 continue;
             }
+            let p = &self.pairs[k];
             let l = &p.loads;
             let (f, t, wt) = match e & ((1 << role::BITS) - 1) {
                 role::FIRST => {

@@ -89,7 +89,7 @@ impl World<'_> {
                         continue;
                     }
                     let m_eff = 0.5 * n.mass;
-                    let k = if law.hertz {
+                    let k = if law.kind == crate::contact::NormalKind::Hertz {
                         let kk = (4.0 / 3.0) * law.stiffness * m::sqrt(r);
                         let delta = m::pow(2.5 * 0.5 * m_eff * v * v / kk, 0.4);
                         2.0 * law.stiffness * m::sqrt(r * delta)

@@ -183,14 +183,21 @@ impl World<'_> {
                 laws: &self.laws,
             };
             let mut pairs: &mut [ContactPair] = &mut self.pairs[..self.n_pairs];
-            let mut blocks: heapless::Vec<&mut [ContactPair], MAX_BLOCKS> = heapless::Vec::new();
+            let mut flags: &mut [u8] = &mut self.pair_flags[..self.n_pairs];
+            let mut blocks: heapless::Vec<(&mut [ContactPair], &mut [u8]), MAX_BLOCKS> =
+                heapless::Vec::new();
             for w in self.cuts.pairs.windows(2) {
                 let (head, tail) = core::mem::take(&mut pairs).split_at_mut(w[1] - w[0]);
+                let (fh, ft) = core::mem::take(&mut flags).split_at_mut(w[1] - w[0]);
                 pairs = tail;
-                let _ = blocks.push(head);
+                flags = ft;
+                let _ = blocks.push((head, fh));
             }
-            let active: Count = executor.reduce(&mut blocks, &|ps, count| {
+            let active: Count = executor.reduce(&mut blocks, &|(ps, fs), count| {
                 count.0 += contact_block(&narrow, ps, dt);
+                for (f, p) in fs.iter_mut().zip(ps.iter()) {
+                    *f = p.touching as u8;
+                }
             });
             self.stats.active_contacts = active.0;
         }
@@ -200,6 +207,7 @@ impl World<'_> {
                 bond_state: self.bond_state.view(),
                 bond_incidence: &*self.bond_incidence,
                 pairs: &self.pairs[..self.n_pairs],
+                touching: &self.pair_flags[..self.n_pairs],
                 contact_incidence: &*self.contact_incidence,
                 gravity: self.params.gravity,
                 damping: self.params.global_damping,
