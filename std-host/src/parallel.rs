@@ -59,6 +59,10 @@ impl Pool {
 }
 
 impl Executor for Pool {
+    fn threads(&self) -> usize {
+        Pool::threads(self)
+    }
+
     fn for_each<T: Send>(&self, items: &mut [T], f: &(dyn Fn(&mut T) + Sync)) {
         self.reduce::<T, ()>(items, &|item, _| f(item));
     }
@@ -69,7 +73,12 @@ impl Executor for Pool {
         f: &(dyn Fn(&mut T, &mut R) + Sync),
     ) -> R {
         match self {
-            Pool::Threads(team) if items.len() >= MIN_PARALLEL_ITEMS => team.reduce(items, f),
+            // The core hands in one block per thread; other callers' long slices are cut.
+            Pool::Threads(team) if items.len() >= 2 && (items.len() <= team.workers.len() + 1
+                || items.len() >= MIN_PARALLEL_ITEMS) =>
+            {
+                team.reduce(items, f)
+            }
             _ => Serial.reduce(items, f),
         }
     }
@@ -226,17 +235,28 @@ unsafe impl<T: Send> Sync for SendPtr<T> {}
 /// Spin, then yield, then nap: the wait of a thread that expects work within microseconds
 /// while a run steps, and none once it has stopped.
 struct Waiter {
-    since: Instant,
+    since: Option<Instant>,
+    spins: u32,
 }
+
+/// Pauses a waiter spins before it first reads the clock (a stage's wait is usually
+/// shorter; reading the clock on every pause would slow the spin).
+const SPINS_BEFORE_CLOCK: u32 = 2048;
 
 impl Waiter {
     fn new() -> Self {
         Waiter {
-            since: Instant::now(),
+            since: None,
+            spins: 0,
         }
     }
     fn pause(&mut self) {
-        let waited = self.since.elapsed();
+        if self.spins < SPINS_BEFORE_CLOCK {
+            self.spins += 1;
+            std::hint::spin_loop();
+            return;
+        }
+        let waited = self.since.get_or_insert_with(Instant::now).elapsed();
         if waited < SPIN {
             std::hint::spin_loop();
         } else if waited < 2 * SPIN {

@@ -231,7 +231,10 @@ impl World<'_> {
 
     /// Cuts the nodes, bonds and pairs into `parts` blocks of about equal cost (bonds in
     /// whole lane groups), if not already cut so.
-    pub(super) fn cut_blocks(&mut self, parts: usize) {
+    pub(super) fn cut_blocks(&mut self, threads: usize) {
+        // Blocks of fewer than this many nodes cost more to hand out than they save.
+        const MIN_NODES_PER_BLOCK: usize = 256;
+        let parts = threads.min(self.n_nodes / MIN_NODES_PER_BLOCK).max(1);
         if self.cuts.parts == parts {
             return;
         }
