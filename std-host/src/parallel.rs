@@ -74,8 +74,10 @@ impl Executor for Pool {
     ) -> R {
         match self {
             // The core hands in one block per thread; other callers' long slices are cut.
-            Pool::Threads(team) if items.len() >= 2 && (items.len() <= team.workers.len() + 1
-                || items.len() >= MIN_PARALLEL_ITEMS) =>
+            Pool::Threads(team)
+                if items.len() >= 2
+                    && (items.len() <= team.workers.len() + 1
+                        || items.len() >= MIN_PARALLEL_ITEMS) =>
             {
                 team.reduce(items, f)
             }

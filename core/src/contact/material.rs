@@ -160,7 +160,11 @@ impl PairLaw {
             NormalLaw::SpringDashpot {
                 normal_stiffness,
                 tangential_ratio,
-            } => Some((NormalKind::SpringDashpot, normal_stiffness, tangential_ratio)),
+            } => Some((
+                NormalKind::SpringDashpot,
+                normal_stiffness,
+                tangential_ratio,
+            )),
             NormalLaw::Hertz => None,
         };
         let (kind, stiffness, tangential) = match (linear(a.law), linear(b.law)) {

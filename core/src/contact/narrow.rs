@@ -6,7 +6,10 @@
 //! compared on squares, with no segment closest-point query and no look-up of its shapes.
 
 use super::geometry::{closest_between_segments, closest_on_segment};
-use super::law::{law, normal_code, resolve, ContactPoint, Hist, History, LawParams, Point, DASHPOT, HERTZ, LINEAR};
+use super::law::{
+    law, normal_code, resolve, ContactPoint, Hist, History, LawParams, Point, DASHPOT, HERTZ,
+    LINEAR,
+};
 use super::{ContactLoads, ContactPair, Geometry, PairLaw, Shape};
 use crate::bond::{kind, param};
 use crate::columns::ColumnsRef;

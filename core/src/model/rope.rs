@@ -2,7 +2,8 @@
 //! slides through.
 //!
 //! * The rope is a chain of beam-bonded segments along a closed polyline of waypoints
-//!   (anchor hoops and shackles), each leg cut into segments of about `segment_m`; its
+//!   (anchor hoops and shackles), each leg cut into equal segments of at least `segment_m`
+//!   (the shortest segment sets the time step: `ceil` would leave pieces down to 4.2 cm); its
 //!   bending stiffness is a fraction of the solid section's (strands slide on each other).
 //! * A shackle is a stiff rectangular hoop of 4 beam-bonded nodes at its corners, in the plane
 //!   spanned by the ring's outward direction and the net normal: the ring's wire passes
@@ -204,8 +205,8 @@ pub fn rope_beam(p: &RopeParams) -> BeamParams {
     b
 }
 
-/// Adds a rope along the polyline `waypoints` (closed if `closed`), each leg cut into
-/// segments no longer than `segment_m`.
+/// Adds a rope along the polyline `waypoints` (closed if `closed`), each leg cut into equal
+/// segments of at least `segment_m` (a leg shorter than that is one segment).
 pub fn add_rope(
     world: &mut World<'_>,
     waypoints: &[Vec3],
@@ -233,7 +234,8 @@ pub fn add_rope(
         let a = waypoints[leg];
         let b = waypoints[(leg + 1) % waypoints.len()];
         let len = (b - a).length();
-        let pieces = m::ceil_pos(len / p.segment_m).max(1.0) as u32;
+        // Pieces of at least the nominal length (the shortest piece sets the time step).
+        let pieces = m::floor_clamped(len / p.segment_m).max(1) as u32;
         let seg = len / pieces as Real;
         let mass = linear * seg;
         for k in 0..pieces {

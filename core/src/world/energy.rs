@@ -52,6 +52,20 @@ impl Energy {
 }
 
 impl World<'_> {
+    /// Kinetic energy of the nodes, J (translation and rotation; an O(nodes) pass, far
+    /// cheaper than [`World::energy`], which also sums every bond's strain).
+    pub fn kinetic_energy(&self) -> Real {
+        let c = &self.nodes;
+        (0..self.n_nodes)
+            .map(|i| {
+                let v = Vec3::from_array(c.get3(col::VEL, i));
+                let w = Vec3::from_array(c.get3(col::SPIN, i));
+                0.5 * c.get(col::MASS, i) * v.length_squared()
+                    + 0.5 * c.get(col::INERTIA, i) * w.length_squared()
+            })
+            .sum()
+    }
+
     /// Energy bookkeeping after the last step.
     ///
     /// Summed over nodes, bonds and pairs in index order when called (an O(n) pass; the

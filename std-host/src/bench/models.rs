@@ -20,8 +20,7 @@ pub(super) fn ring_chain(w: &mut World<'_>, rings: u32, capsules: bool) -> Resul
         slack: 0.05,
         ..NetParams::default()
     };
-    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, 0, 0)
-        .map_err(core_err)?;
+    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, 0, 0).map_err(core_err)?;
     // Node N/4 is at φ = 90°: the top of the top ring.
     let top = idx.ring(rings - 1);
     w.edit_node((top.first_node + ring.nodes / 4) as usize, |n| {
@@ -62,8 +61,7 @@ pub(super) fn peer_model(w: &mut World<'_>, n: u32) -> Result<()> {
         column_pitch_m: 0.25,
         slack: 1.0 - 0.25 / 0.3,
     };
-    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0)
-        .map_err(core_err)?;
+    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0).map_err(core_err)?;
     for (row, col, phi) in [
         (0u32, 0u32, 225.0f64),
         (0, 6, 315.0),
@@ -167,8 +165,7 @@ pub(super) fn large_net(w: &mut World<'_>) -> Result<()> {
         column_pitch_m: 0.25,
         slack: 1.0 - 0.25 / 0.3,
     };
-    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0)
-        .map_err(core_err)?;
+    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0).map_err(core_err)?;
     for (row, col) in [(0, 0), (0, side - 1), (side - 1, 0), (side - 1, side - 1)] {
         let r = idx.ring(idx.ring_id(row, col));
         for k in 0..ring.nodes {
@@ -197,4 +194,3 @@ pub(super) fn large_net(w: &mut World<'_>) -> Result<()> {
     w.set_params(p);
     Ok(())
 }
-

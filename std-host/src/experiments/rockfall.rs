@@ -376,7 +376,7 @@ pub fn run(
     while world.time() < proc_.settle_max_s {
         world.step_with(ctl.executor).map_err(core_err)?;
         if world.steps() % check_every == 0 {
-            calm = if world.energy().kinetic < proc_.settle_kinetic_j {
+            calm = if world.kinetic_energy() < proc_.settle_kinetic_j {
                 calm + 1
             } else {
                 0
@@ -391,7 +391,7 @@ pub fn run(
         }
     }
     let settle_s = world.time();
-    let settle_ke = world.energy().kinetic;
+    let settle_ke = world.kinetic_energy();
     let ring_bonds = layout.net.bonds().start as usize..layout.net.bonds().end as usize;
     let settled_use = ring_bonds
         .clone()
