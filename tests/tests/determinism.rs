@@ -8,7 +8,7 @@
 mod double {
     use ringnet_core as rc;
     const IS_F32: bool = false;
-    const GOLDEN: u64 = 0xb8f7_b088_9c21_b7ba;
+    const GOLDEN: u64 = 0xb8fe_4445_6417_7cda;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }
@@ -16,7 +16,7 @@ mod double {
 mod single {
     use ringnet_core_f32 as rc;
     const IS_F32: bool = true;
-    const GOLDEN: u64 = 0x3458_dcd5_8126_27d3;
+    const GOLDEN: u64 = 0xac34_530e_c88b_f7f3;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }

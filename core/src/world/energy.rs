@@ -140,7 +140,9 @@ impl World<'_> {
         for w in self.walls() {
             d.vec3(w.point);
         }
-        for p in self.pairs() {
+        // Only touching pairs: which non-touching candidates the list holds depends on when
+        // it was built, not on the state.
+        for p in self.pairs().iter().filter(|p| p.touching) {
             d.u64(p.key());
             d.u32(p.touching as u32);
             d.vec3(p.history.tangential);

@@ -154,6 +154,11 @@ pub struct World<'a> {
     rebuild: bool,
     bonds_broken: u32,
     laws_key: usize,
+    /// Step of the last neighbour-list build.
+    last_build: u64,
+    /// The base margin in half skins (1, 2, 4 … [`neighbours::MAX_MARGIN_SCALE`]): doubled when
+    /// motion forces rebuilds in quick succession, halved when the list lasts long.
+    margin_scale: Real,
     cuts: Cuts,
 }
 
@@ -235,6 +240,8 @@ impl<'a> World<'a> {
             rebuild: true,
             bonds_broken: 0,
             laws_key: 0,
+            last_build: 0,
+            margin_scale: 1.0,
             cuts: Cuts::default(),
         })
     }

@@ -59,7 +59,29 @@ fn excluded(
     false
 }
 
+/// Largest base margin, in half skins.
+pub(super) const MAX_MARGIN_SCALE: Real = 16.0;
+/// A list that motion forces to rebuild within this many steps of the last build was too
+/// tight: the base margin doubles.
+const SHORT_LIST_STEPS: u64 = 16;
+/// A list that lasts this many steps was looser than it needs: the base margin halves.
+const LONG_LIST_STEPS: u64 = 512;
+
 impl World<'_> {
+    /// Adapts the base margin to how long the last list lasted, before a rebuild that motion
+    /// forced. Nodes struck from rest (a net under an impact) have no speed to size their
+    /// margin from and would force a rebuild every few steps; wider margins cost only
+    /// candidate pairs that do not touch, and the list, its touching pairs and their order
+    /// (so the bits) do not depend on when it was built.
+    pub(super) fn adapt_margins(&mut self) {
+        let lasted = self.steps - self.last_build;
+        if lasted < SHORT_LIST_STEPS {
+            self.margin_scale = (2.0 * self.margin_scale).min(MAX_MARGIN_SCALE);
+        } else if lasted >= LONG_LIST_STEPS {
+            self.margin_scale = (0.5 * self.margin_scale).max(1.0);
+        }
+    }
+
     /// Rebuilds the candidate pair list (broad phase), carrying contact history over.
     pub(super) fn rebuild_pairs(&mut self) -> Result<()> {
         self.set_margins();
@@ -193,6 +215,7 @@ impl World<'_> {
             w.anchor = w.point;
         }
         self.rebuild = false;
+        self.last_build = self.steps;
         self.cuts.parts = 0;
         Ok(())
     }

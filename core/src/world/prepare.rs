@@ -253,11 +253,12 @@ impl World<'_> {
         self.cuts.parts = parts;
     }
 
-    /// The rebuild margin of every node: half the skin, or the distance it covers in
-    /// `margin_steps` steps at its present speed if that is more (at most 20 skins).
+    /// The rebuild margin of every node: half the skin (times the margin scale), or the
+    /// distance it covers in `margin_steps` steps at its present speed if that is more (at
+    /// most 20 skins).
     pub(super) fn set_margins(&mut self) {
         let p = self.params;
-        let base = 0.5 * p.skin;
+        let base = 0.5 * p.skin * self.margin_scale;
         let reach = p.margin_steps * p.dt;
         let c = &mut self.nodes;
         for i in 0..self.n_nodes {

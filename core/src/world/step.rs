@@ -79,6 +79,9 @@ impl World<'_> {
         self.stats = super::StepStats::default();
         let beyond = self.kick_drift(dt, executor);
         if self.rebuild || beyond || self.walls_moved() {
+            if beyond && !self.rebuild {
+                self.adapt_margins();
+            }
             self.rebuild_pairs()?;
             self.stats.rebuilt = true;
         }
