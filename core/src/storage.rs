@@ -117,7 +117,7 @@ impl<const N: usize, const B: usize, const W: usize, const S: usize, const P: us
     pub const fn new() -> Self {
         const {
             assert!(
-                N % 4 == 0 && B % 4 == 0,
+                N.is_multiple_of(4) && B.is_multiple_of(4),
                 "node and bond capacities must be multiples of 4"
             )
         };

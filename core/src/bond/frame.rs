@@ -121,7 +121,7 @@ pub fn measure<T: Num>(pa: V3<T>, pb: V3<T>, fa: Q4<T>, fb: Q4<T>) -> Frame<T> {
     let half_b = pb_v.scale(sb);
     let w_b = pb_w * sb;
     // C = F_a·conj(q_a).
-    let frame = fa.mul(Q4::from_parts(-half_a, w_a));
+    let frame = fa.times(Q4::from_parts(-half_a, w_a));
     Frame {
         length,
         inv_length,

@@ -169,10 +169,10 @@ impl BondStage<'_> {
             Q4::select(
                 aligned,
                 qa,
-                qa.mul(quat::<W, { param::COUNT }>(p, param::REF_A)),
+                qa.times(quat::<W, { param::COUNT }>(p, param::REF_A)),
             )
         };
-        let fb = qb.mul(quat::<W, { param::COUNT }>(p, param::REF_B));
+        let fb = qb.times(quat::<W, { param::COUNT }>(p, param::REF_B));
         let ld = |c: usize| -> W { lanes(p, c) };
         let fr = frame::measure(pa, pb, fa, fb);
         let now = Deformation {

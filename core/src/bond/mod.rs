@@ -249,9 +249,9 @@ impl Bond {
         let fa = if self.ref_a == Quat::IDENTITY {
             ends.qa
         } else {
-            ends.qa.mul(Q4::from_quat(self.ref_a))
+            ends.qa.times(Q4::from_quat(self.ref_a))
         };
-        let fb = ends.qb.mul(Q4::from_quat(self.ref_b));
+        let fb = ends.qb.times(Q4::from_quat(self.ref_b));
         let fr = frame::measure(ends.pa, ends.pb, fa, fb);
         let now = Deformation {
             stretch: fr.length - self.rest_length,

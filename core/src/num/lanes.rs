@@ -130,8 +130,9 @@ impl Num for Lanes {
 
 /// The bits of a value, widened to 64 (f32 lanes use the low half).
 #[inline(always)]
+#[allow(clippy::useless_conversion)] // a widening in the f32 build
 fn bits(x: Real) -> u64 {
-    x.to_bits() as u64
+    u64::from(x.to_bits())
 }
 
 /// The value of the low bits of `b`.

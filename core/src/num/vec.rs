@@ -147,7 +147,7 @@ impl<T: Num> Q4<T> {
     }
     /// Hamilton product `self ⊗ o`.
     #[inline(always)]
-    pub fn mul(self, o: Self) -> Self {
+    pub fn times(self, o: Self) -> Self {
         let (x0, y0, z0, w0) = (self.x, self.y, self.z, self.w);
         let (x1, y1, z1, w1) = (o.x, o.y, o.z, o.w);
         Q4::new(

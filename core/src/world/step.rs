@@ -34,6 +34,10 @@ impl Reduce for Count {
     }
 }
 
+/// What [`drift`] returns: velocity, spin, position, orientation, and whether the rotation's
+/// series held.
+type Drifted<T> = (V3<T>, V3<T>, V3<T>, Q4<T>, <T as Num>::Mask);
+
 /// The first half kick and the drift of one node (or four), velocity Verlet: returns the new
 /// velocity, spin, position and orientation, and whether the rotation's series held (else
 /// the orientation must be redone with libm).
@@ -50,7 +54,7 @@ fn drift<T: Num>(
     inv_inertia: T,
     half: T,
     dt: T,
-) -> (V3<T>, V3<T>, V3<T>, Q4<T>, T::Mask) {
+) -> Drifted<T> {
     let zero = T::splat(0.0);
     let free = zero.lt(inv_mass);
     let rotates = zero.lt(inv_inertia);
@@ -59,7 +63,7 @@ fn drift<T: Num>(
     let pos = pos + vel.scale(dt);
     let (turn, series) = exp_series(spin.scale(dt));
     let turning = zero.lt(spin.dot(spin));
-    let rot = Q4::select(turning, renormalise(turn.mul(rot)), rot);
+    let rot = Q4::select(turning, renormalise(turn.times(rot)), rot);
     (vel, spin, pos, rot, series)
 }
 
@@ -344,9 +348,10 @@ fn drift_inline<W: Wide>(cols: &mut Block<'_, { col::COUNT }>, dt: Real) -> bool
                 before.z.to_array(),
                 before.w.to_array(),
             ];
+            let [bx, by, bz, bw] = before;
             for k in 0..LANES {
                 if !W::mask_lane(series, k) {
-                    let q = Q4::new(before[0][k], before[1][k], before[2][k], before[3][k]);
+                    let q = Q4::new(bx[k], by[k], bz[k], bw[k]);
                     turn_with_libm(c, i + k, q, dt);
                 }
             }
@@ -392,6 +397,6 @@ fn turn_with_libm(
     dt: Real,
 ) {
     let spin = V3::from_array(c.get3(col::SPIN, i));
-    let q = renormalise(exp_libm(spin.scale(dt)).mul(before));
+    let q = renormalise(exp_libm(spin.scale(dt)).times(before));
     c.set4(col::ROT, i, [q.x, q.y, q.z, q.w]);
 }
