@@ -1,11 +1,14 @@
 //! The host's [`Executor`]: a step's per-node, per-bond and per-contact stages split over a
 //! fixed team of threads.
 //!
-//! A step takes a few hundred microseconds and has three such stages, so handing work to
-//! threads must cost far less than that: the team's threads stay awake between stages,
-//! spinning on a shared epoch counter (then yielding, then napping once the run has been idle
-//! for a while), and each stage is cut into one contiguous chunk per thread, the calling
-//! thread doing the first. Small slices stay on the calling thread.
+//! A step takes tens of microseconds and has four such stages, so handing work to threads
+//! must cost far less than that: the team's threads stay awake between stages, spinning on a
+//! shared word (then yielding, then napping once the run has been idle for a while), and each
+//! stage is cut into one contiguous chunk per thread. Chunks are *claimed*, not assigned: the
+//! calling thread and every awake team thread take the next unclaimed chunk until none is
+//! left, so a team thread that is napping (after a long serial phase such as a neighbour-list
+//! rebuild) costs its chunk's time on another thread instead of its nap. Small slices stay
+//! on the calling thread.
 //!
 //! The core combines the per-item results in index order afterwards, so a run gives the same
 //! bits on any number of threads (`tests/tests/threads.rs` checks 1, 2 and 3).
@@ -91,23 +94,51 @@ type Chunk<'a> = dyn Fn(usize) + Sync + 'a;
 
 /// What the calling thread and the team threads share.
 struct Shared {
-    /// Bumped by the calling thread to publish a job; the team threads wait for it to change.
-    epoch: AtomicU64,
-    /// Team threads that finished the current job.
-    done: AtomicUsize,
+    /// The current job's epoch (high bits) and its next unclaimed chunk (low
+    /// [`CHUNK_BITS`]): bumped to a new epoch by the calling thread to publish a job, and
+    /// advanced by one by whoever claims a chunk.
+    state: AtomicU64,
+    /// Chunks of the current job that have finished.
+    finished: AtomicUsize,
     /// A team thread's chunk panicked.
     panicked: AtomicBool,
     /// Ends the team threads.
     stop: AtomicBool,
-    /// The current job, valid from an `epoch` bump until `done` reaches the team size.
+    /// The current job, valid from the `state` store that publishes its epoch until every
+    /// chunk of it has finished.
     job: UnsafeCell<Option<*const Chunk<'static>>>,
 }
 
+/// Bits of [`Shared::state`] that count claimed chunks.
+const CHUNK_BITS: u32 = 16;
+
+impl Shared {
+    /// Claims the next chunk of the job of `epoch`, if it is still the current one and has
+    /// one left (`chunks` in all).
+    fn claim(&self, epoch: u64, chunks: usize) -> Option<usize> {
+        let mut s = self.state.load(Ordering::Acquire);
+        loop {
+            let next = (s & ((1 << CHUNK_BITS) - 1)) as usize;
+            if s >> CHUNK_BITS != epoch || next >= chunks {
+                return None;
+            }
+            match self
+                .state
+                .compare_exchange_weak(s, s + 1, Ordering::AcqRel, Ordering::Acquire)
+            {
+                Ok(_) => return Some(next),
+                Err(now) => s = now,
+            }
+        }
+    }
+}
+
 // SAFETY: `job` is written only by the calling thread in `Team::run`, strictly before the
-// `epoch` store (Release) that publishes it and strictly after every team thread has
-// reported the previous job done (`done`, Acquire); team threads read it only after seeing
-// the new epoch (Acquire) and before reporting done (Release). So no read overlaps a write,
-// and all other fields are atomics.
+// `state` store (Release) that publishes its epoch and strictly after every chunk of the
+// previous job has finished (`finished`, Acquire). A team thread reads it only after it has
+// claimed a chunk of the current epoch (compare-exchange, Acquire), and the epoch cannot
+// move on before that chunk finishes (Release). A thread that claims nothing never reads
+// it. So no read overlaps a write, and all other fields are atomics.
 unsafe impl Sync for Shared {}
 // SAFETY: the raw pointer inside is only dereferenced under the protocol above; moving the
 // `Shared` (inside its `Arc`) to another thread moves no borrowed data.
@@ -122,8 +153,8 @@ pub struct Team {
 impl Team {
     fn new(threads: usize) -> Result<Team> {
         let shared = Arc::new(Shared {
-            epoch: AtomicU64::new(0),
-            done: AtomicUsize::new(0),
+            state: AtomicU64::new(0),
+            finished: AtomicUsize::new(0),
             panicked: AtomicBool::new(false),
             stop: AtomicBool::new(false),
             job: UnsafeCell::new(None),
@@ -133,7 +164,7 @@ impl Team {
             let sh = Arc::clone(&shared);
             let handle = std::thread::Builder::new()
                 .name(format!("ringnet-step-{k}"))
-                .spawn(move || team_thread(&sh, k))
+                .spawn(move || team_thread(&sh, threads))
                 .context("cannot start the step threads")?;
             workers.push(handle);
         }
@@ -175,25 +206,33 @@ impl Team {
         total
     }
 
-    /// Runs `job(k)` for every thread k (the calling thread does k = 0) and waits for all.
+    /// Runs `job(k)` for every chunk k < threads, each on whichever thread claims it first
+    /// (the calling thread claims too), and waits until all have finished.
     fn run(&self, job: &(dyn Fn(usize) + Sync)) {
         let job: &Chunk<'_> = job;
         let sh = &*self.shared;
-        sh.done.store(0, Ordering::Relaxed);
-        // SAFETY: erases the lifetime of `job`; the team threads use it only until they
-        // report done, and this function does not return (so `job` and what it borrows stay
-        // alive) before they all have. See `Shared`'s Sync comment for why the write is not
-        // concurrent with any read.
+        let chunks = self.workers.len() + 1;
+        sh.finished.store(0, Ordering::Relaxed);
+        // SAFETY: erases the lifetime of `job`; team threads use it only for chunks they
+        // claimed, and this function does not return (so `job` and what it borrows stay
+        // alive) before every chunk has finished. See `Shared`'s Sync comment for why the
+        // write is not concurrent with any read.
         unsafe {
             *sh.job.get() = Some(
                 std::mem::transmute::<*const Chunk<'_>, *const Chunk<'static>>(job as *const _),
             );
         }
-        sh.epoch.fetch_add(1, Ordering::Release);
-        let mine = catch_unwind(AssertUnwindSafe(|| job(0)));
-        let team = self.workers.len();
+        let epoch = (sh.state.load(Ordering::Relaxed) >> CHUNK_BITS) + 1;
+        sh.state.store(epoch << CHUNK_BITS, Ordering::Release);
+        let mut mine = Ok(());
+        while let Some(k) = sh.claim(epoch, chunks) {
+            if mine.is_ok() {
+                mine = catch_unwind(AssertUnwindSafe(|| job(k)));
+            }
+            sh.finished.fetch_add(1, Ordering::Release);
+        }
         let mut wait = Waiter::new();
-        while sh.done.load(Ordering::Acquire) < team {
+        while sh.finished.load(Ordering::Acquire) < chunks {
             wait.pause();
         }
         if let Err(p) = mine {
@@ -208,7 +247,9 @@ impl Team {
 impl Drop for Team {
     fn drop(&mut self) {
         self.shared.stop.store(true, Ordering::Release);
-        self.shared.epoch.fetch_add(1, Ordering::Release);
+        self.shared
+            .state
+            .fetch_add(1 << CHUNK_BITS, Ordering::Release);
         for w in self.workers.drain(..) {
             let _ = w.join();
         }
@@ -269,12 +310,12 @@ impl Waiter {
     }
 }
 
-fn team_thread(sh: &Shared, k: usize) {
+fn team_thread(sh: &Shared, chunks: usize) {
     let mut seen = 0u64;
     loop {
         let mut wait = Waiter::new();
         let epoch = loop {
-            let e = sh.epoch.load(Ordering::Acquire);
+            let e = sh.state.load(Ordering::Acquire) >> CHUNK_BITS;
             if e != seen {
                 break e;
             }
@@ -284,16 +325,18 @@ fn team_thread(sh: &Shared, k: usize) {
         if sh.stop.load(Ordering::Acquire) {
             return;
         }
-        // SAFETY: the epoch changed, so `job` holds the current job (see `Shared`), which
-        // stays alive until this thread reports done below.
-        if let Some(job) = unsafe { *sh.job.get() } {
-            // SAFETY: as above: the job is alive until `done` is bumped.
-            let job = unsafe { &*job };
-            if catch_unwind(AssertUnwindSafe(|| job(k))).is_err() {
-                sh.panicked.store(true, Ordering::Relaxed);
+        while let Some(k) = sh.claim(epoch, chunks) {
+            // SAFETY: this thread claimed chunk k of the current epoch, so `job` holds the
+            // current job (see `Shared`), which stays alive until the chunk has finished.
+            if let Some(job) = unsafe { *sh.job.get() } {
+                // SAFETY: as above.
+                let job = unsafe { &*job };
+                if catch_unwind(AssertUnwindSafe(|| job(k))).is_err() {
+                    sh.panicked.store(true, Ordering::Relaxed);
+                }
             }
+            sh.finished.fetch_add(1, Ordering::Release);
         }
-        sh.done.fetch_add(1, Ordering::Release);
     }
 }
 

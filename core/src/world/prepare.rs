@@ -108,13 +108,16 @@ impl World<'_> {
         }
         self.laws_key = key;
         let nm = self.materials.len();
+        // The combination is symmetric to the bit (sums and products commute), so each
+        // unordered pair is solved once.
         for i in 0..nm {
-            for j in 0..nm {
+            for j in i..nm {
                 let over = self.overrides.iter().rev().find(|o| {
                     (o.a as usize, o.b as usize) == (i, j) || (o.b as usize, o.a as usize) == (i, j)
                 });
-                self.laws[i * MAX_MATERIALS + j] =
-                    PairLaw::combine(&self.materials[i], &self.materials[j], over);
+                let law = PairLaw::combine(&self.materials[i], &self.materials[j], over);
+                self.laws[i * MAX_MATERIALS + j] = law;
+                self.laws[j * MAX_MATERIALS + i] = law;
             }
         }
     }
