@@ -45,6 +45,8 @@ pub struct Curve {
     pub y: String,
     /// Legend label.
     pub label: String,
+    /// Lower and upper columns of a shaded band around the curve, if any.
+    pub band: Option<(String, String)>,
 }
 
 /// A PNG line plot to draw from tables.

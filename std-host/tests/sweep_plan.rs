@@ -400,3 +400,116 @@ fn real_sweep_is_bit_identical_for_1_and_2_threads() {
         assert!(f > 0.0, "no load in {row}");
     }
 }
+
+const REPLICATED: &str = r#"
+base = "valid.toml"
+replicates = 3
+[perturbation]
+key = "model.pull_speed_mps"
+spread = 0.0001
+seed = 7
+[[parameter]]
+key = "run.duration_s"
+values = [0.01, 0.02]
+"#;
+
+#[test]
+fn replicates_run_perturbed_copies_and_tabulate_their_band() {
+    let plan = sweep::plan_str(REPLICATED, "s.toml", &scenarios()).unwrap();
+    assert_eq!(plan.runs.len(), 6);
+    let speed = |k: usize| {
+        serde_json::to_value(&plan.runs[k].scenario.model).unwrap()["pull_speed_mps"]
+            .as_f64()
+            .unwrap()
+    };
+    let base = speed(0);
+    // Copy 1 is the point as written; the others are offset within ±spread, by the same
+    // offsets at every point.
+    assert_eq!(plan.runs[0].offset, 0.0);
+    for k in 0..6 {
+        assert_eq!(plan.runs[k].point, k / 3 + 1);
+        assert_eq!(plan.runs[k].replicate, k % 3 + 1);
+        assert!(plan.runs[k].offset.abs() <= 0.0001);
+        assert!((speed(k) - (base + plan.runs[k].offset)).abs() < 1e-12);
+        assert_eq!(plan.runs[k].offset, plan.runs[k % 3].offset);
+    }
+    assert_ne!(plan.runs[1].offset, plan.runs[2].offset);
+    assert!(
+        plan.runs[4].dir_name.ends_with("_rep2"),
+        "{}",
+        plan.runs[4].dir_name
+    );
+
+    let tmp = tempfile::tempdir().unwrap();
+    let opts = SweepOptions {
+        out_dir: tmp.path().to_path_buf(),
+        threads: 2,
+        force: false,
+        progress: false,
+    };
+    let report = sweep::execute(&plan, &opts, &AtomicBool::new(false), &fake).unwrap();
+    assert_eq!(report.results.len(), 6);
+    let runs = std::fs::read_to_string(tmp.path().join("runs.csv")).unwrap();
+    assert!(runs
+        .lines()
+        .next()
+        .unwrap()
+        .starts_with("run,dir,point,replicate,model.pull_speed_mps_offset,run.duration_s,status,"));
+    assert_eq!(runs.lines().count(), 7);
+    let text = std::fs::read_to_string(tmp.path().join("sweep.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..4],
+        ["point", "run.duration_s", "copies", "complete"]
+    );
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2);
+    // max_elongation_m = 7·v/d in the stand-in: the band is that of the copies' speeds.
+    let speeds: Vec<f64> = (0..3).map(speed).collect();
+    let f = |v: f64| 7.0 * v / 0.01;
+    let lo = speeds.iter().copied().fold(f64::INFINITY, f64::min);
+    let hi = speeds.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+    let mut sorted = speeds.clone();
+    sorted.sort_by(f64::total_cmp);
+    let get = |c: &str| rows[0][col(c)].parse::<f64>().unwrap();
+    assert!((get("max_elongation_m_min") - f(lo)).abs() < 1e-9);
+    assert!((get("max_elongation_m_max") - f(hi)).abs() < 1e-9);
+    assert!((get("max_elongation_m_median") - f(sorted[1])).abs() < 1e-9);
+    assert_eq!(rows[0][col("complete")], "3");
+    assert!(tmp
+        .path()
+        .join("sweep_max_elongation_m_vs_run.duration_s.png")
+        .exists());
+}
+
+#[test]
+fn bad_replicates_are_refused_before_any_run() {
+    let bad = |src: &str, want: &str| {
+        let e = plan_err(src);
+        assert!(e.to_string().contains(want), "{e}");
+    };
+    let tail = "[[parameter]]\nkey = \"run.duration_s\"\nvalues = [0.01]\n";
+    bad(
+        &format!("base = \"valid.toml\"\nreplicates = 0\n{tail}"),
+        "replicates = 0",
+    );
+    bad(
+        &format!("base = \"valid.toml\"\n[perturbation]\nspread = 0.1\n{tail}"),
+        "without replicates",
+    );
+    // The default key (the boulder's release distance) is not in a tensile scenario.
+    bad(
+        &format!("base = \"valid.toml\"\nreplicates = 2\n{tail}"),
+        "model.boulder.release_distance_m is not a number",
+    );
+    bad(
+        &format!("base = \"valid.toml\"\nreplicates = 2\n[perturbation]\nkey = \"model.pull_speed_mps\"\nspread = -1.0\n{tail}"),
+        "spread = -1",
+    );
+    bad(
+        &format!("base = \"valid.toml\"\nreplicates = 2\n[perturbation]\nkey = \"run.duration_s\"\n{tail}"),
+        "both swept and perturbed",
+    );
+}

@@ -24,7 +24,8 @@ fn shipped_scenarios_are_valid() {
 
 #[test]
 fn shipped_sweeps_plan_every_run() {
-    for (name, runs) in [
+    // Each point with 5 copies, the release point moved by up to ±2 mm.
+    for (name, points) in [
         ("boulder_size", 4),
         ("impact_offset", 5),
         ("barrier_angle", 3),
@@ -32,6 +33,9 @@ fn shipped_sweeps_plan_every_run() {
     ] {
         let path = root().join(format!("examples/sweeps/{name}.toml"));
         let plan = ringnet::sweep::plan(&path).unwrap_or_else(|e| panic!("{name}: {e:#}"));
-        assert_eq!(plan.runs.len(), runs, "{name}");
+        assert_eq!(plan.runs.len(), 5 * points, "{name}");
+        let reps = plan.replicates.as_ref().expect("replicates");
+        assert_eq!((reps.count, reps.spread), (5, 0.002), "{name}");
+        assert!(plan.runs.iter().all(|r| r.offset.abs() <= 0.002), "{name}");
     }
 }

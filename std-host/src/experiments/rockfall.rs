@@ -725,6 +725,7 @@ pub fn run(
         x: "time_s".into(),
         y: y.into(),
         label: label.into(),
+        band: None,
     };
     out.plots.push(PlotSpec {
         file: "transducer_forces.png".into(),

@@ -221,6 +221,7 @@ pub fn run_ring(
             x: "displacement_m".into(),
             y: "force_n".into(),
             label: "force on the moving bar".into(),
+            band: None,
         }],
     });
     out.tables.push(curve);
@@ -361,6 +362,7 @@ pub fn run_rope(
             x: "displacement_m".into(),
             y: "force_n".into(),
             label: "force on the pulled end".into(),
+            band: None,
         }],
     });
     out.tables.push(curve);

@@ -65,12 +65,25 @@ fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
 pub fn write_plot(path: &Path, spec: &PlotSpec, tables: &[Table]) -> anyhow::Result<()> {
     ensure_font();
     let mut curves = Vec::with_capacity(spec.curves.len());
+    // Each curve's band as a closed outline: along the lower column, back along the upper.
+    let mut bands: Vec<Vec<(f64, f64)>> = Vec::with_capacity(spec.curves.len());
     for c in &spec.curves {
-        let pts = curve_points(tables, &c.table, &c.x, &c.y)
-            .map_err(|e| anyhow!("plot {}: curve {:?}: {e}", spec.file, c.label))?;
+        let named = |e: anyhow::Error| anyhow!("plot {}: curve {:?}: {e}", spec.file, c.label);
+        let pts = curve_points(tables, &c.table, &c.x, &c.y).map_err(named)?;
+        let mut outline = Vec::new();
+        if let Some((lo, hi)) = &c.band {
+            outline = curve_points(tables, &c.table, &c.x, lo).map_err(named)?;
+            let mut upper = curve_points(tables, &c.table, &c.x, hi).map_err(named)?;
+            upper.reverse();
+            outline.extend(upper);
+        }
         curves.push((c.label.clone(), pts));
+        bands.push(outline);
     }
-    let all = curves.iter().flat_map(|(_, p)| p.iter());
+    let all = curves
+        .iter()
+        .flat_map(|(_, p)| p.iter())
+        .chain(bands.iter().flatten());
     let (mut x0, mut x1, mut y0, mut y1) =
         (f64::INFINITY, -f64::INFINITY, f64::INFINITY, -f64::INFINITY);
     for &(x, y) in all {
@@ -100,6 +113,17 @@ pub fn write_plot(path: &Path, spec: &PlotSpec, tables: &[Table]) -> anyhow::Res
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|x| e("mesh", x.to_string()))?;
+        for (i, outline) in bands.iter().enumerate() {
+            if outline.len() > 2 {
+                let color = Palette99::pick(i).mix(0.2);
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        outline.clone(),
+                        color.filled(),
+                    )))
+                    .map_err(|x| e("band", x.to_string()))?;
+            }
+        }
         for (i, (label, pts)) in curves.iter().enumerate() {
             let color = Palette99::pick(i).to_rgba();
             chart

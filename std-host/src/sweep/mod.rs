@@ -11,24 +11,33 @@
 //! start = -0.36
 //! stop = 0.36
 //! count = 5
+//! replicates = 5                      # optional: 5 copies of every point (top level)
 //! ```
 //!
 //! Every combination is checked (as a whole scenario, by [`crate::scenario`]) before any run
-//! starts. Each run is independent and single-threaded, and `sweep.csv` lists the runs in
+//! starts. Each run is independent and single-threaded, and the tables list the runs in
 //! index order, so the results are the same bits for any thread count.
+//!
+//! This module owns the sweep file and the plan; [`replicates`] the perturbed copies of each
+//! point, [`execute`] the runs, [`report`] the tables and plots.
 
-use crate::output::{self, csv::fmt_f64};
-use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
-use crate::run::{check_out_dir, write_outputs};
+mod execute;
+pub mod replicates;
+mod report;
+
+pub use execute::{
+    execute, experiment_runner, RunResult, RunStatus, Runner, SweepOptions, SweepReport,
+    BAR_TEMPLATE,
+};
+pub use replicates::{PerturbationSpec, Replicates};
+pub use report::{point_table, summary_figures, sweep_table, MAX_CURVES, PLOTTED};
+
+use crate::output::csv::fmt_f64;
 use crate::scenario::{self, Diagnostic, Scenario, ScenarioError};
 use anyhow::Context;
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
+use replicates::MAX_REPLICATES;
 use serde::Deserialize;
-use serde_json::{Map, Value as Json};
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::time::Instant;
 use toml::Value;
 
 /// The sweep file as written.
@@ -40,6 +49,12 @@ pub struct SweepFile {
     /// `[[parameter]]` entries.
     #[serde(rename = "parameter", default)]
     pub parameters: Vec<ParameterSpec>,
+    /// Copies of every point (absent: one).
+    #[serde(default)]
+    pub replicates: Option<u32>,
+    /// What the copies perturb (absent: the release distance by ±2 mm).
+    #[serde(default)]
+    pub perturbation: Option<PerturbationSpec>,
 }
 
 /// One `[[parameter]]`: a key path and either `values` or `start`/`stop`/`count`.
@@ -235,6 +250,12 @@ pub fn run_dir_name(index: usize, total: usize, assignments: &[(String, Value)])
 pub struct PlannedRun {
     /// 1-based index.
     pub index: usize,
+    /// 1-based index of its point (its combination of swept values).
+    pub point: usize,
+    /// 1-based copy of the point (1 without replicates).
+    pub replicate: usize,
+    /// Offset added to the perturbed key (0 without replicates).
+    pub offset: f64,
     /// Folder name under the sweep's output folder.
     pub dir_name: String,
     /// The swept keys' values.
@@ -252,8 +273,10 @@ pub struct SweepPlan {
     pub base: PathBuf,
     /// The parameters.
     pub parameters: Vec<Parameter>,
-    /// The runs, in index order.
+    /// The runs, in index order (a point's copies one after another).
     pub runs: Vec<PlannedRun>,
+    /// The copies of each point, if more than one.
+    pub replicates: Option<Replicates>,
 }
 
 /// Reads and checks a sweep file and every scenario it makes.
@@ -309,10 +332,62 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
             "no [[parameter]] entries (allowed: one or more)".into(),
         ));
     }
+    let replicates = match (sf.replicates, &sf.perturbation) {
+        (None | Some(1), None) => None,
+        (None | Some(1), Some(_)) => {
+            errors.push(diag(
+                src,
+                file,
+                "perturbation",
+                "a [perturbation] without replicates (allowed: with replicates = 2 or more)".into(),
+            ));
+            None
+        }
+        (Some(k), spec) => {
+            let spec = spec.clone().unwrap_or_default();
+            if k == 0 || k > MAX_REPLICATES {
+                errors.push(diag(
+                    src,
+                    file,
+                    "replicates",
+                    format!("replicates = {k} (allowed: 1 … {MAX_REPLICATES})"),
+                ));
+            }
+            if !(spec.spread.is_finite() && spec.spread >= 0.0) {
+                errors.push(diag(
+                    src,
+                    file,
+                    "perturbation.spread",
+                    format!(
+                        "spread = {} (allowed: a finite number ≥ 0, the largest offset either way)",
+                        spec.spread
+                    ),
+                ));
+            }
+            if parameters.iter().any(|p| p.key == spec.key) {
+                errors.push(diag(
+                    src,
+                    file,
+                    "perturbation.key",
+                    format!(
+                        "{} is both swept and perturbed (allowed: perturb a key that is not swept)",
+                        spec.key
+                    ),
+                ));
+            }
+            Some(Replicates {
+                count: k as usize,
+                key: spec.key,
+                spread: spec.spread,
+                seed: spec.seed,
+            })
+        }
+    };
+    let copies = replicates.as_ref().map_or(1, |r| r.count);
     let total: usize = parameters
         .iter()
         .map(|p| p.values.len())
-        .try_fold(1usize, |a, n| a.checked_mul(n))
+        .try_fold(copies, |a, n| a.checked_mul(n))
         .unwrap_or(usize::MAX);
     if total > MAX_RUNS {
         errors.push(diag(
@@ -348,7 +423,8 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
     let mut runs = Vec::with_capacity(combos.len());
     let mut diagnostics: Vec<Diagnostic> = Vec::new();
     for (n, combo) in combos.iter().enumerate() {
-        let index = n + 1;
+        let point = n + 1;
+        let unit = if replicates.is_some() { "point" } else { "run" };
         let assignments: Vec<(String, Value)> = parameters
             .iter()
             .zip(combo)
@@ -367,7 +443,7 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
         }
         let text = toml::to_string(&table).context("cannot write the modified scenario")?;
         let label = format!(
-            "{base_label} (run {index}: {})",
+            "{base_label} ({unit} {point}: {})",
             assignments
                 .iter()
                 .map(|(k, v)| format!("{k} = {}", value_text(v)))
@@ -375,12 +451,68 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
                 .join(", ")
         );
         match scenario::parse_str(&text, &label) {
-            Ok(sc) => runs.push(PlannedRun {
-                index,
-                dir_name: run_dir_name(index, combos.len(), &assignments),
-                assignments,
-                scenario: sc,
-            }),
+            Ok(sc) => {
+                let Some(reps) = &replicates else {
+                    runs.push(PlannedRun {
+                        index: runs.len() + 1,
+                        point,
+                        replicate: 1,
+                        offset: 0.0,
+                        dir_name: run_dir_name(runs.len() + 1, total, &assignments),
+                        assignments,
+                        scenario: sc,
+                    });
+                    continue;
+                };
+                let Some(base) = number_at(&sc, &reps.key) else {
+                    diagnostics.push(diag(
+                        src,
+                        file,
+                        "perturbation.key",
+                        format!(
+                            "{} is not a number in {label} (allowed: a numeric key of the \
+                             scenario, e.g. model.boulder.release_distance_m)",
+                            reps.key
+                        ),
+                    ));
+                    continue;
+                };
+                for r in 1..=reps.count {
+                    let offset = reps.offset(r);
+                    let mut copy = table.clone();
+                    let value = replicates::perturbed(base, offset);
+                    if let Err(m) = set_key(&mut copy, &reps.key, Value::Float(value)) {
+                        diagnostics.push(diag(src, file, "perturbation.key", m));
+                        break;
+                    }
+                    let text =
+                        toml::to_string(&copy).context("cannot write the modified scenario")?;
+                    let copy_label = format!("{label}, copy {r}: {} = {value}", reps.key);
+                    match scenario::parse_str(&text, &copy_label) {
+                        Ok(sc) => {
+                            let index = runs.len() + 1;
+                            let dir_name =
+                                format!("{}_rep{r}", run_dir_name(index, total, &assignments));
+                            runs.push(PlannedRun {
+                                index,
+                                point,
+                                replicate: r,
+                                offset,
+                                dir_name,
+                                assignments: assignments.clone(),
+                                scenario: sc,
+                            });
+                        }
+                        Err(e) => {
+                            for d in e.diagnostics {
+                                let mut d = diag(src, file, "perturbation", d.message);
+                                d.message = format!("{} (in {copy_label})", d.message);
+                                diagnostics.push(d);
+                            }
+                        }
+                    }
+                }
+            }
             Err(e) => {
                 for d in e.diagnostics {
                     diagnostics.push(repoint(
@@ -413,7 +545,22 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
         base,
         parameters,
         runs,
+        replicates,
     })
+}
+
+/// The number at a dotted key path of a checked scenario, defaults filled in (so a key the
+/// file leaves out still has its value); `None` if there is none there.
+fn number_at(sc: &Scenario, path: &str) -> Option<f64> {
+    let mut root = toml::Table::new();
+    root.insert("model".into(), Value::try_from(&sc.model).ok()?);
+    root.insert("run".into(), Value::try_from(&sc.run).ok()?);
+    let mut cur = root.get(path.split('.').next()?)?;
+    for seg in path.split('.').skip(1) {
+        cur = cur.as_table()?.get(seg)?;
+    }
+    cur.as_float()
+        .or_else(|| cur.as_integer().map(|i| i as f64))
 }
 
 /// Moves a diagnostic about a modified scenario to where a person can fix it: the sweep
@@ -448,355 +595,4 @@ fn repoint(
         n.message = format!("{} (in {run_label})", d.message);
     }
     n
-}
-
-/// How a sweep is run.
-#[derive(Clone, Debug)]
-pub struct SweepOptions {
-    /// Output folder.
-    pub out_dir: PathBuf,
-    /// Worker threads (0: one per core).
-    pub threads: usize,
-    /// Write into an existing, non-empty output folder.
-    pub force: bool,
-    /// Show progress.
-    pub progress: bool,
-}
-
-/// The sweep progress bar: elapsed time, bar, runs done of all, ETA.
-pub const BAR_TEMPLATE: &str = "[{elapsed_precise}] {wide_bar} {pos}/{len} runs, ETA {eta}";
-
-/// How one run ended.
-#[derive(Clone, Debug, PartialEq)]
-pub enum RunStatus {
-    /// Ran to its end.
-    Complete,
-    /// Stopped by Ctrl-C; outputs marked incomplete.
-    Interrupted,
-    /// Not started (Ctrl-C came first).
-    Skipped,
-    /// Failed with this error.
-    Failed(String),
-}
-
-impl RunStatus {
-    /// The `status` cell of `sweep.csv`.
-    pub fn text(&self) -> String {
-        match self {
-            RunStatus::Complete => "complete".into(),
-            RunStatus::Interrupted => "interrupted".into(),
-            RunStatus::Skipped => "skipped".into(),
-            RunStatus::Failed(m) => format!("failed: {m}"),
-        }
-    }
-}
-
-/// One run's result.
-#[derive(Clone, Debug)]
-pub struct RunResult {
-    /// 1-based index.
-    pub index: usize,
-    /// How it ended.
-    pub status: RunStatus,
-    /// Its `summary.json` object (absent if it did not run).
-    pub summary: Option<Map<String, Json>>,
-}
-
-/// What a sweep did.
-#[derive(Clone, Debug)]
-pub struct SweepReport {
-    /// Output folder.
-    pub out_dir: PathBuf,
-    /// Per-run results, in index order.
-    pub results: Vec<RunResult>,
-    /// `sweep.csv` and the plots.
-    pub files: Vec<PathBuf>,
-}
-
-/// The experiment a sweep runs for each scenario ([`crate::experiments::run`] in the
-/// command; tests pass their own).
-pub type Runner = dyn Fn(&Scenario, &mut Control<'_>) -> anyhow::Result<RunOutput> + Sync;
-
-/// The real experiment.
-pub fn experiment_runner(sc: &Scenario, ctl: &mut Control<'_>) -> anyhow::Result<RunOutput> {
-    crate::experiments::run(&sc.model, &sc.run, sc.instruments.as_ref(), ctl)
-}
-
-fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -> RunResult {
-    if cancel.load(Ordering::Relaxed) {
-        return RunResult {
-            index: pr.index,
-            status: RunStatus::Skipped,
-            summary: None,
-        };
-    }
-    let dir = root.join(&pr.dir_name);
-    let start = Instant::now();
-    let mut progress = |_: f64, _: f64| {};
-    // A sweep runs its runs in parallel; each run steps on its own thread.
-    let mut ctl = Control {
-        progress: &mut progress,
-        cancel,
-        executor: &crate::parallel::Pool::Serial,
-    };
-    let res = runner(&pr.scenario, &mut ctl).and_then(|out| {
-        let wall_s = start.elapsed().as_secs_f64();
-        write_outputs(&pr.scenario, &dir, &out, wall_s)?;
-        let meta = output::RunMeta {
-            scenario: pr.scenario.meta.name.clone(),
-            wall_s,
-        };
-        Ok((out.interrupted, output::summary::summary_value(&out, &meta)))
-    });
-    match res {
-        Ok((interrupted, summary)) => RunResult {
-            index: pr.index,
-            status: if interrupted {
-                RunStatus::Interrupted
-            } else {
-                RunStatus::Complete
-            },
-            summary: Some(summary),
-        },
-        Err(e) => {
-            let msg = format!("{e:#}");
-            log::error!("run {} ({}): {msg}", pr.index, pr.dir_name);
-            if std::fs::create_dir_all(&dir).is_ok() {
-                let _ = output::atomic::write_bytes(
-                    &dir.join("error.txt"),
-                    format!("{msg}\n").as_bytes(),
-                );
-            }
-            RunResult {
-                index: pr.index,
-                status: RunStatus::Failed(msg.replace('\n', "; ")),
-                summary: None,
-            }
-        }
-    }
-}
-
-/// Runs every planned run (in parallel), then writes `sweep.csv` and the sweep plots.
-pub fn execute(
-    plan: &SweepPlan,
-    opts: &SweepOptions,
-    cancel: &AtomicBool,
-    runner: &Runner,
-) -> anyhow::Result<SweepReport> {
-    check_out_dir(&opts.out_dir, opts.force)?;
-    std::fs::create_dir_all(&opts.out_dir)
-        .with_context(|| format!("cannot create output folder {}", opts.out_dir.display()))?;
-    output::atomic::write_bytes(&opts.out_dir.join("sweep.toml"), plan.source.as_bytes())?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.threads)
-        .build()
-        .context("cannot start the worker threads")?;
-    let total = plan.runs.len();
-    log::info!(
-        "sweep of {total} runs on {} threads into {}",
-        pool.current_num_threads(),
-        opts.out_dir.display()
-    );
-    let bar = if opts.progress {
-        ProgressBar::new(total as u64)
-    } else {
-        ProgressBar::hidden()
-    };
-    let plain = opts.progress && bar.is_hidden();
-    if let Ok(style) = ProgressStyle::with_template(BAR_TEMPLATE) {
-        bar.set_style(style);
-    }
-    let done = std::sync::atomic::AtomicUsize::new(0);
-    let results: Vec<RunResult> = pool.install(|| {
-        plan.runs
-            .par_iter()
-            .map(|pr| {
-                let r = run_one(pr, &opts.out_dir, cancel, runner);
-                let n = done.fetch_add(1, Ordering::Relaxed) + 1;
-                bar.inc(1);
-                if plain {
-                    log::info!("run {}/{total} {}: {}", n, pr.dir_name, r.status.text());
-                }
-                r
-            })
-            .collect()
-    });
-    bar.finish_and_clear();
-    let mut files = Vec::new();
-    let (header, rows) = sweep_table(plan, &results);
-    let csv_path = opts.out_dir.join("sweep.csv");
-    output::csv::write_string_rows(&csv_path, &header, &rows)?;
-    files.push(csv_path);
-    files.extend(write_sweep_plots(&opts.out_dir, plan, &results));
-    Ok(SweepReport {
-        out_dir: opts.out_dir.clone(),
-        results,
-        files,
-    })
-}
-
-/// The numeric figures of a summary as (column, value): top-level numbers by their
-/// `summary.json` names, and lists of objects with an `id` (such as `transducers`) flattened
-/// as `<singular>_<id>_<field>`. `wall_s` is left out (it differs from run to run).
-pub fn summary_figures(summary: &Map<String, Json>) -> Vec<(String, f64)> {
-    let mut out = Vec::new();
-    for (k, v) in summary {
-        match v {
-            Json::Number(n) if k != "wall_s" => {
-                if let Some(x) = n.as_f64() {
-                    out.push((k.clone(), x));
-                }
-            }
-            Json::Array(items) => {
-                let singular = k.strip_suffix('s').unwrap_or(k);
-                for item in items {
-                    let Json::Object(o) = item else { continue };
-                    let Some(id) = o.get("id") else { continue };
-                    let id = match id {
-                        Json::String(s) => s.clone(),
-                        other => other.to_string(),
-                    };
-                    for (f, fv) in o {
-                        if f == "id" {
-                            continue;
-                        }
-                        if let Some(x) = fv.as_f64() {
-                            out.push((format!("{singular}_{id}_{f}"), x));
-                        }
-                    }
-                }
-            }
-            _ => {}
-        }
-    }
-    out
-}
-
-/// `sweep.csv` as text cells: `run`, `dir`, the swept keys, `status`, then the summary
-/// figures (columns in first-seen order over the runs in index order).
-pub fn sweep_table(plan: &SweepPlan, results: &[RunResult]) -> (Vec<String>, Vec<Vec<String>>) {
-    let figures: Vec<Vec<(String, f64)>> = results
-        .iter()
-        .map(|r| r.summary.as_ref().map(summary_figures).unwrap_or_default())
-        .collect();
-    let mut columns: Vec<String> = Vec::new();
-    for f in &figures {
-        for (c, _) in f {
-            if !columns.contains(c) {
-                columns.push(c.clone());
-            }
-        }
-    }
-    let mut header = vec!["run".to_string(), "dir".to_string()];
-    header.extend(plan.parameters.iter().map(|p| p.key.clone()));
-    header.push("status".into());
-    header.extend(columns.iter().cloned());
-    let mut rows = Vec::new();
-    for ((pr, r), f) in plan.runs.iter().zip(results).zip(&figures) {
-        let mut row = vec![pr.index.to_string(), pr.dir_name.clone()];
-        row.extend(pr.assignments.iter().map(|(_, v)| value_text(v)));
-        row.push(r.status.text());
-        for c in &columns {
-            row.push(
-                f.iter()
-                    .find(|(n, _)| n == c)
-                    .map(|(_, x)| fmt_f64(*x))
-                    .unwrap_or_default(),
-            );
-        }
-        rows.push(row);
-    }
-    (header, rows)
-}
-
-/// Summary figures plotted against each swept numeric parameter.
-pub const PLOTTED: &[&str] = &[
-    "peak_impact_force_n",
-    "peak_transducer_force_n",
-    "max_elongation_m",
-];
-/// Most curves in one sweep plot (one per combination of the other parameters).
-pub const MAX_CURVES: usize = 20;
-
-fn write_sweep_plots(dir: &Path, plan: &SweepPlan, results: &[RunResult]) -> Vec<PathBuf> {
-    let mut files = Vec::new();
-    for (pi, p) in plan.parameters.iter().enumerate() {
-        if !p
-            .values
-            .iter()
-            .all(|v| v.as_float().is_some() || v.as_integer().is_some())
-        {
-            continue;
-        }
-        for y in PLOTTED {
-            // One table per combination of the other parameters.
-            let mut tables: Vec<Table> = Vec::new();
-            for (pr, r) in plan.runs.iter().zip(results) {
-                let Some(yv) = r
-                    .summary
-                    .as_ref()
-                    .and_then(|s| s.get(*y))
-                    .and_then(Json::as_f64)
-                else {
-                    continue;
-                };
-                let x = match &pr.assignments[pi].1 {
-                    Value::Float(f) => *f,
-                    Value::Integer(i) => *i as f64,
-                    _ => continue,
-                };
-                let group: Vec<String> = pr
-                    .assignments
-                    .iter()
-                    .enumerate()
-                    .filter(|(i, _)| *i != pi)
-                    .map(|(_, (k, v))| format!("{k}={}", value_text(v)))
-                    .collect();
-                let name = group.join(", ");
-                match tables.iter_mut().find(|t| t.name == name) {
-                    Some(t) => t.push(vec![x, yv]),
-                    None => {
-                        let mut t = Table::new(&name, &[&p.key, y]);
-                        t.push(vec![x, yv]);
-                        tables.push(t);
-                    }
-                }
-            }
-            if tables.is_empty() {
-                continue;
-            }
-            if tables.len() > MAX_CURVES {
-                log::warn!(
-                    "sweep plot of {y} against {}: only the first {MAX_CURVES} of {} curves drawn",
-                    p.key,
-                    tables.len()
-                );
-                tables.truncate(MAX_CURVES);
-            }
-            for t in &mut tables {
-                t.rows.sort_by(|a, b| a[0].total_cmp(&b[0]));
-            }
-            let spec = PlotSpec {
-                file: format!("sweep_{y}_vs_{}.png", p.key),
-                title: format!("{y} against {}", p.key),
-                x_label: p.key.clone(),
-                y_label: y.to_string(),
-                curves: tables
-                    .iter()
-                    .map(|t| Curve {
-                        table: t.name.clone(),
-                        x: p.key.clone(),
-                        y: y.to_string(),
-                        label: t.name.clone(),
-                    })
-                    .collect(),
-            };
-            let path = dir.join(&spec.file);
-            match output::plot::write_plot(&path, &spec, &tables) {
-                Ok(()) => files.push(path),
-                Err(e) => log::warn!("{e:#}"),
-            }
-        }
-    }
-    files
 }
