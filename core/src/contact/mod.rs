@@ -11,6 +11,7 @@
 //! it is kept only for the vertex's owner segment (the first that uses the node), so a smooth
 //! wire feels no doubled force at its joints.
 
+pub mod curvature;
 pub mod geometry;
 pub mod law;
 pub mod material;
@@ -18,6 +19,10 @@ pub(crate) mod narrow;
 
 use crate::real::Real;
 pub use law::{ContactLoads, ContactPoint, History};
+
+/// Units of a step's dissipation tally: 2⁴⁰ per joule (about a picojoule each). Integers,
+/// so that the tally is the same however the pairs are cut into blocks and threads.
+pub(crate) const TALLY_UNITS_PER_J: Real = 1_099_511_627_776.0;
 pub use material::{Material, NormalKind, NormalLaw, PairLaw, PairOverride};
 
 /// A contact shape.
@@ -130,6 +135,14 @@ impl ContactPair {
         radii: [0.0; 2],
         dissipated: 0.0,
     };
+
+    /// Books one step's dissipation increment `d`, J, to the pair and to `tally`, the step's
+    /// total over a block in units of [`TALLY_UNITS_PER_J`].
+    #[inline(always)]
+    pub(crate) fn book(&mut self, d: Real, tally: &mut i64) {
+        self.dissipated += d;
+        *tally += (d * TALLY_UNITS_PER_J) as i64;
+    }
 
     /// Sort key: kind, then `i`, then `j`.
     #[inline]

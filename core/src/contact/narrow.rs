@@ -5,6 +5,7 @@
 //! shapes, so a pair of spheres (the granular case) goes straight to a centre distance
 //! compared on squares, with no segment closest-point query and no look-up of its shapes.
 
+use super::curvature;
 use super::geometry::{closest_between_segments, closest_on_segment};
 use super::law::{
     law, normal_code, resolve, ContactPoint, Hist, History, LawParams, Point, DASHPOT, HERTZ,
@@ -44,6 +45,15 @@ fn separate(pair: &mut ContactPair) -> Real {
 #[inline(always)]
 fn arrays<W: Wide>(x: V3<W>) -> [[Real; LANES]; 3] {
     [x.x.to_array(), x.y.to_array(), x.z.to_array()]
+}
+
+/// What a block of pairs did in a step.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct BlockTally {
+    /// Pairs touching.
+    pub touching: u32,
+    /// Energy the block's contacts dissipated, in units of [`super::TALLY_UNITS_PER_J`].
+    pub tally: i64,
 }
 
 /// Up to four touching contacts waiting for the law.
@@ -144,11 +154,12 @@ impl Narrow<'_> {
     /// node–wall contacts without rolling resistance go through the law four at a time
     /// ([`law::law`] over lanes of `W`), the rest one at a time; either way each pair gets the
     /// bits of [`Narrow::resolve`]'s law. Adds each pair's dissipation to its total and
-    /// returns how many touch.
+    /// returns how many touch and the block's dissipation this step.
     #[inline(always)]
-    pub(crate) fn resolve_block<W: Wide>(&self, pairs: &mut [ContactPair], dt: Real) -> u32 {
+    pub(crate) fn resolve_block<W: Wide>(&self, pairs: &mut [ContactPair], dt: Real) -> BlockTally {
         let mut batch = Batch::EMPTY;
         let mut touching = 0u32;
+        let mut tally = 0i64;
         for k in 0..pairs.len() {
             let pair = &mut pairs[k];
             let batched = match pair.geometry {
@@ -163,7 +174,8 @@ impl Narrow<'_> {
                 _ => None,
             };
             let Some(normal) = batched else {
-                pair.dissipated += self.resolve(pair, dt);
+                let d = self.resolve(pair, dt);
+                pair.book(d, &mut tally);
                 touching += pair.touching as u32;
                 continue;
             };
@@ -178,28 +190,36 @@ impl Narrow<'_> {
                     slot.push(k, cp);
                     if slot.len == LANES {
                         let full = core::mem::replace(slot, Lane4::EMPTY);
-                        self.laws4::<W>(pairs, &full, normal, dt);
+                        self.laws4::<W>(pairs, &full, normal, dt, &mut tally);
                     }
                 }
                 None => {
                     if pair.touching {
-                        pair.dissipated += separate(pair);
+                        let d = separate(pair);
+                        pair.book(d, &mut tally);
                     }
                 }
             }
         }
         for (normal, part) in batch.waiting.iter().enumerate() {
             if part.len > 0 {
-                self.laws4::<W>(pairs, part, normal as u8, dt);
+                self.laws4::<W>(pairs, part, normal as u8, dt, &mut tally);
             }
         }
-        touching
+        BlockTally { touching, tally }
     }
 
     /// The contact law of up to four touching pairs of `pairs` side by side (empty lanes
     /// repeat the first and are not written back).
     #[inline(always)]
-    fn laws4<W: Wide>(&self, pairs: &mut [ContactPair], b: &Lane4, normal: u8, dt: Real) {
+    fn laws4<W: Wide>(
+        &self,
+        pairs: &mut [ContactPair],
+        b: &Lane4,
+        normal: u8,
+        dt: Real,
+        tally: &mut i64,
+    ) {
         let idx: [usize; LANES] = core::array::from_fn(|k| b.pair[if k < b.len { k } else { 0 }]);
         let cps: [&ContactPoint; LANES] =
             core::array::from_fn(|k| &b.point[if k < b.len { k } else { 0 }]);
@@ -298,7 +318,7 @@ impl Narrow<'_> {
                 rolling_torque: Vec3::ZERO,
             };
             p.touching = true;
-            p.dissipated += diss[k];
+            p.book(diss[k], tally);
         }
     }
 
@@ -334,7 +354,7 @@ impl Narrow<'_> {
             rel_velocity: (a.vel + a.spin.cross(lever_1)) - (b.vel + b.spin.cross(lever_2)),
             rel_angvel: a.spin - b.spin,
             inv_mass,
-            radius: r1 * r2 / reach,
+            radius: curvature::spheres(r1, r2),
         })
     }
 
@@ -423,7 +443,11 @@ impl Narrow<'_> {
             rel_velocity: v1 - v2,
             rel_angvel: w1 - w2,
             inv_mass,
-            radius: r1 * r2 / reach,
+            radius: match (seg_i, seg_j) {
+                (false, _) => curvature::sphere_on_cylinder(r1, r2),
+                (_, false) => curvature::sphere_on_cylinder(r2, r1),
+                _ => curvature::crossed_cylinders(r1, r2),
+            },
         })
     }
 

@@ -19,6 +19,10 @@ pub struct Energy {
     pub gravitational: Real,
     /// Dissipated by contact damping, sliding and rolling slip (cumulative).
     pub dissipated_contact: Real,
+    /// The sum of the negative steps of the contacts' total dissipation, sign turned
+    /// (cumulative, ≥ 0): energy the contacts gave back beyond what they had stored, which
+    /// exact contacts never do (a measure of the contact integration's error).
+    pub created_contact: Real,
     /// Dissipated by bond damping (cumulative).
     pub dissipated_bond: Real,
     /// Dissipated by global damping (cumulative).
@@ -76,6 +80,7 @@ impl World<'_> {
         let mut e = Energy {
             boundary_work: self.wall_work,
             dissipated_contact: self.contact_work_banked,
+            created_contact: self.contact_created,
             ..Energy::default()
         };
         let c = &self.nodes;

@@ -149,6 +149,9 @@ pub struct World<'a> {
     wall_work: Real,
     /// Energy dissipated by contact pairs that have left the neighbour list, J.
     contact_work_banked: Real,
+    /// Energy the contacts gave back beyond what they stored: the sum of the negative steps
+    /// of their total dissipation, J.
+    contact_created: Real,
     stats: StepStats,
     prepared: bool,
     rebuild: bool,
@@ -235,6 +238,7 @@ impl<'a> World<'a> {
             steps: 0,
             wall_work: 0.0,
             contact_work_banked: 0.0,
+            contact_created: 0.0,
             stats: StepStats::default(),
             prepared: false,
             rebuild: true,

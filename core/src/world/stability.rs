@@ -9,7 +9,9 @@ use crate::real::{m, Real};
 impl World<'_> {
     /// Estimated critical time step, s: `dt_safety · 2/ω_max`, with `ω_max²` bounded by
     /// Gershgorin's theorem on the mass-normalised bond stiffness of each node plus the
-    /// stiffest contact it can make at `max_contact_speed`.
+    /// stiffest contact it can make at `max_contact_speed`; a wire node is counted with two
+    /// at once, one with a node like itself and one under the model's largest sphere (a
+    /// boulder pressing a wire into another).
     pub fn critical_dt(&mut self) -> Real {
         if !self.prepared {
             self.build_laws();
@@ -70,6 +72,12 @@ impl World<'_> {
             }
         }
         let v = self.params.max_contact_speed;
+        // The largest sphere (the boulder): a wire node can touch it and another wire at once.
+        let big_sphere = info
+            .iter()
+            .filter(|n| n.flags & flags::SPHERE != 0)
+            .map(|n| n.radius)
+            .fold(0.0, Real::max);
         let mut lam: Real = 0.0;
         for n in info.iter() {
             if !n.rotates() {
@@ -83,21 +91,33 @@ impl World<'_> {
                     self.shapes[n.vertex_owner as usize].radius
                 };
                 let mat = n.material as usize;
+                let wire = n.flags & flags::SPHERE == 0 && n.vertex_owner != u32::MAX;
+                let mut sphere_on_wire: Real = 0.0;
                 for other in 0..self.materials.len() {
                     let law = &self.laws[mat * MAX_MATERIALS + other];
                     if !(law.stiffness > 0.0) {
                         continue;
                     }
-                    let m_eff = 0.5 * n.mass;
-                    let k = if law.kind == crate::contact::NormalKind::Hertz {
-                        let kk = (4.0 / 3.0) * law.stiffness * m::sqrt(r);
-                        let delta = m::pow(2.5 * 0.5 * m_eff * v * v / kk, 0.4);
-                        2.0 * law.stiffness * m::sqrt(r * delta)
-                    } else {
-                        law.stiffness
+                    // Tangent stiffness of an impact at `v` on Hertz radius `radius`.
+                    let k_at = |radius: Real, m_eff: Real| {
+                        if law.kind == crate::contact::NormalKind::Hertz {
+                            let kk = (4.0 / 3.0) * law.stiffness * m::sqrt(radius);
+                            let delta = m::pow(2.5 * 0.5 * m_eff * v * v / kk, 0.4);
+                            2.0 * law.stiffness * m::sqrt(radius * delta)
+                        } else {
+                            law.stiffness
+                        }
                     };
-                    contact = contact.max(k / m_eff);
+                    // Against a node like itself (two wires crossed, two spheres).
+                    let m_eff = 0.5 * n.mass;
+                    contact = contact.max(k_at(r, m_eff) / m_eff);
+                    // A wire under the largest sphere, a body far heavier than the node.
+                    if wire && big_sphere > 0.0 {
+                        let radius = crate::contact::curvature::sphere_on_cylinder(big_sphere, r);
+                        sphere_on_wire = sphere_on_wire.max(k_at(radius, n.mass) / n.mass);
+                    }
                 }
+                contact += sphere_on_wire;
             }
             let trans = if n.is_free() {
                 n.stiffness[0] + contact

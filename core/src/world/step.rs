@@ -5,8 +5,8 @@ use super::World;
 use crate::bond::lanes::{BondBlock, BondStage};
 use crate::bond::{kind, param};
 use crate::columns::{lanes, put3, quat, vec3, Block, MAX_BLOCKS};
-use crate::contact::narrow::Narrow;
-use crate::contact::ContactPair;
+use crate::contact::narrow::{BlockTally, Narrow};
+use crate::contact::{ContactPair, TALLY_UNITS_PER_J};
 use crate::error::{Error, Result};
 use crate::executor::{Executor, Reduce, Serial};
 use crate::node::{col, NodeInfo};
@@ -26,11 +26,12 @@ impl Reduce for Flag {
 
 /// A count over a stage's items.
 #[derive(Clone, Copy, Debug, Default)]
-struct Count(u32);
+struct Count(BlockTally);
 
 impl Reduce for Count {
     fn merge(&mut self, o: Self) {
-        self.0 += o.0;
+        self.0.touching += o.0.touching;
+        self.0.tally += o.0.tally;
     }
 }
 
@@ -201,12 +202,19 @@ impl World<'_> {
                 let _ = blocks.push((head, fh));
             }
             let active: Count = executor.reduce(&mut blocks, &|(ps, fs), count| {
-                count.0 += contact_block(&narrow, ps, dt);
+                let t = contact_block(&narrow, ps, dt);
+                count.0.touching += t.touching;
+                count.0.tally += t.tally;
                 for (f, p) in fs.iter_mut().zip(ps.iter()) {
                     *f = p.touching as u8;
                 }
             });
-            self.stats.active_contacts = active.0;
+            self.stats.active_contacts = active.0.touching;
+            // A step in which the contacts together dissipated less than nothing gave energy
+            // back that they never stored.
+            if active.0.tally < 0 {
+                self.contact_created -= active.0.tally as Real / TALLY_UNITS_PER_J;
+            }
         }
         // Nodes: each gathers its loads and takes its kick.
         let non_finite = {
@@ -295,13 +303,14 @@ impl World<'_> {
 
 /// [`Narrow::resolve_block`] on lanes of `W`.
 #[inline(always)]
-fn contacts_with<W: Wide>(narrow: &Narrow<'_>, pairs: &mut [ContactPair], dt: Real) -> u32 {
+fn contacts_with<W: Wide>(narrow: &Narrow<'_>, pairs: &mut [ContactPair], dt: Real) -> BlockTally {
     narrow.resolve_block::<W>(pairs, dt)
 }
 
 crate::simd::with_avx2_lanes! {
-    /// The narrow phase and contact laws of a block of pairs; returns how many touch.
-    fn contact_block<'n, 'p, 'q>(narrow: &'n Narrow<'q>, pairs: &'p mut [ContactPair], dt: Real) -> u32 = contacts_with
+    /// The narrow phase and contact laws of a block of pairs; returns how many touch and
+    /// what they dissipated.
+    fn contact_block<'n, 'p, 'q>(narrow: &'n Narrow<'q>, pairs: &'p mut [ContactPair], dt: Real) -> BlockTally = contacts_with
 }
 
 crate::simd::with_avx2_lanes! {
