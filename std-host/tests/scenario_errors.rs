@@ -187,10 +187,10 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["global_damping", "got -1.0"],
     ),
     (
-        "ring_negative_plastic_moment.toml",
-        "model.ring.plastic_moment_nm",
+        "ring_negative_wire_yield.toml",
+        "model.ring.wire_yield_strength_pa",
         12,
-        &["plastic_moment_nm", "got -5.0", ">= 0; 0 = elastic"],
+        &["wire_yield_strength_pa", "got -5.0", "> 0"],
     ),
     (
         "rockfall_post_frame_too_narrow.toml",

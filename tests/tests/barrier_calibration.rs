@@ -24,27 +24,41 @@ fn num(out: &RunOutput, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("{key} missing or null in {:?}", out.summary))
 }
 
-/// The shipped single-ring scenario: a soft bending domain, then a tensile domain at least 20
-/// times stiffer (tangents fitted over 5–30 % and 90–99.5 % of the displacement at break),
-/// breaking by the bond criterion (the breaking bond's combined stress reaches σ_T: the
-/// criterion is evaluated on the step's loads, so it lands within one step's increment,
-/// 0.5 %), and quasi-static: kinetic energy below 1 % of strain energy once the ring carries
-/// load.
+/// The ring's target break load, N: a ring pulled straight between two pins breaks when each
+/// of its two legs carries the bundle's tensile capacity, `2·n_w·π d²/4·σ_u` = 175.2 kN for
+/// 7 × 3 mm wire of EN 10264-2 grade 1770 (σ_u = 1770 MPa). The ideal full-bundle strength:
+/// it assumes the seven turns share the load equally, which the lumped bundle does by
+/// construction.
+fn target_break_load(p: &RingTensileParams) -> f64 {
+    2.0 * p.ring.break_force()
+}
+
+/// The shipped single-ring scenario (hinged law): a soft bending domain, then a tensile
+/// domain at least 20 times stiffer (tangents fitted over 5–30 % and 90–99.5 % of the
+/// displacement at break), and a break load within 2 % of [`target_break_load`]: with plastic
+/// hinges the bending stress is capped, so the ring must straighten and break in tension,
+/// with both legs loaded; a ring that broke early at a bend or carried the load in one leg
+/// would fail this by 50 %. Quasi-static: kinetic energy below 1 % of strain energy once the
+/// ring carries load.
 #[test]
-fn single_ring_bends_then_stretches_then_breaks_at_the_criterion() {
+fn single_ring_bends_then_stretches_then_breaks_at_the_bundle_strength() {
     let (model, settings) = shipped_scenario("ring_tensile");
     let out = run_experiment(&model, &settings);
     assert!(num(&out, "bonds_broken") > 0.0, "the ring did not break");
+    assert_eq!(out.summary["ring_law"], "hinged");
     let ratio = num(&out, "stiffness_ratio");
     assert!(
         ratio > 20.0,
         "tensile/bending tangent stiffness ratio {ratio}"
     );
-    let stress = num(&out, "breaking_stress_pa");
-    let strength = num(&out, "tensile_strength_pa");
+    let ModelSection::RingTensile(p) = &model else {
+        panic!("ring_tensile is not a ring tensile scenario")
+    };
+    let target = target_break_load(p);
+    let peak = num(&out, "peak_force_n");
     assert!(
-        ((stress - strength) / strength).abs() < 0.005,
-        "broke at {stress:e} Pa, σ_T = {strength:e}"
+        ((peak - target) / target).abs() < 0.02,
+        "broke at {peak:.0} N, target {target:.0} N"
     );
     let ke = num(&out, "max_kinetic_to_strain");
     assert!(ke < 0.01, "not quasi-static: kinetic/strain up to {ke}");
@@ -57,27 +71,85 @@ fn single_ring_bends_then_stretches_then_breaks_at_the_criterion() {
     assert_eq!(t.columns, vec!["displacement_m", "force_n"]);
 }
 
-/// Ring groups pulled the same way: both carry load through their links (more than 10 kN
-/// at the bar: the rings are engaged, not slipping past each other) and reach a tensile
-/// domain at least 20 times stiffer than their bending domain.
-///
-/// Known gap, not asserted: a chain of three breaks at a link at ~18 kN and the 2 × 2 group
-/// at ~50 kN, against ~130 kN for the single ring; the beam bonds kinked over the other ring's
-/// wire reach the calibrated σ_T much earlier than over the 10 mm bar (see the barrier model
-/// notes in docs/barrier-model.md).
+/// Relative change from `a` to `b`.
+fn change(a: f64, b: f64) -> f64 {
+    ((b - a) / a).abs()
+}
+
+/// A single hinged ring at 24, 48 and 96 nodes: the bending-domain stiffness, the
+/// tensile-domain stiffness and the break load each change by less than 5 % from one N to
+/// the next (the convergence criterion).
 #[test]
-fn ring_groups_carry_load_through_their_links() {
+fn single_ring_converges_in_nodes() {
+    let figures: Vec<[f64; 3]> = [24, 48, 96]
+        .iter()
+        .map(|&nodes| {
+            let mut p = RingTensileParams {
+                pull_speed_mps: SINGLE_PULL_MPS,
+                ..RingTensileParams::default()
+            };
+            p.ring.nodes = nodes;
+            let out = run_model(ModelSection::RingTensile(p), 0.25 / SINGLE_PULL_MPS);
+            assert!(num(&out, "bonds_broken") > 0.0, "N = {nodes}: no break");
+            [
+                num(&out, "bending_stiffness_n_per_m"),
+                num(&out, "tensile_stiffness_n_per_m"),
+                num(&out, "peak_force_n"),
+            ]
+        })
+        .collect();
+    for w in figures.windows(2) {
+        for (k, name) in ["bending stiffness", "tensile stiffness", "break load"]
+            .iter()
+            .enumerate()
+        {
+            let c = change(w[0][k], w[1][k]);
+            assert!(
+                c < 0.05,
+                "{name}: {} -> {} ({:.1} %)",
+                w[0][k],
+                w[1][k],
+                100.0 * c
+            );
+        }
+    }
+}
+
+/// Pull speed of the convergence runs, m/s (the shipped scenario pulls at 0.01 m/s; see
+/// `single_ring_converges_in_nodes`).
+const SINGLE_PULL_MPS: f64 = 0.02;
+
+/// Ring groups pulled between bars at 24 and 48 nodes: both carry load through their links,
+/// reach a tensile domain at least 20 times stiffer than their bending domain, break, and
+/// their break loads change by less than 10 % from N = 24 to 48.
+#[test]
+fn ring_groups_break_at_loads_that_converge_in_nodes() {
     for group in [RingGroup::Chain3, RingGroup::Square2x2] {
-        let p = RingTensileParams {
-            group,
-            pull_speed_mps: 0.2,
-            ..RingTensileParams::default()
-        };
-        let out = run_model(ModelSection::RingTensile(p), 3.0);
-        let peak = num(&out, "peak_force_n");
-        assert!(peak > 1e4, "{group:?}: peak force only {peak} N");
-        let ratio = num(&out, "stiffness_ratio");
-        assert!(ratio > 20.0, "{group:?}: stiffness ratio {ratio}");
+        let loads: Vec<f64> = [24, 48]
+            .iter()
+            .map(|&nodes| {
+                let mut p = RingTensileParams {
+                    group,
+                    pull_speed_mps: 0.1,
+                    ..RingTensileParams::default()
+                };
+                p.ring.nodes = nodes;
+                let out = run_model(ModelSection::RingTensile(p), 10.0);
+                assert!(
+                    num(&out, "bonds_broken") > 0.0,
+                    "{group:?} N = {nodes}: no break"
+                );
+                let ratio = num(&out, "stiffness_ratio");
+                assert!(ratio > 20.0, "{group:?}: stiffness ratio {ratio}");
+                num(&out, "peak_force_n")
+            })
+            .collect();
+        let c = change(loads[0], loads[1]);
+        assert!(
+            c < 0.10,
+            "{group:?}: break loads {loads:?} ({:.1} %)",
+            100.0 * c
+        );
     }
 }
 

@@ -8,7 +8,7 @@
 mod double {
     use ringnet_core as rc;
     const IS_F32: bool = false;
-    const GOLDEN: u64 = 0xb8fe_4445_6417_7cda;
+    const GOLDEN: u64 = 0xe95a_4c66_df5d_6afc;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }
@@ -16,7 +16,7 @@ mod double {
 mod single {
     use ringnet_core_f32 as rc;
     const IS_F32: bool = true;
-    const GOLDEN: u64 = 0xac34_530e_c88b_f7f3;
+    const GOLDEN: u64 = 0xbc48_468f_d57b_8a3e;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }

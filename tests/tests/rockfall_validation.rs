@@ -72,11 +72,10 @@ fn test1_no_broken_bonds() {
     assert_eq!(num(test1(), "bonds_broken"), 0.0);
 }
 
-/// SPEC: only elastic deformation. Measured with the 4-node shackles (2026-12-17): no break
-/// in any of five runs with the release point moved by up to ±2 mm, but with a margin of only
-/// 3 %: the most loaded ring bond (ring 24, the top of the centre column) reaches 0.966–0.969
-/// of the strength criterion. With the 8-node shackles before, that bond broke in every run.
-/// The utilisation must agree with the count: an intact net has every bond below 1.
+/// SPEC: only elastic deformation, and with margin: the most loaded ring bond's utilisation
+/// (axial force over the bundle's break force, hinged law) at most 0.9. Measured at N = 36
+/// over five runs with the release point moved by up to ±2 mm: 0.273–0.278 (ring 17). The
+/// seed's elastic law came within 3 % of breaking here (0.97, ring 24).
 #[test]
 fn test2_no_broken_bonds() {
     assert_eq!(
@@ -86,26 +85,58 @@ fn test2_no_broken_bonds() {
         test2().summary["broken_bonds"]
     );
     let u = num(test2(), "peak_bond_utilisation");
-    assert!(u > 0.0 && u < 1.0, "peak bond utilisation {u}");
+    assert!(u > 0.0 && u <= 0.9, "peak bond utilisation {u}");
 }
 
 /// The transducer reads the resultant of the normal contact forces between its two rings
-/// (docs/barrier-model.md, "What a transducer reads"). Measured: 6.62 kN (−16 %); 6.34 kN
-/// with the 8-node shackles before 2026-12-17; the sum of the contact forces' magnitudes,
-/// the reading before 2026-12-15, gave 11.8 kN (+50 %).
+/// (docs/barrier-model.md, "What a transducer reads"), its peak the largest 1 ms mean (what
+/// the 1 kHz chain records). Measured at N = 36: 5.94–5.96 kN over three runs (−24 %); at
+/// N = 24 6.61 kN, at N = 48 5.81 kN (the convergence study).
 #[test]
 fn test1_largest_transducer_peak() {
     let f = num(test1(), "peak_transducer_force_n");
     assert!(within(f, 7860.0, 0.30), "test 1: {f} N vs 7.86 kN ± 30 %");
 }
 
-/// As test 1's. Measured: 22.3 kN (−20 %); over five runs with the release point moved by up
-/// to ±2 mm 22.3–25.8 kN, median 24.9 kN (−11 %). With the 8-node shackles: 25.4 kN, in the
-/// millisecond in which ring 24 lost a bond; the sum of magnitudes gave 36.7 kN (+31 %).
+/// As test 1's. Measured at N = 36: 22.2–22.7 kN over five runs (−20 %); 21.6–22.3 kN at
+/// N = 24 and 48.
 #[test]
 fn test2_largest_transducer_peak() {
     let f = num(test2(), "peak_transducer_force_n");
     assert!(within(f, 28050.0, 0.30), "test 2: {f} N vs 28.05 kN ± 30 %");
+}
+
+/// Energy of one run: the balance (kinetic + strain + gravitational + dissipated − boundary
+/// work) moves by less than 0.5 % of the boulder's impact energy from release to the end,
+/// and the contacts give back less than 0.1 % of it beyond what they stored (the negative
+/// increments of the contact dissipation between 1 ms output rows; exact contacts have
+/// none). Measured at N = 24, 36 and 48: drift at most 0.008 %; given back 0 J between 1 ms
+/// rows in every run, and 24–28 J (0.3 %, test 2) counted step by step, the dashpots'
+/// exchange from step to step (0.01–0.09 J with e = 1), reported as
+/// `contact_energy_created_step_j` (docs/barrier-model.md, "Contacts").
+fn assert_energy_closes(name: &str, out: &RunOutput) {
+    let drift = num(out, "energy_drift_ratio");
+    assert!(
+        drift < 0.005,
+        "{name}: the balance moved by {:.3} % of the impact energy",
+        100.0 * drift
+    );
+    let created = num(out, "contact_energy_created_ratio");
+    assert!(
+        created < 0.001,
+        "{name}: contacts gave back {:.3} % of the impact energy",
+        100.0 * created
+    );
+}
+
+#[test]
+fn test1_energy_balance_closes() {
+    assert_energy_closes("test 1", test1());
+}
+
+#[test]
+fn test2_energy_balance_closes() {
+    assert_energy_closes("test 2", test2());
 }
 
 /// The summary carries every field the issue names.
@@ -128,7 +159,7 @@ fn summary_has_the_named_fields() {
         assert!(test1().summary.contains_key(key), "summary lacks {key}");
     }
     // How near the ring bonds came to breaking: test 1 breaks none, so every intact bond's
-    // utilisation is below 1 (measured 0.69, ring 24).
+    // utilisation is below 1 (measured 0.07 at N = 36, ring 17).
     let u = num(test1(), "peak_bond_utilisation");
     assert!(u > 0.0 && u < 1.0, "test 1 peak bond utilisation {u}");
     let list = test1().summary["transducers"].as_array().unwrap();
@@ -156,20 +187,21 @@ fn summary_has_the_named_fields() {
     );
 }
 
-/// Test 2 with the optional plastic hinges in the ring bonds (`ring.plastic_moment_nm`,
-/// 47.25 N·m: 7 wires of 3 mm at a 1.5 GPa yield stress, docs/barrier-model.md). Capping the
-/// bending moment at a kink caps the bending stress at the links. On the default post frame
-/// this variant meets all four of test 2's criteria, each with the band of the elastic tests
-/// above: no broken bond, the transducer peak within ±30 % of 28.05 kN, the time to maximum
-/// elongation within ±25 % of 0.126 s, the boulder moving up. Measured (4-node shackles,
-/// 2026-12-17): 0 breaks (peak bond utilisation 0.45), 22.0 kN (−22 %), 0.128 s, +2.4 m/s;
-/// elongation 0.83 m (below 1 m, also asserted: the nets that let the boulder through in the
-/// sweeps reached 2 to 156 m). With the 8-node shackles: 24.4 kN, 0.130 s.
+/// Test 2 with the seed's elastic ring bonds (`ring.law = "elastic"`, SPEC §3's bond and
+/// σ_T = 21 GPa) still meets test 2's four criteria at N = 24, its calibration's N, each with the
+/// band of the tests above: no broken bond, the transducer peak within ±30 % of 28.05 kN,
+/// the time to maximum elongation within ±25 % of 0.126 s, the boulder moving up; and the
+/// elongation stays below 1 m (the nets that let the boulder through in old sweeps reached
+/// 2 to 156 m). It breaks at N = 36 and 48 (docs/barrier-model-history.md): the option is kept as
+/// the seed's documented model, not as one that converges.
 #[test]
-fn test2_with_plastic_hinges_meets_every_criterion() {
+fn test2_with_the_seed_elastic_rings_meets_every_criterion() {
     let (mut model, settings) = shipped_scenario("rockfall_test2");
     match &mut model {
-        ringnet::experiments::ModelSection::Rockfall(p) => p.ring.plastic_moment_nm = 47.25,
+        ringnet::experiments::ModelSection::Rockfall(p) => {
+            p.ring.law = ringnet_core::model::RingLaw::Elastic;
+            p.ring.nodes = 24;
+        }
         _ => panic!("rockfall_test2 is not a rockfall scenario"),
     }
     let out = run_experiment(&model, &settings);
@@ -186,11 +218,11 @@ fn test2_with_plastic_hinges_meets_every_criterion() {
     let f = num(&out, "peak_transducer_force_n");
     assert!(
         within(f, 28050.0, 0.30),
-        "hinged test 2: {f} N vs 28.05 kN ± 30 %"
+        "elastic test 2: {f} N vs 28.05 kN ± 30 %"
     );
     let t = num(&out, "max_elongation_time_s");
     assert!(
         within(t, 0.126, 0.25),
-        "hinged test 2: {t} s vs 0.126 s ± 25 %"
+        "elastic test 2: {t} s vs 0.126 s ± 25 %"
     );
 }

@@ -74,6 +74,20 @@ impl Default for Materials {
     }
 }
 
+/// The law of a ring's bonds (SPEC §3, "Ring law").
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum RingLaw {
+    /// Elasto-plastic in bending: each bond end yields as a plastic hinge at the wire
+    /// bundle's plastic moment ([`RingParams::plastic_moment`]) and the bond breaks when its
+    /// axial force reaches the bundle's tensile capacity ([`RingParams::break_force`]). The
+    /// default.
+    Hinged,
+    /// The seed's model: SPEC §3's bond, linear elastic until its combined criterion at σ_T
+    /// (or τ) is met. It cannot converge in the ring discretisation (docs/barrier-model.md).
+    Elastic,
+}
+
 /// One steel ring (SPEC §4: 300 mm, 7 windings of 3 mm wire, the calibrated bond).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -94,9 +108,17 @@ pub struct RingParams {
     pub bond_young_pa: Real,
     /// Poisson's ratio of the bond (G = E/(2(1+ν))).
     pub bond_poisson: Real,
-    /// Calibrated tensile strength σ_T, Pa.
+    /// The bonds' law: `"hinged"` (the default) or `"elastic"` (the seed's).
+    pub law: RingLaw,
+    /// Yield (0.2 % proof) strength of the wire, Pa: sets the plastic moment of the hinged
+    /// law.
+    pub wire_yield_strength_pa: Real,
+    /// Tensile strength of the wire, Pa: sets the break force of the hinged law.
+    pub wire_tensile_strength_pa: Real,
+    /// The seed's calibrated tensile strength σ_T, Pa (elastic law only).
     pub tensile_strength_pa: Real,
-    /// Shear strength τ, Pa (SPEC gives none; σ_T/√3, the von Mises ratio).
+    /// The seed's shear strength τ, Pa (elastic law only; SPEC gives none: σ_T/√3, the von
+    /// Mises ratio).
     pub shear_strength_pa: Real,
     /// Damping ratio of each bond's axial mode.
     pub bond_damping_ratio: Real,
@@ -105,29 +127,31 @@ pub struct RingParams {
     /// Contact capsule radius of the wire bundle, m; 0 = `r_w·√n_w` (the radius of a circle of
     /// the bundle's wire area: 3.97 mm for 7 × 3 mm).
     pub capsule_radius_m: Real,
-    /// Plastic moment of the bundle in bending, N·m: a bond end bending beyond it yields as a
-    /// hinge ([`crate::bond::BeamParams::plastic_moment`]). 0 = elastic until it breaks, as
-    /// SPEC §3's bond and the calibration of SPEC §4 (the default).
-    pub plastic_moment_nm: Real,
 }
 
 impl Default for RingParams {
     fn default() -> Self {
         RingParams {
             diameter_m: 0.3,
-            nodes: 24,
+            nodes: 36,
             wire_diameter_m: 0.003,
             windings: 7,
             density_kg_m3: 7850.0,
             bond_radius_m: 0.002,
             bond_young_pa: 1.6e11,
             bond_poisson: 0.3,
+            law: RingLaw::Hinged,
+            // Ring-net wire is high-tensile steel wire of the 1770 MPa grade (EN 10264-2
+            // grades for rope wire: 1570–1960 MPa; SPEC says "high-grade"); its 0.2 % proof
+            // strength is taken as 0.85 of it, the usual ratio for cold-drawn patented wire.
+            // Neither is fitted to a test.
+            wire_yield_strength_pa: 1.5e9,
+            wire_tensile_strength_pa: 1.77e9,
             tensile_strength_pa: 2.1e10,
             shear_strength_pa: 2.1e10 / 1.732_050_8,
             bond_damping_ratio: 0.02,
             saddle_m: 0.035,
             capsule_radius_m: 0.0,
-            plastic_moment_nm: 0.0,
         }
     }
 }
@@ -140,6 +164,19 @@ impl RingParams {
         } else {
             0.5 * self.wire_diameter_m * crate::real::m::sqrt(self.windings as Real)
         }
+    }
+    /// Fully plastic moment of the wire bundle, N·m: the wires bend each about its own axis
+    /// (they slide on each other), so it is `n_w` times a solid wire's `σ_y·d³/6` (the
+    /// plastic section modulus of a circle of diameter d): 47.25 N·m for 7 × 3 mm at 1.5 GPa.
+    pub fn plastic_moment(&self) -> Real {
+        let d = self.wire_diameter_m;
+        self.windings as Real * self.wire_yield_strength_pa * d * d * d / 6.0
+    }
+    /// Tensile capacity of the wire bundle, N: `n_w·π d²/4·σ_u`, 87.6 kN for 7 × 3 mm at
+    /// 1770 MPa; a ring pulled straight between two pins carries twice that.
+    pub fn break_force(&self) -> Real {
+        let d = self.wire_diameter_m;
+        self.windings as Real * PI * 0.25 * d * d * self.wire_tensile_strength_pa
     }
     /// Mass of wire per metre of ring centre line, kg/m.
     pub fn linear_density(&self) -> Real {

@@ -3,9 +3,10 @@
 //! Node k sits at angle φ_k = 2πk/N on the saddle `c + R·(cos φ·x + sin φ·y) − a·sin 2φ·z`.
 //! Each node carries the wire mass of its share of the loop and the inertia `m·L²/12` of a
 //! wire piece of one segment length across its axis (SPEC §3). Bonds use the calibrated
-//! beam of SPEC §4.
+//! beam of SPEC §4 with the ring law's strength: plastic hinges and an axial break force
+//! (the default), or the seed's elastic bond.
 
-use super::{Axes, RingParams};
+use super::{Axes, RingLaw, RingParams};
 use crate::bond::BeamParams;
 use crate::error::{Error, Result};
 use crate::node::{flags, Node};
@@ -42,21 +43,29 @@ pub fn point(center: Vec3, axes: &Axes, p: &RingParams, phi: Real) -> Vec3 {
         )
 }
 
-/// The bond of a ring.
+/// The bond of a ring: SPEC §4's calibrated stiffness, with the strength and plasticity of
+/// its law.
 pub fn beam(p: &RingParams) -> BeamParams {
     let mut b = BeamParams::elastic(p.bond_young_pa, p.bond_poisson, p.bond_radius_m);
-    b.tensile_strength = p.tensile_strength_pa;
-    b.shear_strength = p.shear_strength_pa;
     b.damping_ratio = p.bond_damping_ratio;
-    if p.plastic_moment_nm > 0.0 {
-        b.plastic_moment = p.plastic_moment_nm;
+    match p.law {
+        RingLaw::Hinged => {
+            b.plastic_moment = p.plastic_moment();
+            // The break force of the bundle, as a stress on the bond's section.
+            b.axial_failure_only = true;
+            b.tensile_strength = p.break_force() / b.area();
+        }
+        RingLaw::Elastic => {
+            b.tensile_strength = p.tensile_strength_pa;
+            b.shear_strength = p.shear_strength_pa;
+        }
     }
     b
 }
 
 /// Checks ring parameters.
 pub fn check(p: &RingParams) -> Result<()> {
-    let checks: [(&'static str, Real, bool); 7] = [
+    let checks: [(&'static str, Real, bool); 8] = [
         (
             "ring.nodes (6 to 1000)",
             p.nodes as Real,
@@ -72,9 +81,14 @@ pub fn check(p: &RingParams) -> Result<()> {
         ("ring.bond_young_pa", p.bond_young_pa, p.bond_young_pa > 0.0),
         ("ring.windings", p.windings as Real, p.windings >= 1),
         (
-            "ring.plastic_moment_nm (>= 0; 0 = elastic)",
-            p.plastic_moment_nm,
-            p.plastic_moment_nm >= 0.0,
+            "ring.wire_yield_strength_pa (> 0)",
+            p.wire_yield_strength_pa,
+            p.wire_yield_strength_pa > 0.0,
+        ),
+        (
+            "ring.wire_tensile_strength_pa (> 0)",
+            p.wire_tensile_strength_pa,
+            p.wire_tensile_strength_pa > 0.0,
         ),
     ];
     for (name, value, ok) in checks {

@@ -17,7 +17,7 @@ use crate::bond::BeamParams;
 use crate::contact::Material;
 use crate::error::{Error, Result};
 use crate::node::{Motion, Node};
-use crate::real::{Real, Vec3};
+use crate::real::{m, Real, Vec3, PI};
 use crate::storage::Capacity;
 use crate::world::{BondSpec, World};
 use serde::{Deserialize, Serialize};
@@ -101,6 +101,30 @@ pub fn ring_capacity(p: &RingTensileParams) -> Capacity {
         shapes: nodes,
         pairs: 32 * nodes,
     }
+}
+
+/// The contact speed the rig's time step must cover, m/s: the impact speed of a ring node
+/// on another ring's wire whose Hertz overlap equals the overlap of two wires pressed
+/// together by twice the bundle's break force (the most a link can carry before its rings
+/// break).
+///
+/// A quasi-static pull presses the wires far harder than any impact in the rig: at the
+/// default bundle (87.6 kN break force) two 3.97 mm capsules of steel overlap by about 0.8 mm,
+/// as a ~125 m/s impact would. A time step sized for slow contact speeds is unstable there
+/// (a chain of three blew up at 16 kN with 1 m/s).
+pub fn contact_speed_bound(p: &RingTensileParams) -> Real {
+    let nu: Real = 0.3;
+    let e_star = p.young_pa / (2.0 * (1.0 - nu * nu));
+    let r = p.ring.capsule_radius();
+    let r_eff = crate::contact::curvature::crossed_cylinders(r, r);
+    let force = 2.0 * p.ring.break_force();
+    let k_hertz = 4.0 / 3.0 * e_star * m::sqrt(r_eff);
+    let overlap = m::pow(force / k_hertz, 2.0 / 3.0);
+    // Node mass of the ring, and half of it for two equal nodes.
+    let length = PI * p.ring.diameter_m;
+    let m_eff = 0.5 * p.ring.linear_density() * length / p.ring.nodes as Real;
+    // ½·m·v² = (2/5)·k·δ^{5/2}
+    m::sqrt(0.8 * k_hertz * m::pow(overlap, 2.5) / m_eff)
 }
 
 /// Builds a ring tensile test: rings in the xy plane (rows up y), bars along z.

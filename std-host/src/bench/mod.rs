@@ -248,7 +248,10 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         )?);
     }
     if wanted("rockfall_test2") {
-        let p = RockfallParams::default();
+        // Rings of 24 nodes, the model this bench has followed since it was written (the
+        // scenario's default is 36 since 2026-12-18), so that its figures stay comparable.
+        let mut p = RockfallParams::default();
+        p.ring.nodes = 24;
         let rs = if quick { 500 } else { 4000 };
         out.push(time_world(
             "rockfall_test2",

@@ -3,7 +3,7 @@
 
 use anyhow::Result;
 use ringnet_core::model::net::add_net;
-use ringnet_core::model::{Axes, NetParams, RingParams};
+use ringnet_core::model::{Axes, NetParams, RingLaw, RingParams};
 use ringnet_core::{Capacity, Material, Motion, Vec3, World};
 
 use crate::experiments::core_err;
@@ -13,7 +13,12 @@ use crate::experiments::core_err;
 pub(super) fn ring_chain(w: &mut World<'_>, rings: u32, capsules: bool) -> Result<()> {
     w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))
         .map_err(core_err)?;
-    let ring = RingParams::default();
+    // SPEC §3's elastic beam at 24 nodes: the bond cost the benchmarks follow.
+    let ring = RingParams {
+        nodes: 24,
+        law: RingLaw::Elastic,
+        ..RingParams::default()
+    };
     let net = NetParams {
         rows: rings,
         columns: 1,
@@ -51,8 +56,10 @@ pub(super) fn peer_model(w: &mut World<'_>, n: u32) -> Result<()> {
     let granite = w
         .add_material(Material::hertz(5.0e10, 0.25, 0.3, 0.6))
         .map_err(core_err)?;
+    // The peers' rings are elastic.
     let ring = RingParams {
         nodes: n,
+        law: RingLaw::Elastic,
         ..RingParams::default()
     };
     let net = NetParams {
@@ -156,6 +163,7 @@ pub(super) fn large_net(w: &mut World<'_>) -> Result<()> {
         .map_err(core_err)?;
     let ring = RingParams {
         nodes: 12,
+        law: RingLaw::Elastic,
         ..RingParams::default()
     };
     let side = LARGE_NET_RINGS;

@@ -1,6 +1,7 @@
 //! The experiments a scenario can describe, one module each: each turns its model section
 //! into a core world, runs it under the run settings and returns a [`RunOutput`].
 
+pub mod peaks;
 pub mod rockfall;
 pub mod tensile;
 

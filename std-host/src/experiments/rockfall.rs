@@ -21,6 +21,7 @@
 //! contact forces of barrier parts on the boulder; the elongation is the largest displacement
 //! of a ring node along the flume (downslope) from its settled position.
 
+use super::peaks::WindowPeaks;
 use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
 use crate::instruments::{InstrumentSettings, Recorder};
 use crate::record::{
@@ -137,6 +138,9 @@ fn link_sign(site: (u32, u32), rings: (u32, u32)) -> Option<f64> {
 /// with its broken bond, 0.3 J with hinges); the fault of the broken wire ends (fixed)
 /// moved it by 34 MJ, 4,000 times the impact energy.
 const ENERGY_DRIFT_WARNING: f64 = 0.05;
+
+/// The window of the instrument peaks, s: a 1 kHz acquisition chain, a 1000 fps camera.
+const INSTRUMENT_WINDOW_S: f64 = 1e-3;
 
 /// Largest contact force the parts of the model may press on each other with at its first
 /// step, N. The hanging net starts at rest and clear of itself, so its first-step contact
@@ -517,11 +521,19 @@ pub fn run(
         .frame_interval_s
         .map(|f| (f / dt).round().max(1.0) as u64);
     let mut first_contact: Option<f64> = None;
-    let (mut peak_f, mut peak_f_t) = (0.0f64, 0.0f64);
-    let mut peaks = vec![(0.0f64, 0.0f64); probe.transducers.len()];
-    let mut peaks_transmitted = vec![0.0f64; probe.transducers.len()];
+    // Signal 0 is the impact force, 1..=n the transducer readings, n+1..=2n the forces the
+    // links transmit: peaks over 1 ms windows from the first contact on (what the 1 kHz
+    // transducer chain and the 1000 fps cameras see) beside per-step maxima, and means over
+    // each output interval for the time series.
+    let n_tr = probe.transducers.len();
+    let mut instrument = WindowPeaks::new(1 + 2 * n_tr, INSTRUMENT_WINDOW_S, dt);
+    let mut row_means = WindowPeaks::new(1 + n_tr, every as f64 * dt, dt);
     // The energy balance at the first output row, and its largest departure since.
     let (mut balance_ref, mut energy_drift) = (None::<f64>, 0.0f64);
+    // Energy the contacts gave back beyond what they stored: the negative increments of
+    // their dissipation between output rows, and the core's count of the negative steps.
+    let (mut last_contact_dissipation, mut created_rows) = (None::<f64>, 0.0f64);
+    let (mut created_ref, mut created_steps) = (None::<f64>, 0.0f64);
     let (mut max_el, mut max_el_t, mut vz_at_max) = (0.0f64, 0.0f64, 0.0f64);
     let rope_bonds =
         layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
@@ -542,19 +554,17 @@ pub fn run(
         for i in rope_bonds.clone() {
             peak_rope = peak_rope.max(world.bond_axial(i));
         }
+        row_means.push(
+            t,
+            std::iter::once(r.impact_force).chain(r.transducers.iter().copied()),
+        );
         if let Some(t0) = first_contact {
-            if r.impact_force > peak_f {
-                peak_f = r.impact_force;
-                peak_f_t = t - t0;
-            }
-            for (pk, f) in peaks.iter_mut().zip(&r.transducers) {
-                if *f > pk.0 {
-                    *pk = (*f, t - t0);
-                }
-            }
-            for (pk, f) in peaks_transmitted.iter_mut().zip(&r.transmitted) {
-                *pk = pk.max(*f);
-            }
+            instrument.push(
+                t - t0,
+                std::iter::once(r.impact_force)
+                    .chain(r.transducers.iter().copied())
+                    .chain(r.transmitted.iter().copied()),
+            );
             for i in ring_bonds.clone() {
                 if let Some(u) = world.bond_utilisation(i) {
                     if u > peak_use.0 {
@@ -592,6 +602,12 @@ pub fn run(
             let e = world.energy();
             let reference = *balance_ref.get_or_insert(e.balance());
             energy_drift = energy_drift.max((e.balance() - reference).abs());
+            if let Some(last) = last_contact_dissipation {
+                created_rows += (last - e.dissipated_contact).max(0.0);
+            }
+            last_contact_dissipation = Some(e.dissipated_contact);
+            created_steps = e.created_contact - *created_ref.get_or_insert(e.created_contact);
+            let means = row_means.last_means();
             let mut row = vec![
                 t - release_time,
                 b.pos.x,
@@ -602,9 +618,9 @@ pub fn run(
                 b.vel.z,
                 b.vel.length(),
                 r.elongation,
-                r.impact_force,
+                means[0],
             ];
-            row.extend(&r.transducers);
+            row.extend(&means[1..]);
             row.extend([
                 e.kinetic,
                 e.bond_strain,
@@ -656,21 +672,32 @@ pub fn run(
     );
     s.insert("impact_speed_mps".into(), json!(impact_speed));
     s.insert("boulder_mass_kg".into(), json!(world.node(boulder).mass));
-    s.insert("peak_impact_force_n".into(), json!(peak_f));
-    s.insert("peak_impact_force_time_s".into(), json!(peak_f_t));
+    let (win, step) = (&instrument.window_peak, &instrument.step_peak);
+    s.insert("peak_impact_force_n".into(), json!(win[0].0));
+    s.insert("peak_impact_force_time_s".into(), json!(win[0].1));
+    s.insert("peak_impact_force_step_n".into(), json!(step[0].0));
+    s.insert("peak_impact_force_step_time_s".into(), json!(step[0].1));
     let list: Vec<Value> = probe
         .transducers
         .iter()
-        .zip(peaks.iter().zip(&peaks_transmitted))
-        .map(|((id, _, _), ((f, t), full))| {
-            json!({"id": id, "peak_n": f, "peak_time_s": t, "peak_transmitted_n": full})
+        .enumerate()
+        .map(|(k, (id, _, _))| {
+            let (reading, full) = (1 + k, 1 + n_tr + k);
+            json!({
+                "id": id,
+                "peak_n": win[reading].0,
+                "peak_time_s": win[reading].1,
+                "peak_transmitted_n": win[full].0,
+                "peak_step_n": step[reading].0,
+                "peak_step_time_s": step[reading].1,
+                "peak_transmitted_step_n": step[full].0,
+            })
         })
         .collect();
     s.insert("transducers".into(), Value::Array(list));
-    s.insert(
-        "peak_transducer_force_n".into(),
-        json!(peaks.iter().map(|p| p.0).fold(0.0, f64::max)),
-    );
+    let largest = |p: &[(f64, f64)]| p[1..=n_tr].iter().map(|p| p.0).fold(0.0, f64::max);
+    s.insert("peak_transducer_force_n".into(), json!(largest(win)));
+    s.insert("peak_transducer_force_step_n".into(), json!(largest(step)));
     s.insert("max_elongation_m".into(), json!(max_el));
     s.insert("max_elongation_time_s".into(), json!(max_el_t));
     s.insert("boulder_vz_at_max_elongation_mps".into(), json!(vz_at_max));
@@ -694,6 +721,12 @@ pub fn run(
     let drift_ratio = energy_drift / impact_energy;
     s.insert("energy_drift_j".into(), json!(energy_drift));
     s.insert("energy_drift_ratio".into(), json!(drift_ratio));
+    s.insert("contact_energy_created_j".into(), json!(created_rows));
+    s.insert(
+        "contact_energy_created_ratio".into(),
+        json!(created_rows / impact_energy),
+    );
+    s.insert("contact_energy_created_step_j".into(), json!(created_steps));
     if drift_ratio > ENERGY_DRIFT_WARNING {
         log::warn!(
             "the energy balance moved by {energy_drift:.0} J, {:.1} % of the boulder's {impact_energy:.0} J \

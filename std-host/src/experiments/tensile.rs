@@ -7,30 +7,36 @@ use anyhow::Result;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::net::NetIndex;
 use ringnet_core::model::tensile::{
-    build_ring_test, build_rope_test, ring_capacity, RingTensileParams, RopeTensileParams,
+    build_ring_test, build_rope_test, contact_speed_bound, ring_capacity, RingTensileParams,
+    RopeTensileParams,
 };
 use ringnet_core::VecStorage;
 use ringnet_core::{BondLaw, Capacity, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 
-fn params(damping: f64) -> Params {
+fn params(damping: f64, contact_speed: f64) -> Params {
     let mut p = Params::new(1e-6);
     // The calibration rigs hold the rings in a frame; gravity (0.37 kg of ring) is negligible
     // against forces of kN and is left out.
     p.gravity = Vec3::ZERO;
     p.global_damping = damping;
-    p.max_contact_speed = 1.0;
+    p.max_contact_speed = contact_speed;
     p
+}
+
+/// Run parameters of the ring rig: its time step covers the contacts of wires pressed by
+/// the break load ([`contact_speed_bound`]).
+fn ring_params(p: &RingTensileParams) -> Params {
+    params(p.global_damping_per_s, contact_speed_bound(p))
 }
 
 /// Builds the ring test in scratch storage and checks it (parameters, time step).
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(ring_capacity(p));
-    let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+    let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
     build_ring_test(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, params(p.global_damping_per_s), run)
+    set_time_step(&mut world, ring_params(p), run)
 }
 
 /// Slope of `y` against `x` by least squares over the rows with `lo ≤ x ≤ hi`.
@@ -59,10 +65,9 @@ pub fn run_ring(
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
     let mut storage = VecStorage::new(ring_capacity(p));
-    let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+    let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
     let layout = build_ring_test(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p.global_damping_per_s), run)?;
+    let dt = set_time_step(&mut world, ring_params(p), run)?;
     let top: Vec<usize> = layout
         .top_bars
         .iter()
@@ -87,7 +92,9 @@ pub fn run_ring(
     let mut out = RunOutput::default();
     let (mut peak, mut peak_disp, mut max_ratio) = (0.0f64, 0.0f64, 0.0f64);
     let mut broke: Option<(f64, f64, f64)> = None;
-    let mut break_stress: f64 = 0.0;
+    // The breaking bonds' combined stress (the seed's criterion) and axial force (the
+    // hinged law's).
+    let (mut break_stress, mut break_axial): (f64, f64) = (0.0, 0.0);
     // The links at the highest bar force before any bond broke, and that force.
     let (mut links_at_peak, mut link_peak): (Vec<LinkForces>, f64) = (Vec::new(), 0.0);
     let total_steps = (run.duration_s / dt).ceil() as u64;
@@ -117,6 +124,7 @@ pub fn run_ring(
                         let l = world.bond_loads(k);
                         break_stress =
                             break_stress.max(l.axial / a + r * l.bending_a.max(l.bending_b) / i);
+                        break_axial = break_axial.max(l.axial);
                     }
                 }
             }
@@ -178,9 +186,19 @@ pub fn run_ring(
         },
     );
     s.insert(
+        "breaking_axial_force_n".into(),
+        if broke.is_some() {
+            json!(break_axial)
+        } else {
+            Value::Null
+        },
+    );
+    s.insert("ring_law".into(), json!(p.ring.law));
+    s.insert(
         "tensile_strength_pa".into(),
         json!(p.ring.tensile_strength_pa),
     );
+    s.insert("bundle_break_force_n".into(), json!(p.ring.break_force()));
     s.insert(
         "bending_stiffness_n_per_m".into(),
         soft.map(|v| json!(v)).unwrap_or(Value::Null),
@@ -297,9 +315,9 @@ fn rope_capacity(p: &RopeTensileParams) -> Capacity {
 pub fn prepare_rope(p: &RopeTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(rope_capacity(p));
     let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+        World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
     build_rope_test(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, params(p.global_damping_per_s), run)
+    set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)
 }
 
 /// Runs the rope tensile test; back-calculates the modulus from the force–strain slope.
@@ -310,9 +328,9 @@ pub fn run_rope(
 ) -> Result<RunOutput> {
     let mut storage = VecStorage::new(rope_capacity(p));
     let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s)).map_err(core_err)?;
+        World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
     let rope = build_rope_test(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p.global_damping_per_s), run)?;
+    let dt = set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)?;
     let last = (rope.first_node + rope.nodes - 1) as usize;
     let x0 = world.position(last).x;
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
