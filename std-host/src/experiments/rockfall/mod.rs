@@ -20,17 +20,23 @@
 //! instead of adding (docs/barrier-model.md). The impact force is the magnitude of the sum of all
 //! contact forces of barrier parts on the boulder; the elongation is the largest displacement
 //! of a ring node along the flume (downslope) from its settled position.
+//!
+//! This module owns the procedure and the summary; [`probe`] the per-step measurements,
+//! [`drawing`] the frames, tracked nodes and plots.
+
+mod drawing;
+mod probe;
 
 use super::peaks::WindowPeaks;
-use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
+use super::{core_err, set_time_step, RunSettings, Ticker};
 use crate::instruments::{InstrumentSettings, Recorder};
-use crate::record::{
-    Control, Curve, Frame, GroundTruth, PlotSpec, PolyBody, RigGeometry, RunOutput, Table,
-};
+use crate::record::{Control, GroundTruth, RigGeometry, RunOutput, Table};
 use anyhow::Result;
+use drawing::{frame, net_centre, plots, tracked_nodes};
+use probe::Probe;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::flume::{
-    self, add_flume, add_materials, boulder_node, capacity, tags, RockfallLayout, RockfallParams,
+    self, add_flume, add_materials, boulder_node, capacity, tags, RockfallParams,
 };
 use ringnet_core::VecStorage;
 use ringnet_core::{Capacity, Motion, Params, Vec3, World};
@@ -53,84 +59,6 @@ pub fn check(p: &RockfallParams, run: &RunSettings) -> Result<()> {
     set_time_step(&mut world, params(p.procedure.settle_damping_per_s), run)?;
     world.step().map_err(core_err)?;
     refuse_initial_overlap(&world)
-}
-
-/// Per-step measurements of the impact.
-struct Probe {
-    boulder_shape: Option<u32>,
-    /// (id, ring a, ring b).
-    transducers: Vec<(u32, u32, u32)>,
-    net_nodes: std::ops::Range<usize>,
-    settled: Vec<Vec3>,
-    downslope: Vec3,
-}
-
-struct Reading {
-    impact_force: f64,
-    transducers: Vec<f64>,
-    /// Per transducer: the magnitude of the full resultant (normal and friction) of the contact
-    /// forces between its rings, the force the link transmits.
-    transmitted: Vec<f64>,
-    elongation: f64,
-}
-
-impl Probe {
-    fn read(&self, w: &World<'_>) -> Reading {
-        let mut force = Vec3::ZERO;
-        // Per transducer: the resultant of the normal contact forces ring b exerts on ring a.
-        let mut link = vec![Vec3::ZERO; self.transducers.len()];
-        let mut full = vec![Vec3::ZERO; self.transducers.len()];
-        let shapes = w.shapes();
-        for p in w.pairs() {
-            if !p.touching || p.kind != PairKind::Shapes {
-                continue;
-            }
-            if Some(p.i) == self.boulder_shape {
-                force += p.loads.force;
-                continue;
-            }
-            if Some(p.j) == self.boulder_shape {
-                force -= p.loads.force;
-                continue;
-            }
-            let ta = w.tag(shapes[p.i as usize].a as usize);
-            let tb = w.tag(shapes[p.j as usize].a as usize);
-            if ta >= tags::SHACKLE || tb >= tags::SHACKLE || ta == tb {
-                continue;
-            }
-            for (k, &(_, a, b)) in self.transducers.iter().enumerate() {
-                if let Some(sign) = link_sign((a, b), (ta, tb)) {
-                    link[k] += contact_normal(w, shapes, p) * (sign * p.loads.normal_force);
-                    full[k] += p.loads.force * sign;
-                }
-            }
-        }
-        let tf = link.iter().map(|f| f.length()).collect();
-        let transmitted = full.iter().map(|f| f.length()).collect();
-        let mut elongation: f64 = 0.0;
-        for (k, i) in self.net_nodes.clone().enumerate() {
-            elongation = elongation.max((w.position(i) - self.settled[k]).dot(self.downslope));
-        }
-        Reading {
-            impact_force: force.length(),
-            transducers: tf,
-            transmitted,
-            elongation,
-        }
-    }
-}
-
-/// How a contact between rings `rings` (its first and second shape's ring) counts for
-/// transducer site `site` (ring a, ring b): +1 if its first shape is on ring a, −1 if on
-/// ring b (its loads are on the first shape), `None` if it is not between the site's rings.
-fn link_sign(site: (u32, u32), rings: (u32, u32)) -> Option<f64> {
-    if rings == site {
-        Some(1.0)
-    } else if rings == (site.1, site.0) {
-        Some(-1.0)
-    } else {
-        None
-    }
 }
 
 /// Energy drift, as a fraction of the boulder's kinetic energy at impact, above which a run
@@ -259,90 +187,6 @@ fn approach(
             anyhow::bail!("interrupted during the approach");
         }
     }
-}
-
-fn body(
-    name: &str,
-    w: &World<'_>,
-    nodes: std::ops::Range<usize>,
-    bonds: std::ops::Range<usize>,
-) -> PolyBody {
-    let first = nodes.start as u32;
-    let pts: Vec<[f64; 3]> = nodes.clone().map(|i| w.position(i).to_array()).collect();
-    let speed: Vec<f64> = nodes.map(|i| w.velocity(i).length()).collect();
-    let bl = &w.bonds()[bonds.clone()];
-    PolyBody {
-        name: name.to_string(),
-        points: pts,
-        lines: bl.iter().map(|b| [b.a - first, b.b - first]).collect(),
-        point_data: vec![("speed_mps".into(), speed)],
-        cell_data: vec![
-            (
-                "axial_force_n".into(),
-                bonds.map(|i| w.bond_axial(i)).collect(),
-            ),
-            (
-                "broken".into(),
-                bl.iter().map(|b| b.broken as u8 as f64).collect(),
-            ),
-        ],
-    }
-}
-
-fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
-    let net_nodes = l.net.nodes();
-    let net_bonds = l.net.first_bond as usize
-        ..(l.net.first_bond + l.net.rings() * l.net.nodes_per_ring) as usize;
-    let rope_nodes = l.rope.first_node as usize..(l.rope.first_node + l.rope.nodes) as usize;
-    let rope_bonds = l.rope.first_bond as usize..(l.rope.first_bond + l.rope.bonds) as usize;
-    let b = w.node(l.boulder as usize);
-    Frame {
-        time_s: w.time(),
-        bodies: vec![
-            body(
-                "net",
-                w,
-                net_nodes.start as usize..net_nodes.end as usize,
-                net_bonds,
-            ),
-            body("rope", w, rope_nodes, rope_bonds),
-            PolyBody {
-                name: "boulder".into(),
-                points: vec![b.pos.to_array()],
-                lines: vec![],
-                point_data: vec![
-                    ("radius_m".into(), vec![b.radius]),
-                    ("speed_mps".into(), vec![b.vel.length()]),
-                ],
-                cell_data: vec![],
-            },
-        ],
-    }
-}
-
-/// Nodes the cameras track: first the node of the centre ring (row 1) nearest the impact
-/// line (the elongation target), then the centres-most nodes of three more rings.
-fn tracked_nodes(l: &RockfallLayout, p: &RockfallParams) -> Vec<usize> {
-    let mid = p.net.columns / 2;
-    let mut out = Vec::new();
-    for (row, col) in [
-        (1, mid),
-        (2, mid),
-        (1, mid.saturating_sub(1)),
-        (1, (mid + 1).min(p.net.columns - 1)),
-    ] {
-        let ring = l.net.ring(l.net.ring_id(row.min(p.net.rows - 1), col));
-        // Node at φ = 270° (the ring's lowest point, where the boulder arrives first).
-        out.push((ring.first_node + 3 * ring.count / 4) as usize);
-    }
-    out
-}
-
-/// Mean position of the net's nodes.
-fn net_centre(w: &World<'_>, l: &RockfallLayout) -> Vec3 {
-    let r = l.net.nodes();
-    let sum = (r.start as usize..r.end as usize).fold(Vec3::ZERO, |a, i| a + w.position(i));
-    sum / (r.end - r.start) as f64
 }
 
 /// Runs the rockfall test; records the instruments of `instruments` (if enabled) from the
@@ -753,90 +597,7 @@ pub fn run(
         json!(wall_start.elapsed().as_secs_f64()),
     );
     out.summary = s;
-    let curve = |y: &str, label: &str| Curve {
-        table: "timeseries".into(),
-        x: "time_s".into(),
-        y: y.into(),
-        label: label.into(),
-        band: None,
-    };
-    out.plots.push(PlotSpec {
-        file: "transducer_forces.png".into(),
-        title: "Tension-link transducers (ground truth)".into(),
-        x_label: "time since release (s)".into(),
-        y_label: "force (N)".into(),
-        curves: probe
-            .transducers
-            .iter()
-            .map(|(id, _, _)| curve(&format!("transducer_{id}_n"), &format!("No. {id}")))
-            .collect(),
-    });
-    out.plots.push(PlotSpec {
-        file: "impact_force.png".into(),
-        title: "Total boulder–barrier force".into(),
-        x_label: "time since release (s)".into(),
-        y_label: "force (N)".into(),
-        curves: vec![curve("impact_force_n", "impact force")],
-    });
-    out.plots.push(PlotSpec {
-        file: "boulder_velocity.png".into(),
-        title: "Boulder velocity".into(),
-        x_label: "time since release (s)".into(),
-        y_label: "velocity (m/s)".into(),
-        curves: vec![
-            curve("boulder_speed_mps", "speed"),
-            curve("boulder_vx_mps", "vx"),
-            curve("boulder_vz_mps", "vz (up)"),
-        ],
-    });
-    out.plots.push(PlotSpec {
-        file: "net_elongation.png".into(),
-        title: "Net elongation along the flume".into(),
-        x_label: "time since release (s)".into(),
-        y_label: "elongation (m)".into(),
-        curves: vec![curve("net_elongation_m", "largest ring-node displacement")],
-    });
-    out.plots.push(PlotSpec {
-        file: "energy.png".into(),
-        title: "Energy budget".into(),
-        x_label: "time since release (s)".into(),
-        y_label: "energy (J)".into(),
-        curves: vec![
-            curve("kinetic_j", "kinetic"),
-            curve("bond_strain_j", "bond strain"),
-            curve("contact_strain_j", "contact strain"),
-            curve("dissipated_j", "dissipated"),
-        ],
-    });
+    out.plots = plots(&probe.transducers);
     out.tables.push(series);
     Ok(out)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// The link force of a transducer between rings 3 and 10 from its contacts' shares.
-    fn link(contacts: &[((u32, u32), Vec3, f64)]) -> f64 {
-        let mut f = Vec3::ZERO;
-        for &(rings, n, fn_) in contacts {
-            f += link_sign((3, 10), rings).map_or(Vec3::ZERO, |sign| n * (sign * fn_));
-        }
-        f.length()
-    }
-
-    /// A pinch (ring 10's wire pressed from both sides by ring 3) transmits nothing and reads
-    /// nothing; two contacts pulling the same way add; a contact listed with the rings the
-    /// other way round counts with its force on ring 3; contacts with other rings are left out.
-    #[test]
-    fn a_transducer_reads_the_resultant_of_its_rings_normal_forces() {
-        let up = Vec3::Z;
-        assert_eq!(link(&[((3, 10), up, 500.0), ((3, 10), -up, 500.0)]), 0.0);
-        assert_eq!(link(&[((3, 10), up, 500.0), ((10, 3), -up, 300.0)]), 800.0);
-        let tilted = Vec3::new(0.6, 0.0, 0.8);
-        let mirrored = Vec3::new(-0.6, 0.0, 0.8);
-        let f = link(&[((3, 10), tilted, 1000.0), ((3, 10), mirrored, 1000.0)]);
-        assert!((f - 1600.0).abs() < 1e-9, "{f}");
-        assert_eq!(link(&[((3, 4), up, 900.0), ((10, 17), up, 900.0)]), 0.0);
-    }
 }
