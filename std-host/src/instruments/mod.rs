@@ -1,0 +1,36 @@
+//! The instruments of the rockfall barrier test (SPEC §4–§5), emulated on the solver's ground
+//! truth: tension-link transducers, a front and a side high-speed camera, and the data
+//! logger's trigger with its pre-trigger buffer; then the post-processing an experimenter does
+//! with the camera tracks alone (boulder speed, net elongation), compared with the truth.
+//!
+//! ```ignore
+//! let settings = InstrumentSettings::from_toml(scenario.instruments.as_ref())?;
+//! let mut rec = Recorder::new(&settings, &rig, &transducer_ids)?;
+//! for each solver step { rec.step(&truth)?; }
+//! out.recording = Some(rec.finish()?);
+//! ```
+//!
+//! [`Recorder::step`] feeds every instrument the true values of one solver step (the core
+//! models in `ringnet_core::sensors` sample at their own instants `k / rate`) and keeps what
+//! they emit, with the ground truth at the same instants, in memory. [`Recorder::finish`]
+//! plays that sequence through the logger: zeroing (tare) of the transducers, the trigger
+//! with its pre-trigger ring buffer, and writes the recorded window as one stream in the wire
+//! format (`instruments.bin`: header, sensor descriptions, samples, camera frames, the trigger
+//! event, end of stream) plus CSV tables of measured values beside the truth and the tracking
+//! results. The trigger sees the items in the order they were produced, so replaying them at
+//! the end records exactly what a live logger would have recorded. `docs/instruments.md`
+//! documents the models, their defaults and the errors measured.
+//!
+//! This module owns the stream file's name; [`settings`] the `[instruments]` table,
+//! [`recorder`] the instruments run on the solver's steps and the logger's replay, [`tables`]
+//! the CSV tables and the tracking done with the camera tracks alone.
+
+mod recorder;
+mod settings;
+mod tables;
+
+pub use recorder::Recorder;
+pub use settings::*;
+
+/// Name of the stream file in [`crate::record::Recording::streams`] (written as `<out>/streams/instruments.bin`).
+pub const STREAM_FILE: &str = "instruments.bin";

@@ -1,0 +1,667 @@
+//! The recorder: every instrument fed the solver's ground truth step by step, then the
+//! logger's replay of what they emitted (tare, trigger, pre-trigger buffer) into one stream.
+
+use super::settings::*;
+use super::tables::*;
+use super::STREAM_FILE;
+use crate::record::{GroundTruth, Recording, RigGeometry, Table};
+use anyhow::{bail, Context, Result};
+use ringnet_core::sensors::{
+    AnalogSensor, Camera, CameraConfig, Edge, Sphere, Stamped, Trigger, TriggerConfig,
+};
+use ringnet_core::wire::{
+    self, Calibration, CameraFrame, Counts, EndOfStream, Frame, SensorCount, SensorInfo,
+    StreamHeader, TriggerEvent, FORMAT_VERSION, MAX_FRAME, MAX_SENSORS, MAX_TARGETS,
+};
+use ringnet_core::Vec3;
+use serde_json::{Map, Value};
+use std::collections::BTreeMap;
+
+/// One item an instrument produced, with the truth at its instant.
+#[derive(Clone, Debug)]
+pub(super) enum Item {
+    /// A transducer sample; `truth`: the true force at the sample instant (linear between
+    /// solver steps); `true_max`: the largest true force at the solver steps since the
+    /// channel's previous sample.
+    Sample {
+        s: wire::Sample,
+        truth: f64,
+        true_max: f64,
+    },
+    /// A camera frame of camera `cam`; `truth` indexes that camera's truths (its own frame
+    /// counter, before the recorded window is renumbered).
+    Camera { f: CameraFrame, cam: u8, truth: u32 },
+    /// The trigger fired (only in the recorded sequence).
+    Trigger(TriggerEvent),
+}
+
+impl Default for Item {
+    fn default() -> Self {
+        Item::Sample {
+            s: wire::Sample::default(),
+            truth: 0.0,
+            true_max: 0.0,
+        }
+    }
+}
+
+impl Stamped for Item {
+    fn timestamp_us(&self) -> u64 {
+        match self {
+            Item::Sample { s, .. } => s.t_us,
+            Item::Camera { f, .. } => f.t_us,
+            Item::Trigger(e) => e.t_us,
+        }
+    }
+}
+
+/// A tension link and what it needs between steps.
+pub(super) struct Link {
+    pub(super) id: u16,
+    pub(super) name: String,
+    pub(super) sensor: AnalogSensor,
+    /// (time, true force) of the previous step.
+    pub(super) prev: Option<(f64, f64)>,
+    pub(super) max_since: f64,
+}
+
+/// The truth of one camera frame at mid-exposure.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct CamTruth {
+    /// Pinhole projection of each target, px (NaN behind the camera).
+    pub(super) uv: [[f64; 2]; MAX_TARGETS],
+    /// Each target's position, m.
+    pub(super) pos: [Vec3; MAX_TARGETS],
+    /// Boulder velocity, m/s (NaN at the first step).
+    pub(super) vel: Vec3,
+}
+
+pub(super) struct Cam {
+    key: &'static str,
+    name: &'static str,
+    cam: Camera,
+    cfg: CameraConfig,
+    /// Indices into `GroundTruth::net_points` of targets 1, 2, ...
+    net: Vec<usize>,
+    /// Next frame index k whose truth is due (at k/fps + exposure/2).
+    next_k: u64,
+    truths: Vec<CamTruth>,
+}
+
+/// Feeds the instruments every solver step and builds the [`Recording`].
+pub struct Recorder {
+    settings: InstrumentSettings,
+    rig: RigGeometry,
+    links: Vec<Link>,
+    /// Created at the first step, when the number of net points is known.
+    cams: Option<Vec<Cam>>,
+    items: Vec<Item>,
+    t_prev: Option<f64>,
+    prev_boulder: Vec3,
+    prev_net: Vec<Vec3>,
+    state_digest: u64,
+    steps: u64,
+}
+
+pub(super) fn core_err(e: ringnet_core::Error) -> anyhow::Error {
+    anyhow::anyhow!("{e}")
+}
+
+pub(super) fn v3(a: [f64; 3]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+impl Recorder {
+    /// Instruments for a rig: one tension link per id of `transducer_ids` (named `TL01`, …,
+    /// in that order; ids are stream ids, so at most 65535), the enabled cameras placed
+    /// against `rig`, the trigger. Fails on settings that fail [`InstrumentSettings::validate`].
+    pub fn new(
+        settings: &InstrumentSettings,
+        rig: &RigGeometry,
+        transducer_ids: &[u32],
+    ) -> Result<Self> {
+        if let Some((path, msg)) = settings.validate().into_iter().next() {
+            bail!("{path}: {msg}");
+        }
+        let cams = settings.cameras.front.enabled as usize + settings.cameras.side.enabled as usize;
+        if transducer_ids.len() + cams > MAX_SENSORS {
+            bail!(
+                "{} transducers and {cams} cameras: a stream holds at most {MAX_SENSORS} sensors",
+                transducer_ids.len()
+            );
+        }
+        let cfg = settings.transducers.analog_config();
+        let mut links = Vec::with_capacity(transducer_ids.len());
+        for &id in transducer_ids {
+            let id16 = u16::try_from(id)
+                .with_context(|| format!("transducer id {id} does not fit a stream id (u16)"))?;
+            if links.iter().any(|l: &Link| l.id == id16) {
+                bail!("transducer id {id} appears twice");
+            }
+            links.push(Link {
+                id: id16,
+                name: format!("TL{id:02}"),
+                sensor: AnalogSensor::new(id16, cfg, settings.seed)
+                    .map_err(core_err)
+                    .context("instruments.transducers")?,
+                prev: None,
+                max_since: f64::NEG_INFINITY,
+            });
+        }
+        if let Some(ch) = settings.trigger.channel {
+            if !transducer_ids.contains(&ch) {
+                bail!("instruments.trigger.channel: {ch} is not a transducer id");
+            }
+        }
+        Ok(Recorder {
+            settings: settings.clone(),
+            rig: rig.clone(),
+            links,
+            cams: None,
+            items: Vec::new(),
+            t_prev: None,
+            prev_boulder: Vec3::ZERO,
+            prev_net: Vec::new(),
+            state_digest: 0,
+            steps: 0,
+        })
+    }
+
+    /// Sets the digest of the final simulation state written into the end-of-stream frame
+    /// (default 0).
+    pub fn set_state_digest(&mut self, digest: u64) {
+        self.state_digest = digest;
+    }
+
+    fn init_cameras(&self, n_net: usize) -> Result<Vec<Cam>> {
+        let s = &self.settings;
+        let centre = v3(self.rig.barrier_centre);
+        let up = v3(self.rig.up).normalize();
+        let down = v3(self.rig.downslope);
+        let max_id = self.links.iter().map(|l| l.id).max().unwrap_or(0);
+        let mut out = Vec::new();
+        for (k, (key, name, c)) in [
+            ("front", "CAM_FRONT", &s.cameras.front),
+            ("side", "CAM_SIDE", &s.cameras.side),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            if !c.enabled {
+                continue;
+            }
+            let id = match c.id {
+                Some(id) => id,
+                None => max_id
+                    .checked_add(1 + k as u16)
+                    .context("no stream id left for the cameras")?,
+            };
+            if self.links.iter().any(|l| l.id == id) || out.iter().any(|o: &Cam| o.cam.id() == id) {
+                bail!("instruments.cameras.{key}.id: {id} is already taken by another sensor");
+            }
+            let position = match c.position_m {
+                Some(p) => v3(p),
+                None => {
+                    let dir = if key == "front" {
+                        // Downstream along the horizontal part of the flume direction.
+                        (down - up * down.dot(up)).normalize()
+                    } else {
+                        // To the left of the flow.
+                        up.cross(down).normalize()
+                    };
+                    centre + dir * c.distance_m
+                }
+            };
+            let target = c.look_at_m.map_or(centre, v3);
+            let net: Vec<usize> = match &c.net_points {
+                Some(v) => v.clone(),
+                None => (0..n_net.min(MAX_TARGETS - 1)).collect(),
+            };
+            if let Some(&bad) = net.iter().find(|&&i| i >= n_net) {
+                bail!(
+                    "instruments.cameras.{key}.net_points: index {bad}, but the experiment \
+                     tracks {n_net} net points"
+                );
+            }
+            let cfg = CameraConfig {
+                fps: c.fps,
+                width: c.width,
+                height: c.height,
+                fx: c.focal_px,
+                fy: c.focal_px,
+                cx: (c.width as f64 - 1.0) / 2.0,
+                cy: (c.height as f64 - 1.0) / 2.0,
+                exposure_s: c.exposure_s,
+                subpixel: c.subpixel,
+                noise_px: c.noise_px,
+                targets: 1 + net.len() as u8,
+                ..CameraConfig::looking_at(position, target, up)
+            };
+            let cam = Camera::new(id, cfg, s.seed)
+                .map_err(core_err)
+                .with_context(|| format!("instruments.cameras.{key}"))?;
+            out.push(Cam {
+                key,
+                name,
+                cfg: *cam.config(),
+                cam,
+                net,
+                next_k: 0,
+                truths: Vec::new(),
+            });
+        }
+        Ok(out)
+    }
+
+    /// Feeds one solver step's ground truth to every instrument. `truth.time_s` must increase
+    /// from step to step; the transducer ids and the number of net points must not change.
+    pub fn step(&mut self, truth: &GroundTruth) -> Result<()> {
+        if !self.settings.enabled {
+            return Ok(());
+        }
+        let t = truth.time_s;
+        if !t.is_finite() || t < 0.0 || self.t_prev.is_some_and(|tp| t <= tp) {
+            bail!(
+                "instruments: ground-truth time {t} s must be ≥ 0 and after the previous step's {:?} s",
+                self.t_prev
+            );
+        }
+        let first = self.cams.is_none();
+        if first {
+            self.cams = Some(self.init_cameras(truth.net_points.len())?);
+            self.prev_net = truth.net_points.iter().map(|&p| v3(p)).collect();
+            self.prev_boulder = v3(truth.boulder);
+        }
+        if truth.net_points.len() != self.prev_net.len() {
+            bail!(
+                "instruments: {} tracked net points, {} at the first step",
+                truth.net_points.len(),
+                self.prev_net.len()
+            );
+        }
+        let items = &mut self.items;
+        for (i, link) in self.links.iter_mut().enumerate() {
+            let f = match truth.transducers.get(i) {
+                Some(&(id, f)) if id == link.id as u32 => f,
+                _ => truth
+                    .transducers
+                    .iter()
+                    .find(|x| x.0 == link.id as u32)
+                    .map(|x| x.1)
+                    .with_context(|| format!("no ground truth for transducer {}", link.id))?,
+            };
+            let Link {
+                sensor,
+                prev,
+                max_since,
+                ..
+            } = link;
+            let (tp, fp) = prev.unwrap_or((t, f));
+            *max_since = max_since.max(f);
+            sensor
+                .update(t, f, |s| {
+                    let tk = s.t_us as f64 * 1e-6;
+                    let truth = if t > tp {
+                        fp + (f - fp) * ((tk - tp) / (t - tp)).clamp(0.0, 1.0)
+                    } else {
+                        f
+                    };
+                    items.push(Item::Sample {
+                        s,
+                        truth,
+                        true_max: *max_since,
+                    });
+                    *max_since = f64::NEG_INFINITY;
+                })
+                .map_err(core_err)
+                .with_context(|| format!("transducer {}", link.id))?;
+            *prev = Some((t, f));
+        }
+
+        let b = v3(truth.boulder);
+        let occluders = [Sphere {
+            centre: b,
+            radius: truth.boulder_radius,
+        }];
+        let tp = self.t_prev.unwrap_or(t);
+        let vel = if t > tp {
+            (b - self.prev_boulder) / (t - tp)
+        } else {
+            Vec3::splat(f64::NAN)
+        };
+        for (ci, cam) in self.cams.iter_mut().flatten().enumerate() {
+            let n = 1 + cam.net.len();
+            let mut now = [Vec3::ZERO; MAX_TARGETS];
+            let mut before = [Vec3::ZERO; MAX_TARGETS];
+            now[0] = b;
+            before[0] = self.prev_boulder;
+            for (j, &k) in cam.net.iter().enumerate() {
+                now[1 + j] = v3(truth.net_points[k]);
+                before[1 + j] = self.prev_net[k];
+            }
+            let fps = cam.cfg.fps as f64;
+            if first {
+                // The camera's clock starts at the first instant k/fps ≥ t (as the core's).
+                cam.next_k = (t * fps).ceil().max(0.0) as u64;
+            }
+            loop {
+                let tm = cam.next_k as f64 / fps + cam.cfg.exposure_s / 2.0;
+                if tm > t {
+                    break;
+                }
+                let w = if t > tp {
+                    ((tm - tp) / (t - tp)).clamp(0.0, 1.0)
+                } else {
+                    1.0
+                };
+                let mut ct = CamTruth {
+                    uv: [[f64::NAN; 2]; MAX_TARGETS],
+                    pos: [Vec3::ZERO; MAX_TARGETS],
+                    vel,
+                };
+                for j in 0..n {
+                    let p = before[j] + (now[j] - before[j]) * w;
+                    ct.pos[j] = p;
+                    if let Some((u, v)) = cam.cfg.project(p) {
+                        ct.uv[j] = [u, v];
+                    }
+                }
+                cam.truths.push(ct);
+                cam.next_k += 1;
+            }
+            cam.cam
+                .update(t, &now[..n], &occluders, |f| {
+                    items.push(Item::Camera {
+                        truth: f.counter,
+                        f,
+                        cam: ci as u8,
+                    })
+                })
+                .map_err(core_err)
+                .with_context(|| format!("camera {}", cam.name))?;
+        }
+        self.prev_boulder = b;
+        for (p, q) in self.prev_net.iter_mut().zip(truth.net_points) {
+            *p = v3(*q);
+        }
+        self.t_prev = Some(t);
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// Runs the logger over what the instruments produced and builds the stream file, the
+    /// tables and the summary.
+    pub fn finish(self) -> Result<Recording> {
+        if !self.settings.enabled {
+            let mut summary = Map::new();
+            summary.insert("enabled".into(), false.into());
+            return Ok(Recording {
+                summary,
+                ..Recording::default()
+            });
+        }
+        let cams = self.cams.unwrap_or_default();
+        let s = &self.settings;
+        let cfg = s.transducers.analog_config();
+        let nominal = cfg.calibration();
+        let index: BTreeMap<u16, usize> = self
+            .links
+            .iter()
+            .enumerate()
+            .map(|(i, l)| (l.id, i))
+            .collect();
+
+        // Zero balance: mean reading of each channel over its first `tare_s`.
+        let tare_us = (s.transducers.tare_s * 1e6).round() as u64;
+        let mut first_us: Vec<Option<u64>> = vec![None; self.links.len()];
+        let mut sums = vec![(0.0f64, 0u64); self.links.len()];
+        for it in &self.items {
+            if let Item::Sample { s: smp, .. } = it {
+                let i = index[&smp.sensor];
+                let t0 = *first_us[i].get_or_insert(smp.t_us);
+                if smp.t_us < t0 + tare_us {
+                    sums[i].0 += nominal.apply(smp.raw);
+                    sums[i].1 += 1;
+                }
+            }
+        }
+        let cals: Vec<Calibration> = sums
+            .iter()
+            .map(|&(sum, n)| {
+                let tare = if n > 0 { sum / n as f64 } else { 0.0 };
+                Calibration {
+                    gain: nominal.gain,
+                    offset: (nominal.offset as f64 - tare) as f32,
+                }
+            })
+            .collect();
+        // The logger arms once every channel is zeroed.
+        let arm_us = first_us.iter().flatten().map(|&t| t + tare_us).max();
+
+        // Trigger replay.
+        let g = &s.trigger;
+        let pre_us = (g.pre_s * 1e6).round() as u64;
+        let post_us = (g.post_s * 1e6).round() as u64;
+        let mut recorded: Vec<Item> = Vec::new();
+        let mut event: Option<TriggerEvent> = None;
+        let mut pre_complete = true;
+        let mut overwritten = 0;
+        if g.enabled {
+            let rates: u64 = self
+                .links
+                .iter()
+                .map(|_| s.transducers.rate_hz as u64)
+                .chain(cams.iter().map(|c| c.cfg.fps as u64))
+                .map(|r| (pre_us * r).div_ceil(1_000_000) + 4)
+                .sum();
+            let mut storage = vec![Item::default(); rates.max(1) as usize];
+            let first_id = self.links.first().map_or(0, |l| l.id);
+            let tcfg = TriggerConfig {
+                sensor: g.channel.map_or(first_id, |c| c as u16),
+                calibration: cals.first().copied().unwrap_or(nominal),
+                threshold: g.threshold_n,
+                edge: Edge::Rising,
+                pre_us,
+                post_us,
+            };
+            let mut tr = Trigger::new(tcfg, &mut storage).map_err(core_err)?;
+            let n_avg = g.average_samples as usize;
+            let mut rings: Vec<(Vec<f64>, usize, f64)> =
+                vec![(vec![0.0; n_avg], 0, 0.0); self.links.len()];
+            for item in self.items {
+                let mut from = None;
+                let level = match &item {
+                    Item::Sample { s: smp, .. } => {
+                        let i = index[&smp.sensor];
+                        let x = cals[i].apply(smp.raw);
+                        let (ring, filled, sum) = &mut rings[i];
+                        let slot = *filled % n_avg;
+                        if *filled >= n_avg {
+                            *sum -= ring[slot];
+                        }
+                        ring[slot] = x;
+                        *sum += x;
+                        *filled += 1;
+                        let armed = arm_us.is_some_and(|a| smp.t_us >= a);
+                        let watched = g.channel.is_none_or(|c| c == smp.sensor as u32);
+                        from = Some(smp.sensor);
+                        (armed && watched && *filled >= n_avg).then(|| *sum / n_avg as f64)
+                    }
+                    _ => None,
+                };
+                if let Some(mut e) = tr.push(item, level, |x| recorded.push(x)) {
+                    e.sensor = from.unwrap_or(e.sensor);
+                    recorded.push(Item::Trigger(e));
+                    event = Some(e);
+                }
+            }
+            pre_complete = tr.pre_trigger_complete();
+            overwritten = tr.overwritten();
+        } else {
+            recorded = self.items;
+        }
+
+        // Renumber counters within the recording (the logger counts what it recorded).
+        let mut counts: BTreeMap<u16, u32> = BTreeMap::new();
+        for it in recorded.iter_mut() {
+            let (id, c) = match it {
+                Item::Sample { s, .. } => (s.sensor, &mut s.counter),
+                Item::Camera { f, .. } => (f.camera, &mut f.counter),
+                Item::Trigger(_) => continue,
+            };
+            let n = counts.entry(id).or_default();
+            *c = *n;
+            *n += 1;
+        }
+
+        // Stream.
+        let mut infos: Vec<SensorInfo> = Vec::new();
+        for (l, cal) in self.links.iter().zip(&cals) {
+            let mut info = l.sensor.info(&l.name);
+            info.calibration = *cal;
+            infos.push(info);
+        }
+        for c in &cams {
+            infos.push(c.cam.info(c.name));
+        }
+        let mut bytes = vec![wire::DELIMITER];
+        let mut buf = [0u8; MAX_FRAME];
+        let mut put = |f: &Frame| -> Result<()> {
+            let n = wire::encode(f, &mut buf).map_err(core_err)?;
+            bytes.extend_from_slice(&buf[..n]);
+            Ok(())
+        };
+        put(&Frame::Header(StreamHeader {
+            version: FORMAT_VERSION,
+            scenario_digest: self.rig.digest,
+            seed: s.seed,
+            sensor_count: infos.len() as u16,
+        }))?;
+        for info in &infos {
+            put(&Frame::Sensor(info.clone()))?;
+        }
+        for it in &recorded {
+            match it {
+                Item::Sample { s, .. } => put(&Frame::Sample(*s))?,
+                Item::Camera { f, .. } => put(&Frame::Camera(f.clone()))?,
+                Item::Trigger(e) => put(&Frame::Trigger(*e))?,
+            }
+        }
+        let mut end = Counts::new();
+        for info in &infos {
+            let count = counts.get(&info.id).copied().unwrap_or(0);
+            end.push(SensorCount {
+                sensor: info.id,
+                count,
+            })
+            .map_err(|_| anyhow::anyhow!("more than {MAX_SENSORS} sensors"))?;
+        }
+        put(&Frame::End(EndOfStream {
+            counts: end,
+            state_digest: self.state_digest,
+        }))?;
+
+        // Tables and summary.
+        let mut tables = Vec::new();
+        let mut summary = Map::new();
+        summary.insert("enabled".into(), true.into());
+        summary.insert("stream".into(), format!("streams/{STREAM_FILE}").into());
+        summary.insert("seed".into(), s.seed.into());
+        summary.insert("stream_bytes".into(), (bytes.len() as u64).into());
+        summary.insert("trigger_enabled".into(), g.enabled.into());
+        summary.insert("triggered".into(), event.is_some().into());
+        if let Some(e) = event {
+            summary.insert("trigger_time_s".into(), (e.t_us as f64 * 1e-6).into());
+            let name = self
+                .links
+                .iter()
+                .find(|l| l.id == e.sensor)
+                .map_or(String::new(), |l| l.name.clone());
+            summary.insert("trigger_sensor".into(), name.into());
+            summary.insert("pre_trigger_complete".into(), pre_complete.into());
+            let first = recorded.first().map_or(e.t_us, |x| x.timestamp_us());
+            summary.insert(
+                "recorded_pre_trigger_s".into(),
+                ((e.t_us - first.min(e.t_us)) as f64 * 1e-6).into(),
+            );
+            if overwritten > 0 {
+                summary.insert("pre_trigger_overwritten".into(), overwritten.into());
+            }
+        }
+        let trigger_s = event.map(|e| e.t_us as f64 * 1e-6);
+
+        transducer_tables(
+            &self.links,
+            &cals,
+            &recorded,
+            &mut tables,
+            &mut summary,
+            trigger_s,
+        );
+        for (ci, cam) in cams.iter().enumerate() {
+            let mut t = Table::new(
+                &format!("camera_{}", cam.key),
+                &[
+                    "timestamp_us",
+                    "target",
+                    "u_px",
+                    "v_px",
+                    "flags",
+                    "true_u_px",
+                    "true_v_px",
+                ],
+            );
+            let sub = cam.cfg.subpixel as f64;
+            for it in &recorded {
+                if let Item::Camera { f, cam: c, truth } = it {
+                    if *c as usize != ci {
+                        continue;
+                    }
+                    let tr = cam.truths.get(*truth as usize);
+                    for (j, o) in f.targets.iter().enumerate() {
+                        let [tu, tv] = tr.map_or([f64::NAN; 2], |x| x.uv[j]);
+                        t.push(vec![
+                            f.t_us as f64,
+                            j as f64,
+                            o.u as f64 / sub,
+                            o.v as f64 / sub,
+                            o.flags as f64,
+                            tu,
+                            tv,
+                        ]);
+                    }
+                }
+            }
+            tables.push(t);
+        }
+        if let Some((ci, side)) = cams.iter().enumerate().find(|(_, c)| c.key == "side") {
+            let info = side.cam.info(side.name);
+            let frames: Vec<(&CameraFrame, Option<&CamTruth>)> = recorded
+                .iter()
+                .filter_map(|it| match it {
+                    Item::Camera { f, cam, truth } if *cam as usize == ci => {
+                        Some((f, side.truths.get(*truth as usize)))
+                    }
+                    _ => None,
+                })
+                .collect();
+            let elong = (s.tracking.elongation_point < side.net.len())
+                .then_some(1 + s.tracking.elongation_point);
+            let (t, fields) = tracking(
+                &info,
+                v3(self.rig.barrier_centre),
+                &frames,
+                elong,
+                s.tracking.velocity_window_frames as usize,
+                trigger_s,
+            );
+            tables.push(t);
+            summary.insert("tracking".into(), Value::Object(fields));
+        }
+        Ok(Recording {
+            streams: vec![(STREAM_FILE.to_string(), bytes)],
+            tables,
+            summary,
+        })
+    }
+}
