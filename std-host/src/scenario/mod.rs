@@ -1,0 +1,246 @@
+//! Scenario files: TOML → validated settings, with errors that point at the file, line and
+//! column, name the key path, show the bad value and say what is allowed.
+//!
+//! ```toml
+//! [scenario]              # name, description
+//! [run]                   # experiments::RunSettings: dt_s, dt_safety, duration_s, ...
+//! [model]                 # experiments::ModelSection, selected by `kind = "..."`
+//! [instruments]           # optional, passed through as a TOML table
+//! [output]                # optional: plots, paraview, csv, streams (all default true)
+//! ```
+//!
+//! Parsing goes in three stages, each reported with positions: TOML syntax (toml's parser),
+//! structure and types (serde, `deny_unknown_fields` everywhere, through
+//! `serde_path_to_error` for the key path), then values (finite numbers, non-negative sizes,
+//! run settings, and [`experiments::validate`]). Post-parse problems get their line and
+//! column by looking the key path up in the span tree of the document ([`locate`]). A
+//! structure error inside `[model]` is read again as the parameter type of its `kind`, so
+//! that it keeps its path in nested tables (`model.boulder.diameter_m`), and a model check
+//! that names its parameter is reported at that key. No input,
+//! whatever its bytes, makes this module panic (see `tests/scenario_errors.rs`).
+//!
+//! This module owns the scenario's types, its errors and the entry points; [`position`] the
+//! text positions, [`structure`] stages 1 and 2, [`values`] stage 3.
+
+use crate::experiments::{self, ModelSection, RunSettings};
+use crate::output::OutputSettings;
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::ops::Range;
+use std::path::Path;
+use toml::de::{DeTable, DeValue};
+use toml::Spanned;
+
+/// `[scenario]`: what the scenario is.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioMeta {
+    /// Short name, used in summaries and logs.
+    pub name: String,
+    /// Free text.
+    #[serde(default)]
+    pub description: String,
+}
+
+/// The file as serde sees it.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ScenarioFile {
+    scenario: ScenarioMeta,
+    run: RunSettings,
+    model: ModelSection,
+    #[serde(default)]
+    instruments: Option<toml::Table>,
+    #[serde(default)]
+    output: OutputSettings,
+}
+
+/// A parsed and validated scenario.
+#[derive(Clone, Debug)]
+pub struct Scenario {
+    /// `[scenario]`.
+    pub meta: ScenarioMeta,
+    /// `[run]`.
+    pub run: RunSettings,
+    /// `[model]`.
+    pub model: ModelSection,
+    /// `[instruments]`, as written (the instrument stream writer interprets it).
+    pub instruments: Option<toml::Table>,
+    /// `[output]`.
+    pub output: OutputSettings,
+    /// The source text (copied into the output folder as `scenario.toml`).
+    pub source: String,
+    /// The file name used in messages.
+    pub file: String,
+}
+
+/// One problem in a scenario (or sweep) file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Diagnostic {
+    /// File name as given.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column (in characters).
+    pub column: usize,
+    /// Dotted key path (`run.duration_s`, `parameter[1].key`), or `(document)`.
+    pub path: String,
+    /// What is wrong, with the bad value and what is allowed where known.
+    pub message: String,
+    /// The source line, for context.
+    pub snippet: Option<String>,
+}
+
+impl fmt::Display for Diagnostic {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}: {}",
+            self.file, self.line, self.column, self.path, self.message
+        )?;
+        if let Some(s) = &self.snippet {
+            write!(f, "\n    {:>4} | {}", self.line, s)?;
+        }
+        Ok(())
+    }
+}
+
+/// All problems found in a file (at least one).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ScenarioError {
+    /// The problems, in file order.
+    pub diagnostics: Vec<Diagnostic>,
+}
+
+impl fmt::Display for ScenarioError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        for (i, d) in self.diagnostics.iter().enumerate() {
+            if i > 0 {
+                writeln!(f)?;
+            }
+            write!(f, "{d}")?;
+        }
+        Ok(())
+    }
+}
+
+impl std::error::Error for ScenarioError {}
+
+impl ScenarioError {
+    fn one(d: Diagnostic) -> Self {
+        ScenarioError {
+            diagnostics: vec![d],
+        }
+    }
+}
+
+mod position;
+mod structure;
+mod values;
+
+pub use position::*;
+pub use structure::*;
+pub use values::*;
+
+// ---------------------------------------------------------------------------------------
+// Entry points
+
+/// Reads and checks a scenario file.
+pub fn load(path: &Path) -> Result<Scenario, ScenarioError> {
+    let file = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|e| {
+        ScenarioError::one(Diagnostic {
+            file: file.clone(),
+            line: 1,
+            column: 1,
+            path: "(document)".into(),
+            message: format!("cannot read the file: {e}"),
+            snippet: None,
+        })
+    })?;
+    parse_bytes(&bytes, &file)
+}
+
+/// Checks a scenario given as bytes (`file` names it in messages).
+pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> {
+    parse_str(text_of(bytes, file)?, file)
+}
+
+/// Checks a scenario given as text (`file` names it in messages).
+pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
+    let parsed: ScenarioFile = match deserialize_toml(src, file) {
+        Ok(p) => p,
+        Err(e) => {
+            let in_model = e
+                .diagnostics
+                .first()
+                .is_some_and(|d| d.path == "model" || d.path.starts_with("model."));
+            if in_model {
+                if let Some((path, message)) = model_structure_error(src) {
+                    return Err(ScenarioError::one(structure_diag(
+                        src, file, path, message, None,
+                    )));
+                }
+            }
+            return Err(e);
+        }
+    };
+    let doc = DeTable::parse(src).ok();
+    let mut issues = Vec::new();
+    if let Some(doc) = &doc {
+        check_numbers(doc, &mut issues);
+    }
+    issues.extend(check_run(&parsed.run));
+    let sections = serde_json::json!({ "model": &parsed.model, "run": &parsed.run });
+    for (path, message) in
+        experiments::validate(&parsed.model, &parsed.run, parsed.instruments.as_ref())
+    {
+        let top = path.split(['.', '[']).next().unwrap_or("");
+        let mut path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
+            path
+        } else {
+            join("model", &path)
+        };
+        let mut effective = None;
+        if path == "model" {
+            if let Some((p, v)) = core_parameter_path(&sections, &message) {
+                path = p;
+                effective = v;
+            }
+        }
+        issues.push(Issue {
+            path,
+            message,
+            allowed: None,
+            effective,
+        });
+    }
+    // One message per key (the generic number checks come first).
+    let mut seen = Vec::new();
+    issues.retain(|i| {
+        if seen.contains(&i.path) {
+            false
+        } else {
+            seen.push(i.path.clone());
+            true
+        }
+    });
+    if !issues.is_empty() {
+        let mut diagnostics: Vec<Diagnostic> = issues
+            .iter()
+            .map(|i| issue_to_diag(src, file, doc.as_ref(), i))
+            .collect();
+        diagnostics.sort_by_key(|d| (d.line, d.column));
+        return Err(ScenarioError { diagnostics });
+    }
+    Ok(Scenario {
+        meta: parsed.scenario,
+        run: parsed.run,
+        model: parsed.model,
+        instruments: parsed.instruments,
+        output: parsed.output,
+        source: src.to_string(),
+        file: file.to_string(),
+    })
+}
