@@ -29,6 +29,61 @@ struct Cli {
     command: Command,
 }
 
+#[derive(clap::Args)]
+struct SweepArgs {
+    #[command(subcommand)]
+    action: Option<SweepAction>,
+    /// Sweep file (TOML).
+    #[arg(required = true)]
+    sweep: Option<PathBuf>,
+    /// Output folder (one sub-folder per run, plus sweep.csv and plots).
+    #[arg(short, long, value_name = "DIR", required = true)]
+    out: Option<PathBuf>,
+    /// Worker threads (default: one per core).
+    #[arg(long, value_name = "N")]
+    threads: Option<usize>,
+    /// Write into an existing, non-empty output folder and rerun every run.
+    #[arg(long)]
+    force: bool,
+    /// Write the plan and a job-array script into the output folder and submit it to Slurm.
+    #[arg(long)]
+    slurm: bool,
+    /// As --slurm, but only write the plan and the script.
+    #[arg(long)]
+    slurm_dry_run: bool,
+    /// Slurm partition (default: the cluster's default).
+    #[arg(long, value_name = "P")]
+    partition: Option<String>,
+    /// Slurm time limit per task, e.g. 1:00:00.
+    #[arg(long, value_name = "T")]
+    time: Option<String>,
+    /// CPUs per Slurm task; each run steps on that many threads.
+    #[arg(long, value_name = "C", default_value_t = 1)]
+    cpus_per_task: u32,
+    /// Most Slurm tasks running at once (--array=…%N).
+    #[arg(long, value_name = "N")]
+    throttle: Option<u32>,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Assemble sweep.csv and the plots of a Slurm sweep from its finished runs, and name the
+    /// missing and failed ones.
+    Collect {
+        /// The sweep's output folder.
+        dir: PathBuf,
+        /// Wait until the folder's jobs have left the Slurm queue first.
+        #[arg(long)]
+        wait: bool,
+        /// Longest wait, in seconds.
+        #[arg(long, value_name = "S", default_value_t = 86400.0, value_parser = positive_seconds)]
+        wait_timeout: f64,
+        /// Submit the missing and failed runs again.
+        #[arg(long)]
+        resubmit: bool,
+    },
+}
+
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario and write its outputs.
@@ -51,19 +106,21 @@ enum Command {
         #[arg(required = true)]
         scenarios: Vec<PathBuf>,
     },
-    /// Run every combination of a sweep file's parameters.
-    Sweep {
-        /// Sweep file (TOML).
-        sweep: PathBuf,
-        /// Output folder (one sub-folder per run, plus sweep.csv and plots).
-        #[arg(short, long, value_name = "DIR")]
-        out: PathBuf,
-        /// Worker threads (default: one per core).
-        #[arg(long, value_name = "N")]
-        threads: Option<usize>,
-        /// Write into an existing, non-empty output folder.
-        #[arg(long)]
-        force: bool,
+    /// Run every combination of a sweep file's factors (locally, or as a Slurm job array).
+    ///
+    /// Run again into the same folder, a sweep resumes: runs that finished are not rerun.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Sweep(SweepArgs),
+    /// Run one run of a sweep prepared with `ringnet sweep --slurm` (what each array task
+    /// runs); a run that finished earlier is left as it is.
+    SweepTask {
+        /// The sweep's output folder.
+        dir: PathBuf,
+        /// The run's index (1-based, the array task id).
+        index: usize,
+        /// Threads for the run's steps (the outputs are the same bits for any number).
+        #[arg(long, value_name = "N", default_value_t = 1)]
+        threads: usize,
     },
     /// Run the fixed benchmark models and print medians over repeats.
     Bench {
@@ -137,6 +194,150 @@ enum Command {
 }
 
 /// A number of seconds above zero (at most a day).
+/// `ringnet sweep`: a local sweep, a Slurm submission, or `collect`.
+fn sweep_command(args: SweepArgs, progress: bool) -> ExitCode {
+    if let Some(SweepAction::Collect {
+        dir,
+        wait,
+        wait_timeout,
+        resubmit,
+    }) = args.action
+    {
+        return collect_command(&dir, wait, wait_timeout, resubmit);
+    }
+    let (Some(file), Some(out)) = (args.sweep, args.out) else {
+        eprintln!("error: give a sweep file and --out DIR");
+        return ExitCode::from(2);
+    };
+    let slurm = args.slurm || args.slurm_dry_run;
+    let slurm_only = args.partition.is_some()
+        || args.time.is_some()
+        || args.throttle.is_some()
+        || args.cpus_per_task != 1;
+    if slurm_only && !slurm {
+        eprintln!(
+            "error: --partition, --time, --cpus-per-task and --throttle are for Slurm sweeps \
+             (add --slurm or --slurm-dry-run)"
+        );
+        return ExitCode::from(2);
+    }
+    let plan = match sweep::plan(&file) {
+        Ok(p) => p,
+        Err(e) => return fail(&e),
+    };
+    if slurm {
+        let opts = sweep::slurm::SlurmOptions {
+            partition: args.partition,
+            time: args.time,
+            cpus_per_task: args.cpus_per_task,
+            throttle: args.throttle,
+            dry_run: args.slurm_dry_run,
+            force: args.force,
+        };
+        return match sweep::slurm::prepare(&plan, &out, &opts) {
+            Ok(s) => {
+                match &s.job_id {
+                    Some(id) => println!(
+                        "submitted job {id}: {} array tasks ({}); collect with \
+                         `ringnet sweep collect {} --wait`",
+                        s.tasks,
+                        s.script.display(),
+                        out.display()
+                    ),
+                    None => println!(
+                        "wrote {} ({} array tasks); submit with `sbatch {}`",
+                        s.script.display(),
+                        s.tasks,
+                        s.script.display()
+                    ),
+                }
+                ExitCode::SUCCESS
+            }
+            Err(e) => fail(&e),
+        };
+    }
+    install_ctrlc();
+    let opts = sweep::SweepOptions {
+        out_dir: out,
+        threads: args.threads.unwrap_or(0),
+        force: args.force,
+        progress,
+    };
+    match sweep::execute(&plan, &opts, &CANCEL, &sweep::experiment_runner) {
+        Ok(r) => {
+            let failed = r
+                .results
+                .iter()
+                .filter(|x| matches!(x.status, sweep::RunStatus::Failed(_)))
+                .count();
+            let complete = r
+                .results
+                .iter()
+                .filter(|x| x.status == sweep::RunStatus::Complete)
+                .count();
+            let resumed = if r.resumed > 0 {
+                format!(
+                    " ({} of them from the earlier, interrupted sweep)",
+                    r.resumed
+                )
+            } else {
+                String::new()
+            };
+            println!(
+                "{complete} of {} runs complete{resumed}, {failed} failed; results in {}",
+                r.results.len(),
+                r.out_dir.join("sweep.csv").display()
+            );
+            if CANCEL.load(Ordering::Relaxed) {
+                ExitCode::from(130)
+            } else if failed > 0 {
+                ExitCode::from(1)
+            } else {
+                ExitCode::SUCCESS
+            }
+        }
+        Err(e) => fail(&e),
+    }
+}
+
+/// `ringnet sweep collect`.
+fn collect_command(dir: &std::path::Path, wait: bool, timeout_s: f64, resubmit: bool) -> ExitCode {
+    if wait {
+        if let Err(e) = sweep::slurm::wait_for_jobs(dir, Duration::from_secs_f64(timeout_s)) {
+            return fail(&e);
+        }
+    }
+    match sweep::slurm::collect(dir, resubmit) {
+        Ok(c) => {
+            println!(
+                "{} of {} runs complete; results in {}",
+                c.complete.len(),
+                c.total,
+                dir.join("sweep.csv").display()
+            );
+            let list = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
+            if !c.missing.is_empty() {
+                println!(
+                    "missing (not run, still running or interrupted): {}",
+                    list(&c.missing)
+                );
+            }
+            for (i, m) in &c.failed {
+                println!("failed: run {i}: {m}");
+            }
+            if let Some(id) = &c.resubmitted {
+                println!("resubmitted the missing and failed runs as job {id}");
+            }
+            if c.missing.is_empty() && c.failed.is_empty() {
+                ExitCode::SUCCESS
+            } else {
+                ExitCode::from(1)
+            }
+        }
+        Err(e) => fail(&e),
+    }
+}
+
 fn positive_seconds(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(x) if x > 0.0 && x <= 86_400.0 => Ok(x),
@@ -213,10 +414,14 @@ fn main() -> ExitCode {
             match run::run_file(&scenario, &opts, &CANCEL) {
                 Ok(r) => {
                     println!(
-                        "{} files written to {} ({:.2} s wall){}",
+                        "{} files written to {} ({:.2} s wall), digest {}{}",
                         r.files.len(),
                         r.out_dir.display(),
                         r.wall_s,
+                        r.summary
+                            .get("digest")
+                            .and_then(|d| d.as_str())
+                            .unwrap_or("none"),
                         if r.complete {
                             ""
                         } else {
@@ -258,47 +463,21 @@ fn main() -> ExitCode {
                 ExitCode::from(2)
             }
         }
-        Command::Sweep {
-            sweep: file,
-            out,
+        Command::Sweep(args) => sweep_command(args, progress),
+        Command::SweepTask {
+            dir,
+            index,
             threads,
-            force,
         } => {
-            let plan = match sweep::plan(&file) {
-                Ok(p) => p,
-                Err(e) => return fail(&e),
-            };
             install_ctrlc();
-            let opts = sweep::SweepOptions {
-                out_dir: out,
-                threads: threads.unwrap_or(0),
-                force,
-                progress,
-            };
-            match sweep::execute(&plan, &opts, &CANCEL, &sweep::experiment_runner) {
-                Ok(r) => {
-                    let failed = r
-                        .results
-                        .iter()
-                        .filter(|x| matches!(x.status, sweep::RunStatus::Failed(_)))
-                        .count();
-                    let complete = r
-                        .results
-                        .iter()
-                        .filter(|x| x.status == sweep::RunStatus::Complete)
-                        .count();
-                    println!(
-                        "{complete} of {} runs complete, {failed} failed; results in {}",
-                        r.results.len(),
-                        r.out_dir.join("sweep.csv").display()
-                    );
-                    if CANCEL.load(Ordering::Relaxed) {
-                        ExitCode::from(130)
-                    } else if failed > 0 {
-                        ExitCode::from(1)
-                    } else {
-                        ExitCode::SUCCESS
-                    }
+            match sweep::slurm::run_task(&dir, index, threads, &CANCEL) {
+                Ok(sweep::RunStatus::Complete) => ExitCode::SUCCESS,
+                Ok(sweep::RunStatus::Interrupted | sweep::RunStatus::Skipped) => {
+                    ExitCode::from(130)
+                }
+                Ok(sweep::RunStatus::Failed(m)) => {
+                    eprintln!("error: run {index} failed: {m}");
+                    ExitCode::from(1)
                 }
                 Err(e) => fail(&e),
             }

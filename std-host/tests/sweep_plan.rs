@@ -63,6 +63,7 @@ fn combinations_are_the_cartesian_product_first_parameter_slowest() {
     let p = |n: usize| Parameter {
         key: "k".into(),
         values: (0..n as i64).map(Value::Integer).collect(),
+        factor: 0,
     };
     let c = sweep::combinations(&[p(2), p(3)]);
     assert_eq!(
@@ -252,7 +253,7 @@ fn sweep_results_are_the_same_bytes_for_any_thread_count() {
     let mut lines = text.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "run,dir,run.duration_s,model.pull_speed_mps,status,max_elongation_m,peak_impact_force_n,transducer_1_peak_n,transducer_2_peak_n"
+        "run,dir,run.duration_s,model.pull_speed_mps,status,digest,max_elongation_m,peak_impact_force_n,transducer_1_peak_n,transducer_2_peak_n"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 6);

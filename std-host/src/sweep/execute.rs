@@ -1,9 +1,16 @@
 //! Running a planned sweep: every run in parallel on its own thread, each writing its own
 //! folder, then the sweep's tables and plots ([`super::report`]).
+//!
+//! A run's folder appears whole or not at all: it is written under a temporary name and
+//! renamed when complete. Running a sweep again into the folder of an earlier, interrupted
+//! run of the same sweep file resumes it: a run whose folder holds a complete `summary.json`
+//! for the same scenario text is read back, not rerun, and the tables are the same bits as
+//! those of an uninterrupted sweep.
 
 use super::report::{point_table, sweep_table, write_sweep_plots};
 use super::{PlannedRun, SweepPlan};
 use crate::output;
+use crate::parallel::Pool;
 use crate::record::{Control, RunOutput};
 use crate::run::{check_out_dir, write_outputs};
 use crate::scenario::Scenario;
@@ -22,7 +29,8 @@ pub struct SweepOptions {
     pub out_dir: PathBuf,
     /// Worker threads (0: one per core).
     pub threads: usize,
-    /// Write into an existing, non-empty output folder.
+    /// Write into an existing, non-empty output folder, rerunning every run (without it, a
+    /// folder holding the same sweep file is resumed).
     pub force: bool,
     /// Show progress.
     pub progress: bool,
@@ -76,6 +84,8 @@ pub struct SweepReport {
     pub results: Vec<RunResult>,
     /// `sweep.csv` and the plots.
     pub files: Vec<PathBuf>,
+    /// Runs read back from an earlier, interrupted sweep instead of being run.
+    pub resumed: usize,
 }
 
 /// The experiment a sweep runs for each scenario ([`crate::experiments::run`] in the
@@ -87,7 +97,14 @@ pub fn experiment_runner(sc: &Scenario, ctl: &mut Control<'_>) -> anyhow::Result
     crate::experiments::run(&sc.model, &sc.run, sc.instruments.as_ref(), ctl)
 }
 
-fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -> RunResult {
+/// Runs one planned run into its folder under `root`, stepping on `executor`.
+pub(super) fn run_one(
+    pr: &PlannedRun,
+    root: &Path,
+    cancel: &AtomicBool,
+    runner: &Runner,
+    executor: &Pool,
+) -> RunResult {
     if cancel.load(Ordering::Relaxed) {
         return RunResult {
             index: pr.index,
@@ -96,17 +113,19 @@ fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -
         };
     }
     let dir = root.join(&pr.dir_name);
+    let partial = root.join(format!(".{}.partial", pr.dir_name));
     let start = Instant::now();
     let mut progress = |_: f64, _: f64| {};
-    // A sweep runs its runs in parallel; each run steps on its own thread.
     let mut ctl = Control {
         progress: &mut progress,
         cancel,
-        executor: &crate::parallel::Pool::Serial,
+        executor,
     };
     let res = runner(&pr.scenario, &mut ctl).and_then(|out| {
         let wall_s = start.elapsed().as_secs_f64();
-        write_outputs(&pr.scenario, &dir, &out, wall_s)?;
+        remove_dir_if_any(&partial)?;
+        write_outputs(&pr.scenario, &partial, &out, wall_s)?;
+        replace_dir(&partial, &dir)?;
         let meta = output::RunMeta {
             scenario: pr.scenario.meta.name.clone(),
             wall_s,
@@ -126,9 +145,10 @@ fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -
         Err(e) => {
             let msg = format!("{e:#}");
             log::error!("run {} ({}): {msg}", pr.index, pr.dir_name);
-            if std::fs::create_dir_all(&dir).is_ok() {
+            let _ = remove_dir_if_any(&partial);
+            if remove_dir_if_any(&dir).is_ok() && std::fs::create_dir_all(&dir).is_ok() {
                 let _ = output::atomic::write_bytes(
-                    &dir.join("error.txt"),
+                    &dir.join(ERROR_FILE),
                     format!("{msg}\n").as_bytes(),
                 );
             }
@@ -141,6 +161,71 @@ fn run_one(pr: &PlannedRun, root: &Path, cancel: &AtomicBool, runner: &Runner) -
     }
 }
 
+/// The file a failed run's folder holds instead of its outputs.
+pub const ERROR_FILE: &str = "error.txt";
+
+fn remove_dir_if_any(dir: &Path) -> anyhow::Result<()> {
+    match std::fs::remove_dir_all(dir) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e).with_context(|| format!("cannot remove {}", dir.display())),
+    }
+}
+
+/// Puts the finished folder `from` in the place of `to` (an older folder there, of a failed
+/// or interrupted attempt, is removed first).
+fn replace_dir(from: &Path, to: &Path) -> anyhow::Result<()> {
+    remove_dir_if_any(to)?;
+    std::fs::rename(from, to)
+        .with_context(|| format!("cannot rename {} to {}", from.display(), to.display()))
+}
+
+/// The summary of a run that finished earlier: its folder holds a `summary.json` marked
+/// complete and a `scenario.toml` equal to the planned scenario's text.
+pub fn finished_run(pr: &PlannedRun, root: &Path) -> Option<Map<String, Json>> {
+    let dir = root.join(&pr.dir_name);
+    let scenario = std::fs::read_to_string(dir.join("scenario.toml")).ok()?;
+    if scenario != pr.scenario.source {
+        return None;
+    }
+    let text = std::fs::read_to_string(dir.join("summary.json")).ok()?;
+    let summary: Map<String, Json> = serde_json::from_str(&text).ok()?;
+    (summary.get("complete") == Some(&Json::Bool(true))).then_some(summary)
+}
+
+/// What the folders under `root` say about each planned run: complete (read back), failed
+/// (its `error.txt`), interrupted, or not there ([`RunStatus::Skipped`]).
+pub fn results_on_disk(plan: &SweepPlan, root: &Path) -> Vec<RunResult> {
+    plan.runs
+        .iter()
+        .map(|pr| {
+            let dir = root.join(&pr.dir_name);
+            let (status, summary) = if let Some(s) = finished_run(pr, root) {
+                (RunStatus::Complete, Some(s))
+            } else if let Ok(m) = std::fs::read_to_string(dir.join(ERROR_FILE)) {
+                (RunStatus::Failed(m.trim_end().replace('\n', "; ")), None)
+            } else if dir.join("summary.json").exists() {
+                (RunStatus::Interrupted, None)
+            } else {
+                (RunStatus::Skipped, None)
+            };
+            RunResult {
+                index: pr.index,
+                status,
+                summary,
+            }
+        })
+        .collect()
+}
+
+/// Whether `dir` holds the output of this same sweep file (so it can be resumed).
+fn same_sweep(dir: &Path, source: &str) -> bool {
+    std::fs::read_to_string(dir.join(SWEEP_FILE)).is_ok_and(|s| s == source)
+}
+
+/// The copy of the sweep file in the output folder.
+pub const SWEEP_FILE: &str = "sweep.toml";
+
 /// Runs every planned run (in parallel), then writes the tables and the sweep plots.
 pub fn execute(
     plan: &SweepPlan,
@@ -148,10 +233,26 @@ pub fn execute(
     cancel: &AtomicBool,
     runner: &Runner,
 ) -> anyhow::Result<SweepReport> {
-    check_out_dir(&opts.out_dir, opts.force)?;
+    let resuming = !opts.force && same_sweep(&opts.out_dir, &plan.source);
+    if !resuming {
+        check_out_dir(&opts.out_dir, opts.force)?;
+    }
     std::fs::create_dir_all(&opts.out_dir)
         .with_context(|| format!("cannot create output folder {}", opts.out_dir.display()))?;
-    output::atomic::write_bytes(&opts.out_dir.join("sweep.toml"), plan.source.as_bytes())?;
+    output::atomic::write_bytes(&opts.out_dir.join(SWEEP_FILE), plan.source.as_bytes())?;
+    let earlier: Vec<Option<Map<String, Json>>> = plan
+        .runs
+        .iter()
+        .map(|pr| resuming.then(|| finished_run(pr, &opts.out_dir)).flatten())
+        .collect();
+    let resumed = earlier.iter().filter(|s| s.is_some()).count();
+    if resuming {
+        log::info!(
+            "resuming the sweep in {}: {resumed} of {} runs finished earlier",
+            opts.out_dir.display(),
+            plan.runs.len()
+        );
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.threads)
         .build()
@@ -175,8 +276,17 @@ pub fn execute(
     let results: Vec<RunResult> = pool.install(|| {
         plan.runs
             .par_iter()
-            .map(|pr| {
-                let r = run_one(pr, &opts.out_dir, cancel, runner);
+            .zip(earlier)
+            .map(|(pr, earlier)| {
+                let r = match earlier {
+                    Some(summary) => RunResult {
+                        index: pr.index,
+                        status: RunStatus::Complete,
+                        summary: Some(summary),
+                    },
+                    // A sweep runs its runs in parallel; each run steps on its own thread.
+                    None => run_one(pr, &opts.out_dir, cancel, runner, &Pool::Serial),
+                };
                 let n = done.fetch_add(1, Ordering::Relaxed) + 1;
                 bar.inc(1);
                 if plain {
@@ -187,28 +297,39 @@ pub fn execute(
             .collect()
     });
     bar.finish_and_clear();
+    let files = write_tables(plan, &results, &opts.out_dir)?;
+    Ok(SweepReport {
+        out_dir: opts.out_dir.clone(),
+        results,
+        files,
+        resumed,
+    })
+}
+
+/// Writes `sweep.csv` (and with replicates `runs.csv`) and the sweep plots into `dir`.
+pub fn write_tables(
+    plan: &SweepPlan,
+    results: &[RunResult],
+    dir: &Path,
+) -> anyhow::Result<Vec<PathBuf>> {
     let mut files = Vec::new();
     // Without replicates `sweep.csv` lists the runs; with them it lists the points (median,
     // minimum and maximum of each figure over the copies) and `runs.csv` the runs.
-    let (header, rows) = sweep_table(plan, &results);
+    let (header, rows) = sweep_table(plan, results);
     let runs_name = if plan.replicates.is_some() {
         "runs.csv"
     } else {
         "sweep.csv"
     };
-    let csv_path = opts.out_dir.join(runs_name);
+    let csv_path = dir.join(runs_name);
     output::csv::write_string_rows(&csv_path, &header, &rows)?;
     files.push(csv_path);
     if plan.replicates.is_some() {
-        let (header, rows) = point_table(plan, &results);
-        let csv_path = opts.out_dir.join("sweep.csv");
+        let (header, rows) = point_table(plan, results);
+        let csv_path = dir.join("sweep.csv");
         output::csv::write_string_rows(&csv_path, &header, &rows)?;
         files.push(csv_path);
     }
-    files.extend(write_sweep_plots(&opts.out_dir, plan, &results));
-    Ok(SweepReport {
-        out_dir: opts.out_dir.clone(),
-        results,
-        files,
-    })
+    files.extend(write_sweep_plots(dir, plan, results));
+    Ok(files)
 }

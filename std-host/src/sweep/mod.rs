@@ -1,5 +1,6 @@
-//! `ringnet sweep`: one base scenario, a set of parameters each with a list of values, and
-//! one run per combination (the cartesian product), run in parallel.
+//! `ringnet sweep`: one base scenario, a set of factors (parameters each with a list of
+//! values, zipped keys, a sampled design) and one run per combination (the cartesian product
+//! of the factors), run in parallel.
 //!
 //! ```toml
 //! base = "rockfall_400.toml"          # relative to the sweep file
@@ -14,20 +15,27 @@
 //! replicates = 5                      # optional: 5 copies of every point (top level)
 //! ```
 //!
+//! `[[zip]]` and `[design]` ([`design`]) add factors whose keys change together. The factors
+//! are multiplied in the order `[[parameter]]` entries, `[[zip]]` entries, `[design]`, the
+//! first varying slowest.
+//!
 //! Every combination is checked (as a whole scenario, by [`crate::scenario`]) before any run
 //! starts. Each run is independent and single-threaded, and the tables list the runs in
 //! index order, so the results are the same bits for any thread count.
 //!
-//! This module owns the sweep file and the plan; [`replicates`] the perturbed copies of each
-//! point, [`execute`] the runs, [`report`] the tables and plots.
+//! This module owns the sweep file and the plan; [`design`] the zipped and sampled factors,
+//! [`replicates`] the perturbed copies of each point, [`execute`] the runs (and resuming an
+//! interrupted sweep), [`report`] the tables and plots, [`slurm`] sweeps as Slurm job arrays.
 
+pub mod design;
 mod execute;
 pub mod replicates;
 mod report;
+pub mod slurm;
 
 pub use execute::{
-    execute, experiment_runner, RunResult, RunStatus, Runner, SweepOptions, SweepReport,
-    BAR_TEMPLATE,
+    execute, experiment_runner, finished_run, results_on_disk, write_tables, RunResult, RunStatus,
+    Runner, SweepOptions, SweepReport, BAR_TEMPLATE, ERROR_FILE, SWEEP_FILE,
 };
 pub use replicates::{PerturbationSpec, Replicates};
 pub use report::{point_table, summary_figures, sweep_table, MAX_CURVES, PLOTTED};
@@ -35,6 +43,7 @@ pub use report::{point_table, summary_figures, sweep_table, MAX_CURVES, PLOTTED}
 use crate::output::csv::fmt_f64;
 use crate::scenario::{self, Diagnostic, Scenario, ScenarioError};
 use anyhow::Context;
+pub use design::{DesignKind, DesignSpec, Factor, RangeSpec, ZipSpec};
 use replicates::MAX_REPLICATES;
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -55,6 +64,12 @@ pub struct SweepFile {
     /// What the copies perturb (absent: the release distance by ±2 mm).
     #[serde(default)]
     pub perturbation: Option<PerturbationSpec>,
+    /// `[[zip]]` entries: keys that change together.
+    #[serde(rename = "zip", default)]
+    pub zips: Vec<ZipSpec>,
+    /// `[design]`: a sampled design over ranges.
+    #[serde(default)]
+    pub design: Option<DesignSpec>,
 }
 
 /// One `[[parameter]]`: a key path and either `values` or `start`/`stop`/`count`.
@@ -77,13 +92,16 @@ pub struct ParameterSpec {
     pub count: Option<u32>,
 }
 
-/// A parameter with its values expanded.
+/// A swept key with its values expanded, one per level of its factor.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Parameter {
     /// Key path.
     pub key: String,
     /// Values in order.
     pub values: Vec<Value>,
+    /// Which factor of the product it belongs to (keys of one `[[zip]]` or of the `[design]`
+    /// share a factor; each `[[parameter]]` is a factor of its own).
+    pub factor: usize,
 }
 
 /// Most runs one sweep may have.
@@ -116,11 +134,7 @@ pub fn linspace(start: f64, stop: f64, count: u32) -> Vec<f64> {
 
 /// Expands one `[[parameter]]` entry; `Err` says what is wrong with it.
 pub fn expand_parameter(spec: &ParameterSpec) -> Result<Parameter, String> {
-    if scenario::split_path(&spec.key)
-        .iter()
-        .any(|s| !matches!(s, scenario::Segment::Key(_)))
-        || spec.key.split('.').any(str::is_empty)
-    {
+    if !design::is_key_path(&spec.key) {
         return Err(format!(
             "key {:?} is not a dotted key path (allowed: section.key.subkey, no array indices)",
             spec.key
@@ -157,17 +171,25 @@ pub fn expand_parameter(spec: &ParameterSpec) -> Result<Parameter, String> {
     Ok(Parameter {
         key: spec.key.clone(),
         values,
+        factor: 0,
     })
 }
 
 /// The cartesian product of the parameters' values: one list of value indices per run, the
 /// first parameter varying slowest (like nested loops in the order written).
 pub fn combinations(params: &[Parameter]) -> Vec<Vec<usize>> {
+    let sizes: Vec<usize> = params.iter().map(|p| p.values.len()).collect();
+    product(&sizes)
+}
+
+/// The cartesian product of factors of `sizes` levels: one list of level indices per run,
+/// the first factor varying slowest.
+pub fn product(sizes: &[usize]) -> Vec<Vec<usize>> {
     let mut out = vec![Vec::new()];
-    for p in params {
-        let mut next = Vec::with_capacity(out.len() * p.values.len());
+    for &size in sizes {
+        let mut next = Vec::with_capacity(out.len() * size);
         for prefix in &out {
-            for i in 0..p.values.len() {
+            for i in 0..size {
                 let mut c = prefix.clone();
                 c.push(i);
                 next.push(c);
@@ -307,29 +329,58 @@ fn diag(src: &str, file: &str, path: &str, message: String) -> Diagnostic {
 pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> {
     let sf: SweepFile = scenario::deserialize_toml(src, file)?;
     let mut errors = Vec::new();
-    let mut parameters = Vec::new();
+    // Every factor with the sweep-file path its problems point at.
+    let mut factors: Vec<(String, Factor)> = Vec::new();
     for (i, spec) in sf.parameters.iter().enumerate() {
         match expand_parameter(spec) {
-            Ok(p) => {
-                if parameters.iter().any(|q: &Parameter| q.key == p.key) {
-                    errors.push(diag(
-                        src,
-                        file,
-                        &format!("parameter[{i}].key"),
-                        format!("{} is swept twice (allowed: each key once)", p.key),
-                    ));
-                }
-                parameters.push(p);
-            }
+            Ok(p) => factors.push((
+                format!("parameter[{i}]"),
+                Factor {
+                    keys: vec![p.key],
+                    rows: p.values.into_iter().map(|v| vec![v]).collect(),
+                },
+            )),
             Err(m) => errors.push(diag(src, file, &format!("parameter[{i}]"), m)),
         }
     }
-    if sf.parameters.is_empty() {
+    for (i, spec) in sf.zips.iter().enumerate() {
+        match design::zip_factor(spec, MAX_RUNS) {
+            Ok(f) => factors.push((format!("zip[{i}]"), f)),
+            Err(m) => errors.push(diag(src, file, &format!("zip[{i}]"), m)),
+        }
+    }
+    if let Some(spec) = &sf.design {
+        match design::design_factor(spec, MAX_RUNS) {
+            Ok(f) => factors.push(("design".into(), f)),
+            Err(m) => errors.push(diag(src, file, "design", m)),
+        }
+    }
+    let mut parameters: Vec<Parameter> = Vec::new();
+    let mut factor_paths: Vec<String> = Vec::new();
+    for (fi, (path, f)) in factors.iter().enumerate() {
+        for (j, key) in f.keys.iter().enumerate() {
+            if parameters.iter().any(|q| &q.key == key) {
+                errors.push(diag(
+                    src,
+                    file,
+                    path,
+                    format!("{key} is swept twice (allowed: each key once)"),
+                ));
+            }
+            parameters.push(Parameter {
+                key: key.clone(),
+                values: f.rows.iter().map(|r| r[j].clone()).collect(),
+                factor: fi,
+            });
+        }
+        factor_paths.push(path.clone());
+    }
+    if sf.parameters.is_empty() && sf.zips.is_empty() && sf.design.is_none() {
         errors.push(diag(
             src,
             file,
             "parameter",
-            "no [[parameter]] entries (allowed: one or more)".into(),
+            "nothing to sweep: no [[parameter]], [[zip]] or [design] (allowed: one or more)".into(),
         ));
     }
     let replicates = match (sf.replicates, &sf.perturbation) {
@@ -384,9 +435,9 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
         }
     };
     let copies = replicates.as_ref().map_or(1, |r| r.count);
-    let total: usize = parameters
+    let total: usize = factors
         .iter()
-        .map(|p| p.values.len())
+        .map(|(_, f)| f.rows.len())
         .try_fold(copies, |a, n| a.checked_mul(n))
         .unwrap_or(usize::MAX);
     if total > MAX_RUNS {
@@ -419,7 +470,13 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
     let base_table: toml::Table = toml::from_str(base_src)
         .with_context(|| format!("cannot read {base_label} as a TOML table"))?;
 
-    let combos = combinations(&parameters);
+    let sizes: Vec<usize> = factors.iter().map(|(_, f)| f.rows.len()).collect();
+    // Each swept key with the sweep-file path of its factor.
+    let swept_at: Vec<(String, String)> = parameters
+        .iter()
+        .map(|p| (p.key.clone(), factor_paths[p.factor].clone()))
+        .collect();
+    let combos = product(&sizes);
     let mut runs = Vec::with_capacity(combos.len());
     let mut diagnostics: Vec<Diagnostic> = Vec::new();
     for (n, combo) in combos.iter().enumerate() {
@@ -427,14 +484,13 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
         let unit = if replicates.is_some() { "point" } else { "run" };
         let assignments: Vec<(String, Value)> = parameters
             .iter()
-            .zip(combo)
-            .map(|(p, &i)| (p.key.clone(), p.values[i].clone()))
+            .map(|p| (p.key.clone(), p.values[combo[p.factor]].clone()))
             .collect();
         let mut table = base_table.clone();
         let mut ok = true;
-        for (pi, (k, v)) in assignments.iter().enumerate() {
+        for (p, (k, v)) in parameters.iter().zip(&assignments) {
             if let Err(m) = set_key(&mut table, k, v.clone()) {
-                diagnostics.push(diag(src, file, &format!("parameter[{pi}].key"), m));
+                diagnostics.push(diag(src, file, &factor_paths[p.factor], m));
                 ok = false;
             }
         }
@@ -521,7 +577,7 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
                         file,
                         base_src,
                         &base_label,
-                        &parameters,
+                        &swept_at,
                         &label,
                     ));
                 }
@@ -571,7 +627,7 @@ fn repoint(
     sweep_file: &str,
     base_src: &str,
     base_file: &str,
-    params: &[Parameter],
+    swept_at: &[(String, String)],
     run_label: &str,
 ) -> Diagnostic {
     let related = |k: &str| {
@@ -579,13 +635,8 @@ fn repoint(
             || k.starts_with(&format!("{}.", d.path))
             || d.path.starts_with(&format!("{k}."))
     };
-    if let Some(pi) = params.iter().position(|p| related(&p.key)) {
-        let mut n = diag(
-            sweep_src,
-            sweep_file,
-            &format!("parameter[{pi}]"),
-            String::new(),
-        );
+    if let Some((_, at)) = swept_at.iter().find(|(k, _)| related(k)) {
+        let mut n = diag(sweep_src, sweep_file, at, String::new());
         n.path = d.path.clone();
         n.message = format!("{} (in {run_label})", d.message);
         return n;

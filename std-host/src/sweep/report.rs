@@ -12,12 +12,13 @@ use toml::Value;
 
 /// The numeric figures of a summary as (column, value): top-level numbers by their
 /// `summary.json` names, and lists of objects with an `id` (such as `transducers`) flattened
-/// as `<singular>_<id>_<field>`. `wall_s` is left out (it differs from run to run).
+/// as `<singular>_<id>_<field>`. The wall-clock times ([`WALL_CLOCK_KEYS`]) are left out: they
+/// differ from run to run, and a sweep's tables are the same bits wherever it runs.
 pub fn summary_figures(summary: &Map<String, Json>) -> Vec<(String, f64)> {
     let mut out = Vec::new();
     for (k, v) in summary {
         match v {
-            Json::Number(n) if k != "wall_s" => {
+            Json::Number(n) if !WALL_CLOCK_KEYS.contains(&k.as_str()) => {
                 if let Some(x) = n.as_f64() {
                     out.push((k.clone(), x));
                 }
@@ -47,8 +48,11 @@ pub fn summary_figures(summary: &Map<String, Json>) -> Vec<(String, f64)> {
     out
 }
 
+/// Summary keys that are wall-clock times, not results.
+pub const WALL_CLOCK_KEYS: &[&str] = &["wall_s", "compute_s"];
+
 /// One row per run as text cells: `run`, `dir`, (with replicates `point`, `replicate` and
-/// the perturbed key's offset), the swept keys, `status`, then the summary figures (columns
+/// the perturbed key's offset), the swept keys, `status`, `digest`, then the summary figures (columns
 /// in first-seen order over the runs in index order).
 pub fn sweep_table(plan: &SweepPlan, results: &[RunResult]) -> (Vec<String>, Vec<Vec<String>>) {
     let figures: Vec<Vec<(String, f64)>> = results
@@ -72,7 +76,7 @@ pub fn sweep_table(plan: &SweepPlan, results: &[RunResult]) -> (Vec<String>, Vec
         ]);
     }
     header.extend(plan.parameters.iter().map(|p| p.key.clone()));
-    header.push("status".into());
+    header.extend(["status".into(), "digest".into()]);
     header.extend(columns.iter().cloned());
     let mut rows = Vec::new();
     for ((pr, r), f) in plan.runs.iter().zip(results).zip(&figures) {
@@ -86,6 +90,14 @@ pub fn sweep_table(plan: &SweepPlan, results: &[RunResult]) -> (Vec<String>, Vec
         }
         row.extend(pr.assignments.iter().map(|(_, v)| value_text(v)));
         row.push(r.status.text());
+        row.push(
+            r.summary
+                .as_ref()
+                .and_then(|s| s.get("digest"))
+                .and_then(Json::as_str)
+                .unwrap_or_default()
+                .to_string(),
+        );
         for c in &columns {
             row.push(
                 f.iter()
@@ -200,7 +212,7 @@ pub fn point_table(plan: &SweepPlan, results: &[RunResult]) -> (Vec<String>, Vec
 }
 
 /// The plots: each of [`PLOTTED`] against each numeric swept key, one curve per combination
-/// of the other keys; with replicates the curve is the median and a shaded band spans the
+/// of the other factors' keys; with replicates the curve is the median and a shaded band spans the
 /// copies' minimum to maximum.
 pub(super) fn write_sweep_plots(
     dir: &Path,
@@ -236,11 +248,12 @@ pub(super) fn write_sweep_plots(
                     Value::Integer(i) => *i as f64,
                     _ => continue,
                 };
+                // Keys of the same factor (a zip, the design) change with this one.
                 let group: Vec<String> = pt
                     .assignments
                     .iter()
                     .enumerate()
-                    .filter(|(i, _)| *i != pi)
+                    .filter(|(i, _)| plan.parameters[*i].factor != p.factor)
                     .map(|(_, (k, v))| format!("{k}={}", value_text(v)))
                     .collect();
                 let name = group.join(", ");
