@@ -42,8 +42,10 @@ ax.grid(alpha=0.3)
 
 # %% Peaks against the summary
 peak = max(ts[c].max() for c in links)
-print(f"largest transducer peak {peak / 1e3:.2f} kN "
-      f"(summary: {run.summary['peak_transducer_force_n'] / 1e3:.2f} kN)")
+# The time series holds means over each output interval; the summary's peak is the largest
+# 1 ms mean, as a transducer sampled at 1 kHz sees it.
+print(f"largest transducer force in the time series {peak / 1e3:.2f} kN "
+      f"(summary, largest 1 ms mean: {run.summary['peak_transducer_force_n'] / 1e3:.2f} kN)")
 out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path("rockfall_test2_transducers.png")
 fig.savefig(out, dpi=120, bbox_inches="tight")
 print(f"wrote {out}")

@@ -315,11 +315,10 @@ fn collect_command(dir: &std::path::Path, wait: bool, timeout_s: f64, resubmit: 
                 c.total,
                 dir.join("sweep.csv").display()
             );
-            let list = |v: &[usize]| v.iter().map(usize::to_string).collect::<Vec<_>>().join(",");
             if !c.missing.is_empty() {
                 println!(
                     "missing (not run, still running or interrupted): {}",
-                    list(&c.missing)
+                    sweep::slurm::index_ranges(&c.missing)
                 );
             }
             for (i, m) in &c.failed {

@@ -167,6 +167,22 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> 
     parse_str(text_of(bytes, file)?, file)
 }
 
+/// Reads a scenario that was checked before (the runs of a prepared sweep's plan): the file's
+/// structure and types only, without the value and model checks of [`parse_str`], which
+/// build the model (about 0.1 s for a rockfall scenario).
+pub fn parse_checked_before(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
+    let parsed: ScenarioFile = deserialize_toml(src, file)?;
+    Ok(Scenario {
+        meta: parsed.scenario,
+        run: parsed.run,
+        model: parsed.model,
+        instruments: parsed.instruments,
+        output: parsed.output,
+        source: src.to_string(),
+        file: file.to_string(),
+    })
+}
+
 /// Checks a scenario given as text (`file` names it in messages).
 pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
     let parsed: ScenarioFile = match deserialize_toml(src, file) {

@@ -303,11 +303,27 @@ pub struct SweepPlan {
 
 /// Reads and checks a sweep file and every scenario it makes.
 pub fn plan(path: &Path) -> anyhow::Result<SweepPlan> {
+    plan_file(path, scenario::parse_str)
+}
+
+/// Reads the plan of a prepared sweep folder (`plan/sweep.toml`, written by
+/// [`slurm::prepare`] after every run was checked): the same runs as [`plan`], each scenario
+/// read without its model checks, so that a task or `collect` of a large sweep does not
+/// check every run again.
+pub fn plan_checked_before(path: &Path) -> anyhow::Result<SweepPlan> {
+    plan_file(path, scenario::parse_checked_before)
+}
+
+/// How each run's scenario is read: [`scenario::parse_str`] (checked) or
+/// [`scenario::parse_checked_before`].
+type ParseScenario = fn(&str, &str) -> Result<Scenario, ScenarioError>;
+
+fn plan_file(path: &Path, parse: ParseScenario) -> anyhow::Result<SweepPlan> {
     let file = path.display().to_string();
     let bytes = std::fs::read(path).with_context(|| format!("cannot read {file}"))?;
     let src = scenario::text_of(&bytes, &file)?;
     let dir = path.parent().unwrap_or_else(|| Path::new(""));
-    plan_str(src, &file, dir)
+    plan_str_with(src, &file, dir, parse)
 }
 
 fn diag(src: &str, file: &str, path: &str, message: String) -> Diagnostic {
@@ -327,6 +343,15 @@ fn diag(src: &str, file: &str, path: &str, message: String) -> Diagnostic {
 /// [`plan`] for a sweep file's text; `file` names it in messages, `dir` is where `base` is
 /// looked up from.
 pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> {
+    plan_str_with(src, file, dir, scenario::parse_str)
+}
+
+fn plan_str_with(
+    src: &str,
+    file: &str,
+    dir: &Path,
+    parse: ParseScenario,
+) -> anyhow::Result<SweepPlan> {
     let sf: SweepFile = scenario::deserialize_toml(src, file)?;
     let mut errors = Vec::new();
     // Every factor with the sweep-file path its problems point at.
@@ -466,7 +491,7 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
     })?;
     let base_src = scenario::text_of(&base_bytes, &base_label)?;
     // The base must be a valid scenario on its own.
-    scenario::parse_str(base_src, &base_label)?;
+    parse(base_src, &base_label)?;
     let base_table: toml::Table = toml::from_str(base_src)
         .with_context(|| format!("cannot read {base_label} as a TOML table"))?;
 
@@ -506,7 +531,7 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
                 .collect::<Vec<_>>()
                 .join(", ")
         );
-        match scenario::parse_str(&text, &label) {
+        match parse(&text, &label) {
             Ok(sc) => {
                 let Some(reps) = &replicates else {
                     runs.push(PlannedRun {
@@ -544,7 +569,7 @@ pub fn plan_str(src: &str, file: &str, dir: &Path) -> anyhow::Result<SweepPlan> 
                     let text =
                         toml::to_string(&copy).context("cannot write the modified scenario")?;
                     let copy_label = format!("{label}, copy {r}: {} = {value}", reps.key);
-                    match scenario::parse_str(&text, &copy_label) {
+                    match parse(&text, &copy_label) {
                         Ok(sc) => {
                             let index = runs.len() + 1;
                             let dir_name =

@@ -5,7 +5,9 @@
 //!
 //! The output folder is self-contained, so every task (on any node of a shared file system)
 //! plans the same runs: `plan/sweep.toml` is the sweep file with `base = "base.toml"`, and
-//! `plan/base.toml` the base scenario. Each task writes its run's folder under the name a
+//! `plan/base.toml` the base scenario. Every run is checked when the folder is written; a
+//! task reads the plan without the model checks and checks its own run in full. Each task
+//! writes its run's folder under the name a
 //! local sweep gives it, atomically, so a local sweep and a Slurm sweep of one file give the
 //! same bits in `sweep.csv`.
 
@@ -13,6 +15,7 @@ use super::execute::{finished_run, results_on_disk, run_one, write_tables, SWEEP
 use super::{experiment_runner, RunStatus, SweepPlan};
 use crate::output::atomic;
 use crate::run::check_out_dir;
+use crate::scenario;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -118,7 +121,7 @@ pub fn prepare(plan: &SweepPlan, dir: &Path, opts: &SlurmOptions) -> anyhow::Res
     let text = toml::to_string(&table).context("cannot write the plan's sweep file")?;
     atomic::write_bytes(&dir.join(PLAN_DIR).join(SWEEP_FILE), text.as_bytes())?;
     // The plan must reproduce the runs exactly, or tasks would run other scenarios.
-    let replanned = super::plan(&dir.join(PLAN_DIR).join(SWEEP_FILE))?;
+    let replanned = super::plan_checked_before(&dir.join(PLAN_DIR).join(SWEEP_FILE))?;
     let same_runs = replanned.runs.len() == plan.runs.len()
         && replanned
             .runs
@@ -153,13 +156,34 @@ pub fn prepare(plan: &SweepPlan, dir: &Path, opts: &SlurmOptions) -> anyhow::Res
     })
 }
 
+/// Indices as Slurm writes array ranges: `1-3,5,7-9` (sorted, each once).
+pub fn index_ranges(indices: &[usize]) -> String {
+    let mut v = indices.to_vec();
+    v.sort_unstable();
+    v.dedup();
+    let mut parts = Vec::new();
+    let mut i = 0;
+    while i < v.len() {
+        let start = v[i];
+        while i + 1 < v.len() && v[i + 1] == v[i] + 1 {
+            i += 1;
+        }
+        parts.push(if v[i] == start {
+            start.to_string()
+        } else {
+            format!("{start}-{}", v[i])
+        });
+        i += 1;
+    }
+    parts.join(",")
+}
+
 /// Submits the job script of `dir` (all its tasks, or only `indices`); returns the job id.
 pub fn submit(dir: &Path, indices: Option<&[usize]>) -> anyhow::Result<String> {
     let mut cmd = Command::new("sbatch");
     cmd.arg("--parsable").current_dir(dir);
     if let Some(ix) = indices {
-        let list: Vec<String> = ix.iter().map(usize::to_string).collect();
-        cmd.arg(format!("--array={}", list.join(",")));
+        cmd.arg(format!("--array={}", index_ranges(ix)));
     }
     cmd.arg(JOB_SCRIPT);
     let out = cmd
@@ -186,7 +210,7 @@ pub fn submit(dir: &Path, indices: Option<&[usize]>) -> anyhow::Result<String> {
     Ok(id)
 }
 
-/// The plan of a prepared sweep folder.
+/// The plan of a prepared sweep folder (its runs were checked when it was written).
 pub fn load_plan(dir: &Path) -> anyhow::Result<SweepPlan> {
     let file = dir.join(PLAN_DIR).join(SWEEP_FILE);
     if !file.exists() {
@@ -196,7 +220,7 @@ pub fn load_plan(dir: &Path) -> anyhow::Result<SweepPlan> {
             PLAN_DIR
         );
     }
-    super::plan(&file)
+    super::plan_checked_before(&file)
 }
 
 /// `ringnet sweep-task <dir> <index>`: runs run `index` (1-based) of the sweep in `dir` into
@@ -219,6 +243,12 @@ pub fn run_task(
         log::info!("run {index} ({}) finished earlier", pr.dir_name);
         return Ok(RunStatus::Complete);
     }
+    // The plan was read without the model checks; check this run's scenario in full.
+    let checked = scenario::parse_str(&pr.scenario.source, &pr.scenario.file)?;
+    let pr = &super::PlannedRun {
+        scenario: checked,
+        ..pr.clone()
+    };
     let pool = crate::parallel::Pool::new(threads.max(1))?;
     let r = run_one(pr, dir, cancel, &experiment_runner, &pool);
     log::info!("run {index} ({}): {}", pr.dir_name, r.status.text());
@@ -307,4 +337,45 @@ pub fn collect(dir: &Path, resubmit: bool) -> anyhow::Result<Collection> {
         }
     }
     Ok(c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn indices_print_as_slurm_ranges() {
+        assert_eq!(index_ranges(&[5, 1, 2, 3, 9, 7, 8, 3]), "1-3,5,7-9");
+        assert_eq!(index_ranges(&[4]), "4");
+        assert_eq!(index_ranges(&[]), "");
+    }
+
+    #[test]
+    fn the_job_script_runs_one_task_per_array_index() {
+        let opts = SlurmOptions {
+            partition: Some("debug".into()),
+            time: Some("1:00:00".into()),
+            cpus_per_task: 2,
+            throttle: Some(4),
+            ..Default::default()
+        };
+        let s = job_script(
+            Path::new("/shared/it's"),
+            Path::new("/opt/ringnet"),
+            "t",
+            16,
+            &opts,
+        );
+        assert!(s.starts_with("#!/bin/bash\n"));
+        for line in [
+            "#SBATCH --array=1-16%4",
+            "#SBATCH --partition=debug",
+            "#SBATCH --time=1:00:00",
+            "#SBATCH --cpus-per-task=2",
+            "#SBATCH --output=/shared/it's/slurm/task-%a.out",
+            "exec '/opt/ringnet' sweep-task '/shared/it'\\''s' \"$SLURM_ARRAY_TASK_ID\" --threads 2",
+        ] {
+            assert!(s.lines().any(|l| l == line), "{line} not in\n{s}");
+        }
+    }
 }
