@@ -203,7 +203,8 @@ impl Recorder {
                 Some(p) => v3(p),
                 None => {
                     let dir = if key == "front" {
-                        // Downstream along the horizontal part of the flume direction.
+                        // Downstream along the flume direction less its component up the
+                        // barrier: the barrier's normal (tilted with the barrier).
                         (down - up * down.dot(up)).normalize()
                     } else {
                         // To the left of the flow.
