@@ -61,6 +61,25 @@ fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
     (lo - pad, hi + pad)
 }
 
+/// A tick label: the value to 6 significant digits in its shortest form (`20000`, not
+/// `20000.0`; `0.3`, not `0.30000000000000004`).
+fn tick(v: f64) -> String {
+    let v: f64 = format!("{v:.5e}").parse().unwrap_or(v);
+    if v == 0.0 {
+        "0".into()
+    } else {
+        format!("{v}")
+    }
+}
+
+/// The factor and axis title a force axis is drawn with: kN where the forces reach 10 kN.
+fn force_axis(label: &str, lo: f64, hi: f64) -> (f64, String) {
+    match label.strip_suffix("(N)") {
+        Some(head) if lo.abs().max(hi.abs()) >= 1e4 => (1e-3, format!("{head}(kN)")),
+        _ => (1.0, label.to_string()),
+    }
+}
+
 /// Draws `spec` from `tables` into the PNG file `path`.
 pub fn write_plot(path: &Path, spec: &PlotSpec, tables: &[Table]) -> anyhow::Result<()> {
     ensure_font();
@@ -106,10 +125,15 @@ pub fn write_plot(path: &Path, spec: &PlotSpec, tables: &[Table]) -> anyhow::Res
             .y_label_area_size(80)
             .build_cartesian_2d(x0..x1, y0..y1)
             .map_err(|x| e("axes", x.to_string()))?;
+        let (y_scale, y_label) = force_axis(&spec.y_label, y0, y1);
+        let x_ticks = |v: &f64| tick(*v);
+        let y_ticks = |v: &f64| tick(*v * y_scale);
         chart
             .configure_mesh()
             .x_desc(spec.x_label.as_str())
-            .y_desc(spec.y_label.as_str())
+            .y_desc(y_label.as_str())
+            .x_label_formatter(&x_ticks)
+            .y_label_formatter(&y_ticks)
             .label_style(("sans-serif", 14))
             .draw()
             .map_err(|x| e("mesh", x.to_string()))?;
@@ -146,4 +170,29 @@ pub fn write_plot(path: &Path, spec: &PlotSpec, tables: &[Table]) -> anyhow::Res
         root.present().map_err(|x| e("write", x.to_string()))?;
         Ok(())
     })
+}
+
+#[cfg(test)]
+mod tick_tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_short_and_large_forces_are_drawn_in_kn() {
+        assert_eq!(tick(20000.0), "20000");
+        assert_eq!(tick(0.1 + 0.2), "0.3");
+        assert_eq!(tick(-0.0), "0");
+        assert_eq!(tick(2.5e-4), "0.00025");
+        assert_eq!(
+            force_axis("force (N)", 0.0, 25e3),
+            (1e-3, "force (kN)".into())
+        );
+        assert_eq!(
+            force_axis("force (N)", 0.0, 900.0),
+            (1.0, "force (N)".into())
+        );
+        assert_eq!(
+            force_axis("energy (J)", 0.0, 2e4),
+            (1.0, "energy (J)".into())
+        );
+    }
 }

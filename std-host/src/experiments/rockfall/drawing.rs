@@ -107,7 +107,7 @@ pub(super) fn plots(transducers: &[(u32, u32, u32)]) -> Vec<PlotSpec> {
         y_label: "force (N)".into(),
         curves: transducers
             .iter()
-            .map(|(id, _, _)| curve(&format!("transducer_{id}_n"), &format!("No. {id}")))
+            .map(|(id, _, _)| curve(&format!("transducer_{id}_n"), &format!("TL{id:02}")))
             .collect(),
     });
     out.push(PlotSpec {
@@ -144,7 +144,9 @@ pub(super) fn plots(transducers: &[(u32, u32, u32)]) -> Vec<PlotSpec> {
             curve("kinetic_j", "kinetic"),
             curve("bond_strain_j", "bond strain"),
             curve("contact_strain_j", "contact strain"),
+            curve("gravitational_j", "gravitational (potential)"),
             curve("dissipated_j", "dissipated"),
+            curve("energy_balance_j", "sum of all terms (conserved)"),
         ],
     });
     out
