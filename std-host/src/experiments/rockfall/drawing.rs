@@ -1,5 +1,5 @@
-//! What a rockfall run draws: the ParaView frames of net, rope and boulder, the nodes the
-//! cameras track, and the plot specifications of its time series.
+//! What a rockfall run draws: the ParaView frames of net, rope, shackles and corner hoops, and
+//! boulder, the nodes the cameras track, and the plot specifications of its time series.
 
 use crate::record::{Curve, Frame, PlotSpec, PolyBody};
 use ringnet_core::model::flume::{RockfallLayout, RockfallParams};
@@ -33,6 +33,48 @@ fn body(
     }
 }
 
+/// The shackles and the corner hoops as one body: their rod nodes and the bonds between them.
+fn hardware(w: &World<'_>, l: &RockfallLayout) -> PolyBody {
+    let loops: Vec<std::ops::Range<u32>> = l
+        .shackles
+        .iter()
+        .chain(l.hoops.iter())
+        .map(|x| x.first_node..x.first_node + x.count)
+        .collect();
+    let mut points = Vec::new();
+    let mut speed = Vec::new();
+    let mut first_local = Vec::with_capacity(loops.len());
+    for r in &loops {
+        first_local.push(points.len() as u32);
+        for i in r.clone() {
+            points.push(w.position(i as usize).to_array());
+            speed.push(w.velocity(i as usize).length());
+        }
+    }
+    let local = |n: u32| {
+        loops
+            .iter()
+            .zip(&first_local)
+            .find(|(r, _)| r.contains(&n))
+            .map(|(r, s)| s + (n - r.start))
+    };
+    let (mut lines, mut axial, mut broken) = (Vec::new(), Vec::new(), Vec::new());
+    for (i, b) in w.bonds().iter().enumerate() {
+        if let (Some(a), Some(c)) = (local(b.a), local(b.b)) {
+            lines.push([a, c]);
+            axial.push(w.bond_axial(i));
+            broken.push(b.broken as u8 as f64);
+        }
+    }
+    PolyBody {
+        name: "hardware".to_string(),
+        points,
+        lines,
+        point_data: vec![("speed_mps".into(), speed)],
+        cell_data: vec![("axial_force_n".into(), axial), ("broken".into(), broken)],
+    }
+}
+
 pub(super) fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
     let net_nodes = l.net.nodes();
     let net_bonds = l.net.first_bond as usize
@@ -50,6 +92,7 @@ pub(super) fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
                 net_bonds,
             ),
             body("rope", w, rope_nodes, rope_bonds),
+            hardware(w, l),
             PolyBody {
                 name: "boulder".into(),
                 points: vec![b.pos.to_array()],
