@@ -89,7 +89,14 @@ impl core::fmt::Display for Error {
                 "time step dt = {dt:e} s exceeds the critical time step {critical:e} s; set dt <= {critical:e} or use automatic dt"
             ),
             Error::InvalidParameter { name, value } => {
-                write!(f, "parameter `{name}` has an invalid value {value}")
+                // Plain digits for ordinary values, an exponent for huge or tiny ones (a
+                // plain 1e308 would print 309 digits).
+                let a = value.abs();
+                if a >= 1e16 || (a < 1e-6 && a > 0.0) {
+                    write!(f, "parameter `{name}` has an invalid value {value:e}")
+                } else {
+                    write!(f, "parameter `{name}` has an invalid value {value}")
+                }
             }
             Error::InvalidIndex { what, index } => write!(f, "no {what} with index {index}"),
             Error::NonFinite { node } => write!(

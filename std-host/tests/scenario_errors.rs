@@ -145,6 +145,12 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["unknown field `colums`", "columns"],
     ),
     (
+        "rockfall_huge_diameter.toml",
+        "model.boulder.diameter_m",
+        13,
+        &["invalid value 1e308", "side walls", "at most flume.width_m"],
+    ),
+    (
         "rockfall_zero_diameter.toml",
         "model.boulder.diameter_m",
         12,

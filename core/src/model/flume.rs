@@ -304,6 +304,13 @@ pub fn check(p: &RockfallParams) -> Result<()> {
     if !(p.boulder.diameter_m > 0.0) {
         return bad("boulder.diameter_m", p.boulder.diameter_m);
     }
+    // Its own range first, so that an absurd diameter is not reported as a bad release point.
+    if !(p.boulder.diameter_m <= p.flume.width_m) {
+        return bad(
+            "boulder.diameter_m (the boulder must fit between the side walls: at most flume.width_m)",
+            p.boulder.diameter_m,
+        );
+    }
     if !(p.boulder.release_distance_m > 0.5 * p.boulder.diameter_m + 0.1) {
         return bad(
             "boulder.release_distance_m (the boulder must start clear of the net)",
