@@ -48,7 +48,7 @@ pub mod storage;
 pub mod wall;
 pub mod world;
 
-pub use bond::{BeamParams, Bond, BondLaw, BrakeParams, ParallelParams};
+pub use bond::{BeamParams, Bond, BondLaw, BrakeParams, MeshWireParams, ParallelParams};
 pub use contact::{Material, NormalLaw, PairOverride};
 pub use error::{Error, Result, Store};
 pub use executor::{Executor, Reduce, Serial};

@@ -24,6 +24,15 @@
 //! `M_p` again (a return mapping with the other end held, alternated over the two ends a fixed
 //! number of times). Unloading is elastic and leaves the plastic set; the work `M_p·|Δθ_p|` is
 //! reported as plastic work, so the energy balance closes.
+//!
+//! Linear hardening (issue 20, the fence posts): with a hinge hardening `H` (N·m/rad, 0 by
+//! default) the yield moment of an end grows with its accumulated plastic rotation `ᾱ`,
+//! `M_y = M_p + H·ᾱ` (isotropic hardening); the return is `Δθ_p = (M_trial − M_y)/(k_d + H)`
+//! and the work `(M_p + H·(ᾱ + ½|Δθ_p|))·|Δθ_p|`. With `H = 0` the arithmetic is the
+//! perfectly plastic hinge's, bit for bit (that branch is the old code). For a section of
+//! a bilinear material (E, tangent E_t) whose plastic curvature spreads over a hinge length
+//! `L_h`, `H = E·E_t·I/((E − E_t)·L_h)`: the tangent of moment against total curvature is
+//! then `E_t·I` ([`BeamParams::hardening_for`]).
 
 use super::frame::{end_loads, moment, Frame};
 use crate::num::{Num, V3};
@@ -57,6 +66,9 @@ pub struct BeamParams {
     /// Plastic moment M_p of the section in bending, N·m: the bending moment at which an end
     /// yields as a hinge (`Real::INFINITY`: elastic until it breaks, SPEC §3).
     pub plastic_moment: Real,
+    /// Hardening of the plastic hinges, N·m/rad: the yield moment grows by this much per
+    /// radian of accumulated plastic rotation (0: perfectly plastic).
+    pub hinge_hardening: Real,
 }
 
 impl BeamParams {
@@ -73,7 +85,23 @@ impl BeamParams {
             bending_scale: 1.0,
             axial_failure_only: false,
             plastic_moment: Real::INFINITY,
+            hinge_hardening: 0.0,
         }
+    }
+    /// A beam of any cross-section given by its area `A` and second moment `I` (a tube, an H
+    /// section), of Young's modulus `young` and Poisson's ratio `poisson`: the bond's circle
+    /// is given the radius `2·√(I/A)` and a modulus `E·A/(π·r²)`, which keep `E·A` and `E·I`
+    /// (and `E/G`, so the shear parameter Φ is the section's with κ of a circle).
+    pub fn section(young: Real, poisson: Real, area: Real, inertia: Real) -> Self {
+        let radius = 2.0 * m::sqrt(inertia / area);
+        let e = young * area / (PI * radius * radius);
+        BeamParams::elastic(e, poisson, radius)
+    }
+    /// The hinge hardening `E·E_t·I/((E − E_t)·L_h)` of a section with bending stiffness
+    /// `ei` = E·I of a bilinear material (modulus `young`, tangent `tangent`) whose plastic
+    /// curvature spreads over a hinge length `hinge_length` (module doc).
+    pub fn hardening_for(ei: Real, young: Real, tangent: Real, hinge_length: Real) -> Real {
+        ei * tangent / ((young - tangent) * hinge_length)
     }
     /// Section area, m².
     pub fn area(&self) -> Real {
@@ -110,6 +138,10 @@ pub struct BeamBond {
     pub plastic_a: Vec3,
     /// Plastic bending rotation of end b, local, rad.
     pub plastic_b: Vec3,
+    /// Accumulated plastic rotation of end a (the hardening variable), rad.
+    pub accumulated_a: Real,
+    /// Accumulated plastic rotation of end b, rad.
+    pub accumulated_b: Real,
 }
 
 /// The stiffness of a beam (or of lanes of beams).
@@ -269,6 +301,8 @@ impl BeamBond {
             r_over_inertia: params.radius / params.inertia(),
             plastic_a: Vec3::ZERO,
             plastic_b: Vec3::ZERO,
+            accumulated_a: 0.0,
+            accumulated_b: 0.0,
         }
     }
 
@@ -315,7 +349,15 @@ impl BeamBond {
     /// M_p²)/2k_d`, is larger by half the overshoot; velocity Verlet's trapezoid of the end
     /// moments, `½(M_n + M_p)·Δθ`, matches `M_p·|Δθ_p|` while an end keeps flowing, so booking
     /// the released energy instead would drift the balance by O(dt).)
-    pub(crate) fn flow(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
+    pub(crate) fn flow(&mut self, ta: Vec3, tb: Vec3) -> (Vec3, Vec3, Real) {
+        if self.params.hinge_hardening > 0.0 {
+            return self.flow_hardening(ta, tb);
+        }
+        self.flow_perfect(ta, tb)
+    }
+
+    /// [`Self::flow`] of a perfectly plastic hinge (the original law).
+    fn flow_perfect(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
         let (mp, kd) = (self.params.plastic_moment, self.k_direct);
         let k = self.stiffness();
         // The plastic increment that brings an end's bending moment (the y, z of its energy
@@ -343,6 +385,51 @@ impl BeamBond {
                 self.plastic_b += d;
                 tb -= d;
                 work += mp * d.length();
+            }
+            if da.is_none() && db.is_none() {
+                break;
+            }
+        }
+        (ta, tb, work)
+    }
+
+    /// [`Self::flow`] with linear isotropic hardening (module doc): the same alternating
+    /// return over the two ends, each against its own yield moment `M_p + H·ᾱ`.
+    fn flow_hardening(&mut self, mut ta: Vec3, mut tb: Vec3) -> (Vec3, Vec3, Real) {
+        let (mp, kd, h) = (
+            self.params.plastic_moment,
+            self.k_direct,
+            self.params.hinge_hardening,
+        );
+        let k = self.stiffness();
+        // The plastic increment that brings an end's bending moment back to its yield
+        // moment `my`, and the increment's length, if the moment exceeds it.
+        let hinge_return = |g: V3<Real>, my: Real| {
+            let bending = Vec3::new(0.0, g.y, g.z);
+            let length = bending.length();
+            let excess = length - my;
+            (excess > 0.0).then(|| {
+                let dp = excess / (kd + h);
+                (bending * (dp / length), dp)
+            })
+        };
+        let mut work = 0.0;
+        for _ in 0..2 {
+            let (_, ga, _) = k.gradients(0.0, V3::from_vec(ta), V3::from_vec(tb));
+            let da = hinge_return(ga, mp + h * self.accumulated_a);
+            if let Some((d, dp)) = da {
+                work += (mp + h * (self.accumulated_a + 0.5 * dp)) * dp;
+                self.plastic_a += d;
+                self.accumulated_a += dp;
+                ta -= d;
+            }
+            let (_, _, gb) = k.gradients(0.0, V3::from_vec(ta), V3::from_vec(tb));
+            let db = hinge_return(gb, mp + h * self.accumulated_b);
+            if let Some((d, dp)) = db {
+                work += (mp + h * (self.accumulated_b + 0.5 * dp)) * dp;
+                self.plastic_b += d;
+                self.accumulated_b += dp;
+                tb -= d;
             }
             if da.is_none() && db.is_none() {
                 break;

@@ -3,6 +3,7 @@
 //! * [`beam`]: the Timoshenko beam bond of the Edinburgh Bonded Particle Model (SPEC §3);
 //! * [`parallel`]: the parallel bond of Potyondy and Cundall;
 //! * [`brake`]: a brake element, axial with piecewise-linear plasticity;
+//! * [`mesh_wire`]: a wire piece of a wire mesh, tension-only, elasto-plastic to a plateau;
 //! * [`frame`]: the co-rotated frame all three measure their deformation in;
 //! * [`lanes`]: the bond stage of a step, beam bonds four at a time.
 //!
@@ -17,6 +18,7 @@ pub mod beam;
 pub mod brake;
 pub mod frame;
 pub(crate) mod lanes;
+pub mod mesh_wire;
 pub mod parallel;
 
 use crate::node::Node;
@@ -26,6 +28,7 @@ use beam::{BeamUpdate, Deformation};
 
 pub use beam::{BeamBond, BeamParams};
 pub use brake::{BrakeBond, BrakeParams};
+pub use mesh_wire::{MeshWireBond, MeshWireParams};
 pub use parallel::{ParallelBond, ParallelParams};
 
 /// The law of a bond.
@@ -37,6 +40,8 @@ pub enum BondLaw {
     Parallel(ParallelBond),
     /// Brake element.
     Brake(BrakeBond),
+    /// Wire-mesh wire piece.
+    MeshWire(MeshWireBond),
 }
 
 /// The loads of a bond and the local resultants that breakage criteria and instruments read
@@ -297,6 +302,14 @@ impl Bond {
                     plastic_work: work,
                 }
             }
+            BondLaw::MeshWire(wire) => {
+                let (loads, work) = wire.update(&fr, &now, prev, beta_dt);
+                Updated {
+                    loads,
+                    now,
+                    plastic_work: work,
+                }
+            }
         }
     }
 
@@ -331,6 +344,7 @@ impl Bond {
             }
             BondLaw::Parallel(pb) => pb.resultants(now),
             BondLaw::Brake(br) => br.resultants(now),
+            BondLaw::MeshWire(w) => w.resultants(now),
         }
     }
 

@@ -8,6 +8,7 @@
 pub mod flume;
 pub mod net;
 pub mod params;
+pub mod post;
 pub mod ring;
 pub mod rope;
 pub mod tensile;

@@ -1,7 +1,7 @@
 //! Building a world: materials, nodes, walls and bonds, each checked as it is added.
 
 use super::{full, BondSpec, Params, World, MAX_MATERIALS, MAX_OVERRIDES};
-use crate::bond::{BeamBond, Bond, BondLaw, BrakeBond, ParallelBond};
+use crate::bond::{BeamBond, Bond, BondLaw, BrakeBond, MeshWireBond, ParallelBond};
 use crate::contact::{Material, PairOverride};
 use crate::error::{Error, Result, Store};
 use crate::node::{Node, NodeInfo};
@@ -103,6 +103,7 @@ impl World<'_> {
                 check_positive("beam.shear_coefficient", p.shear_coefficient)?;
                 check_range("beam.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
                 check_range("beam.bending_scale", p.bending_scale, 1e-9, 1.0)?;
+                check_range("beam.hinge_hardening", p.hinge_hardening, 0.0, Real::MAX)?;
                 BondLaw::Beam(BeamBond::new(p, l0, m_red))
             }
             BondSpec::Parallel(p) => {
@@ -117,6 +118,22 @@ impl World<'_> {
                 check_range("brake.k2", p.k2, 0.0, p.k1 * (1.0 - 1e-9))?;
                 check_positive("brake.activation_force", p.activation_force)?;
                 BondLaw::Brake(BrakeBond::new(p, m_red))
+            }
+            BondSpec::MeshWire(p) => {
+                check_positive("mesh_wire.young", p.young)?;
+                check_positive("mesh_wire.radius", p.radius)?;
+                check_positive("mesh_wire.strands", p.strands)?;
+                check_positive("mesh_wire.yield_force", p.yield_force)?;
+                check_range("mesh_wire.hardening_ratio", p.hardening_ratio, 0.0, 0.999)?;
+                check_range(
+                    "mesh_wire.plateau_force",
+                    p.plateau_force,
+                    p.yield_force,
+                    Real::MAX,
+                )?;
+                check_range("mesh_wire.bending_scale", p.bending_scale, 0.0, 1.0)?;
+                check_range("mesh_wire.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
+                BondLaw::MeshWire(MeshWireBond::new(p, l0, m_red))
             }
         };
         check_range("bond.capsule_radius", capsule_radius, 0.0, Real::MAX)?;

@@ -135,9 +135,15 @@ impl World<'_> {
             d.u32(b.broken as u32);
             match b.law {
                 BondLaw::Brake(br) => d.real(br.plastic_elongation),
+                BondLaw::MeshWire(w) => d.real(w.plastic_elongation),
                 BondLaw::Beam(bb) if bb.is_hinged() => {
                     d.vec3(bb.plastic_a);
                     d.vec3(bb.plastic_b);
+                    // Hardening hinges only (the perfectly plastic hinges' digest is unchanged).
+                    if bb.params.hinge_hardening > 0.0 {
+                        d.real(bb.accumulated_a);
+                        d.real(bb.accumulated_b);
+                    }
                 }
                 _ => {}
             }

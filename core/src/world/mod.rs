@@ -27,7 +27,7 @@ mod step;
 
 pub use energy::Energy;
 
-use crate::bond::{param, state, Bond, BondLoads, BrakeParams, ParallelParams};
+use crate::bond::{param, state, Bond, BondLoads, BrakeParams, MeshWireParams, ParallelParams};
 use crate::bond::{BeamParams, BondLaw};
 use crate::broadphase::{BondKey, BroadEntry};
 use crate::columns::{values, Columns, MAX_BLOCKS};
@@ -91,6 +91,8 @@ pub enum BondSpec {
     Parallel(ParallelParams),
     /// A brake element.
     Brake(BrakeParams),
+    /// A wire piece of a wire mesh.
+    MeshWire(MeshWireParams),
 }
 
 /// What happened in one step.

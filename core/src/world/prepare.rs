@@ -227,6 +227,7 @@ impl World<'_> {
                 }
                 BondLaw::Parallel(pb) => pb.beta,
                 BondLaw::Brake(br) => br.damping,
+                BondLaw::MeshWire(w) => w.beta,
             };
             c.set(param::BETA_DT, i, beta / dt);
         }

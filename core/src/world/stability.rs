@@ -59,6 +59,19 @@ impl World<'_> {
                     )
                 }
                 BondLaw::Brake(ref br) => (br.params.k1, 0.0, 0.0, 0.0, 0.0, 0.0),
+                BondLaw::MeshWire(ref w) => {
+                    let l = b.rest_length;
+                    // 6EI/L² = 1.5·k_d/L, 12EI/L³ = 2·(6EI/L²)/L (Euler–Bernoulli).
+                    let kc = 1.5 * w.k_direct / l;
+                    (
+                        w.k_axial,
+                        2.0 * kc / l,
+                        kc,
+                        w.k_direct,
+                        w.k_carry,
+                        w.k_twist,
+                    )
+                }
             };
             for (me, je, mo, jo, idx) in [(ma, ja, mb, jb, ia), (mb, jb, ma, ja, ib)] {
                 let sq = |x: Real| m::sqrt(x);
