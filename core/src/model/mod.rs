@@ -6,9 +6,12 @@
 //! read its instruments (which nodes are which ring, which pair of rings a transducer links).
 
 pub mod flume;
+pub mod mesh;
+pub mod mesh_rigs;
 pub mod net;
 pub mod params;
 pub mod post;
+pub mod punch;
 pub mod ring;
 pub mod rope;
 pub mod tensile;

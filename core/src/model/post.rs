@@ -177,6 +177,32 @@ pub fn add_post(
     p: &PostParams,
     material: u8,
 ) -> Result<PostIndex> {
+    build(world, base, axis, None, p, material)
+}
+
+/// Builds a post whose head is the existing node `head` (a panel's corner), standing on its
+/// base at `head − axis·L`; the head node gets the mass and inertia of the post's top half
+/// element on top of its own (a wire node's inertia alone would make the post's bending at
+/// the head the stiffest mode of the model).
+pub fn add_post_to(
+    world: &mut World<'_>,
+    head: u32,
+    axis: Vec3,
+    p: &PostParams,
+    material: u8,
+) -> Result<PostIndex> {
+    let top = world.position(head as usize);
+    build(world, top - axis * p.length, axis, Some(head), p, material)
+}
+
+fn build(
+    world: &mut World<'_>,
+    base: Vec3,
+    axis: Vec3,
+    head: Option<u32>,
+    p: &PostParams,
+    material: u8,
+) -> Result<PostIndex> {
     let n = match p.model {
         PostModel::Beams => p.elements.max(1),
         PostModel::Springs => 1,
@@ -184,7 +210,8 @@ pub fn add_post(
     let le = p.length / n as Real;
     let m_el = STEEL_DENSITY * p.section.area * le * p.mass_scale;
     let mut first = 0;
-    for i in 0..=n {
+    let built = if head.is_some() { n } else { n + 1 };
+    for i in 0..built {
         let share = if i == 0 || i == n { 0.5 } else { 1.0 };
         let mass = m_el * share;
         let node = Node::new(
@@ -204,23 +231,26 @@ pub fn add_post(
             first = idx;
         }
     }
+    let top = head.unwrap_or(first + n);
+    if let Some(h) = head {
+        let mass = 0.5 * m_el;
+        world.edit_node(h as usize, |node| {
+            node.mass += mass;
+            node.inertia += mass * le * le / 12.0;
+        })?;
+    }
     let beam = post_beam(p, le);
     let mut first_bond = 0;
     for i in 0..n {
-        let b = world.add_bond(
-            first + i,
-            first + i + 1,
-            BondSpec::Beam(beam),
-            0.0,
-            material,
-        )?;
+        let b = if i + 1 == n { top } else { first + i + 1 };
+        let bond = world.add_bond(first + i, b, BondSpec::Beam(beam), 0.0, material)?;
         if i == 0 {
-            first_bond = b;
+            first_bond = bond;
         }
     }
     Ok(PostIndex {
         base: first,
-        head: first + n,
+        head: top,
         first_bond,
         bonds: n,
     })

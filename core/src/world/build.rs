@@ -131,7 +131,7 @@ impl World<'_> {
                     p.yield_force,
                     Real::MAX,
                 )?;
-                check_range("mesh_wire.bending_scale", p.bending_scale, 0.0, 1.0)?;
+                check_range("mesh_wire.bending_scale", p.bending_scale, 0.0, 1e6)?;
                 check_range("mesh_wire.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
                 BondLaw::MeshWire(MeshWireBond::new(p, l0, m_red))
             }

@@ -1,6 +1,8 @@
 //! The experiments a scenario can describe, one module each: each turns its model section
 //! into a core world, runs it under the run settings and returns a [`RunOutput`].
 
+pub mod mesh_punch;
+pub mod mesh_rigs;
 pub mod peaks;
 pub mod rockfall;
 pub mod tensile;
@@ -8,6 +10,8 @@ pub mod tensile;
 use crate::record::{Control, RunOutput};
 use ringnet_core::contact::{ContactPair, Shape};
 use ringnet_core::model::flume::RockfallParams;
+use ringnet_core::model::mesh_rigs::{MeshRig, MeshRigParams, MeshShearParams};
+use ringnet_core::model::punch::PunchParams;
 use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
 use ringnet_core::{Params, Vec3, World};
 use serde::{Deserialize, Serialize};
@@ -50,6 +54,12 @@ pub enum ModelSection {
     RopeTensile(RopeTensileParams),
     /// The rockfall impact test of SPEC §4.
     Rockfall(Box<RockfallParams>),
+    /// The wire-mesh panel punch test of SPEC §6.
+    MeshPunch(Box<PunchParams>),
+    /// The mesh's constant-width tensile test, along or across the pattern (calibration).
+    MeshTensile(Box<MeshRigParams>),
+    /// The mesh's rail shear test (calibration).
+    MeshShear(Box<MeshShearParams>),
 }
 
 /// Checks a model section before a run (values the types cannot express): returns
@@ -82,6 +92,13 @@ pub fn validate(
         ModelSection::RingTensile(p) => tensile::prepare_ring(p, run).map(|_| ()),
         ModelSection::RopeTensile(p) => tensile::prepare_rope(p, run).map(|_| ()),
         ModelSection::Rockfall(p) => rockfall::check(p, run),
+        ModelSection::MeshPunch(p) => mesh_punch::prepare(p, run).map(|_| ()),
+        ModelSection::MeshTensile(p) if p.direction == MeshRig::Shear => Err(anyhow::anyhow!(
+            "direction = \"shear\" is the rail shear test: use kind = \"mesh_shear\" (or \
+             direction = \"along\" / \"across\")"
+        )),
+        ModelSection::MeshTensile(p) => mesh_rigs::prepare(p, run).map(|_| ()),
+        ModelSection::MeshShear(p) => mesh_rigs::prepare(&p.rig(), run).map(|_| ()),
     };
     match result {
         Ok(()) => Vec::new(),
@@ -104,6 +121,9 @@ pub fn run(
             let settings = crate::instruments::InstrumentSettings::from_toml(instruments)?;
             rockfall::run(p, run, &settings, ctl)
         }
+        ModelSection::MeshPunch(p) => mesh_punch::run(p, run, ctl),
+        ModelSection::MeshTensile(p) => mesh_rigs::run(p, run, ctl),
+        ModelSection::MeshShear(p) => mesh_rigs::run(&p.rig(), run, ctl),
     }
 }
 

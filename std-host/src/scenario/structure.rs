@@ -147,6 +147,9 @@ pub(super) fn model_structure_error(src: &str) -> Option<(String, String)> {
         "ring_tensile" => probe::<RingTensileParams>(only),
         "rope_tensile" => probe::<RopeTensileParams>(only),
         "rockfall" => probe::<RockfallParams>(only),
+        "mesh_punch" => probe::<ringnet_core::model::punch::PunchParams>(only),
+        "mesh_tensile" => probe::<ringnet_core::model::mesh_rigs::MeshRigParams>(only),
+        "mesh_shear" => probe::<ringnet_core::model::mesh_rigs::MeshShearParams>(only),
         _ => None,
     }
 }

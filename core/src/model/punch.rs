@@ -1,0 +1,204 @@
+//! The wire-mesh panel punch test of SPEC §6 (issue 20): a DT mesh panel with its selvedge,
+//! held at its four corners by fence posts (or with its edges fixed, case F), pushed out of
+//! its plane at its centre by a rigid platter.
+//!
+//! Layout: the panel lies in the plane x = 0, the pattern (the twists) along y, centred on
+//! the origin; the platter moves along +x. SPEC §6 says the selvedge is tied to the base and
+//! head of four fence posts; it gives no drawing. The paper's analytical model loads the
+//! mesh along its diagonals (θ = 45°) in series with the post springs 3EI/L³, so here each
+//! corner of the panel is the head of a post standing perpendicular to the panel (from its
+//! fixed base at x = −L_post): the corner's pull bends the post as a cantilever. The
+//! selvedge is tied to the post heads only (a tie to the base would carry the corner straight
+//! to the ground and bypass the post's bending). This reading is an assumption, stated in
+//! docs/wire-mesh.md.
+//!
+//! The platter is a prescribed rigid body: a sphere node of diameter D (the semi-spheroid of
+//! SPEC with equal semi-axes; the mesh touches only its leading half, so the sphere and the
+//! hemisphere are the same body here) that moves along +x at the push speed, in frictional
+//! Hertz contact with the wire capsules. Its reaction is the contact force on its node.
+
+use super::mesh::{add_mesh, MeshIndex, MeshParams};
+use super::post::{add_post_to, PostCase, PostIndex, PostModel, PostParams};
+use super::Axes;
+use crate::contact::Material;
+use crate::error::{Error, Result};
+use crate::node::{flags, Motion, Node};
+use crate::real::{Real, Vec3};
+use crate::storage::Capacity;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// Parameters of a punch test.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PunchParams {
+    /// The panel.
+    pub mesh: MeshParams,
+    /// The post case (R1–R3, A1–A4, or F: fixed edges).
+    pub post_case: PostCase,
+    /// How the posts are modelled: `"beams"` (beam chains with hardening hinges) or
+    /// `"springs"` (one elastic element each: a head spring 3EI/L³).
+    pub posts: PostModel,
+    /// Post length, m.
+    pub post_length_m: Real,
+    /// Beam elements per post.
+    pub post_elements: u32,
+    /// Platter diameter over the panel's nominal length, D/L.
+    pub platter_ratio: Real,
+    /// Friction between the platter and the wires.
+    pub platter_friction: Real,
+    /// Platter travel, m.
+    pub push_m: Real,
+    /// Platter speed, m/s.
+    pub push_speed_mps: Real,
+    /// The platter's speed ramps up (smoothly) over this much travel from rest, m.
+    pub ramp_m: Real,
+    /// Global damping, 1/s.
+    pub global_damping_per_s: Real,
+}
+
+impl Default for PunchParams {
+    fn default() -> Self {
+        PunchParams {
+            mesh: MeshParams::default(),
+            post_case: PostCase::A1,
+            posts: PostModel::Beams,
+            post_length_m: 3.0,
+            post_elements: 10,
+            platter_ratio: 1.0 / 6.0,
+            platter_friction: 0.3,
+            push_m: 0.5,
+            push_speed_mps: 0.25,
+            ramp_m: 0.02,
+            global_damping_per_s: 0.0,
+        }
+    }
+}
+
+impl PunchParams {
+    /// Platter diameter, m.
+    pub fn platter_diameter(&self) -> Real {
+        self.platter_ratio * self.mesh.length_m
+    }
+}
+
+/// Where the parts of a punch test are.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PunchLayout {
+    /// The panel.
+    pub mesh: MeshIndex,
+    /// The platter node.
+    pub platter: u32,
+    /// The posts (none for case F), corners (u, v) = (0, 0), (0, L), (L, 0), (L, L).
+    pub posts: [Option<PostIndex>; 4],
+}
+
+/// Capacity that fits a punch test.
+pub fn punch_capacity(p: &PunchParams) -> Result<Capacity> {
+    let g = super::mesh::MeshGeometry::of(&p.mesh)?;
+    let mesh_nodes = g.nodes() as usize;
+    let post_nodes = 4 * (p.post_elements as usize + 1);
+    let nodes = mesh_nodes + post_nodes + 1;
+    // Twists, two single wires a twist end at most, the selvedge, the posts.
+    let bonds = 3 * mesh_nodes + 2 * (g.rows as usize + g.columns as usize + 4) + post_nodes;
+    Ok(Capacity {
+        nodes,
+        bonds,
+        walls: 0,
+        shapes: bonds + 1,
+        pairs: 32 * bonds,
+    })
+}
+
+/// Builds the punch test.
+pub fn build_punch(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
+    let bad = |name, value| Err(Error::InvalidParameter { name, value });
+    if !(p.platter_ratio > 0.0) || p.platter_ratio > 1.0 {
+        return bad("platter_ratio (0 < D/L ≤ 1)", p.platter_ratio);
+    }
+    if !(p.push_m > 0.0) || !(p.push_speed_mps > 0.0) || !(p.ramp_m >= 0.0) {
+        return bad("push_m / push_speed_mps (> 0), ramp_m (≥ 0)", p.push_m);
+    }
+    if !(p.post_length_m > 0.0) || p.post_elements == 0 {
+        return bad("post_length_m (> 0) / post_elements (≥ 1)", p.post_length_m);
+    }
+    let steel = world.add_material(Material::hertz(2.1e11, 0.3, p.platter_friction, 0.5))?;
+    let g = super::mesh::MeshGeometry::of(&p.mesh)?;
+    let axes = Axes {
+        x: Vec3::Y,
+        y: Vec3::Z,
+        z: Vec3::X,
+    };
+    let origin = Vec3::new(0.0, -0.5 * g.length(), -0.5 * g.width());
+    let mesh = add_mesh(world, origin, &axes, &p.mesh, steel)?;
+    let mut posts = [None; 4];
+    let corners = [(false, false), (false, true), (true, false), (true, true)];
+    match p.post_case.section() {
+        None => {
+            for edge in 0..4 {
+                let mut err = Ok(());
+                mesh.geometry.edge(edge, |n| {
+                    if err.is_ok() {
+                        err = world.edit_node((mesh.first_node + n) as usize, |node| {
+                            node.motion = Motion::Fixed
+                        });
+                    }
+                });
+                err?;
+            }
+        }
+        Some(section) => {
+            let post = PostParams {
+                section,
+                length: p.post_length_m,
+                elements: p.post_elements,
+                model: p.posts,
+                mass_scale: p.mesh.mass_scale,
+                damping_ratio: p.mesh.damping_ratio,
+            };
+            for (slot, (top, right)) in posts.iter_mut().zip(corners) {
+                let head = mesh.corner(top, right);
+                *slot = Some(add_post_to(world, head, Vec3::X, &post, steel)?);
+            }
+        }
+    }
+    let r = 0.5 * p.platter_diameter();
+    let gap = 0.5 * p.mesh.wire_diameter_m + 1e-4;
+    let platter = Node {
+        flags: flags::SPHERE,
+        ..Node::sphere(Vec3::new(-r - gap, 0.0, 0.0), r, 7850.0)
+    }
+    .with_material(steel)
+    .with_motion(Motion::Prescribed {
+        velocity: [0.0; 3],
+        angular_velocity: [0.0; 3],
+    });
+    let platter = world.add_node(platter)?;
+    Ok(PunchLayout {
+        mesh,
+        platter,
+        posts,
+    })
+}
+
+/// The time the platter's speed ramp takes, s: a cosine ramp from rest whose travel is
+/// `ramp_m` (its mean speed is half the push speed).
+pub fn ramp_time(p: &PunchParams) -> Real {
+    2.0 * p.ramp_m / p.push_speed_mps
+}
+
+/// The platter's speed at time `t`: the cosine ramp from rest over [`ramp_time`], then the
+/// push speed.
+pub fn platter_speed(p: &PunchParams, t: Real) -> Real {
+    let tr = ramp_time(p);
+    if t >= tr || tr <= 0.0 {
+        p.push_speed_mps
+    } else {
+        p.push_speed_mps * 0.5 * (1.0 - crate::real::m::cos(crate::real::PI * t / tr))
+    }
+}
+
+/// The time the push takes (ramp included), s.
+pub fn push_time(p: &PunchParams) -> Real {
+    (p.push_m + p.ramp_m) / p.push_speed_mps
+}

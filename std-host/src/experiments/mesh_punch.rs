@@ -1,0 +1,262 @@
+//! The wire-mesh panel punch test (SPEC §6, issue 20): push the platter through the panel's
+//! centre quasi-statically, record its reaction against its travel, the wires' tensions, the
+//! post heads' deflection and the kinetic energy against the external work.
+//!
+//! Quasi-static check: the kinetic energy of the model (every free node) must stay below 1 %
+//! of the external work (the platter's reaction integrated over its travel, trapezoid rule,
+//! every step). The ratio is taken once the platter has travelled 10 % of its push: before
+//! that the flat, slack panel is being picked up and the work is near zero, so any ratio is
+//! meaningless (the curve of the ratio over the whole run is in `timeseries.csv`). A run whose
+//! ratio exceeds 1 % fails its check: `summary.json` has `quasi_static_ok: false` (and the
+//! run warns); the outputs are still written, so that one can see where it went wrong.
+
+use super::tensile::slope;
+use super::{core_err, set_time_step, RunSettings, Ticker};
+use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
+use anyhow::Result;
+use ringnet_core::model::punch::PunchParams;
+use ringnet_core::model::punch::{build_punch, platter_speed, punch_capacity, PunchLayout};
+use ringnet_core::model::punch::{push_time, ramp_time};
+use ringnet_core::{BondLaw, Motion, Params, Vec3, VecStorage, World};
+use serde_json::{json, Map};
+
+/// Travel fraction from which the quasi-static ratio is checked.
+const CHECK_FROM: f64 = 0.1;
+/// Largest kinetic energy over external work.
+const KINETIC_LIMIT: f64 = 0.01;
+
+fn params(p: &PunchParams) -> Params {
+    let mut q = Params::new(1e-6);
+    q.gravity = Vec3::ZERO;
+    q.global_damping = p.global_damping_per_s;
+    q.max_contact_speed = 4.0 * p.push_speed_mps;
+    q
+}
+
+fn world_for<'a>(storage: &'a mut VecStorage, p: &PunchParams) -> Result<World<'a>> {
+    World::new(storage.buffers(), params(p)).map_err(core_err)
+}
+
+/// Builds the punch test in scratch storage and checks it (parameters, capacity, time step).
+pub fn prepare(p: &PunchParams, run: &RunSettings) -> Result<f64> {
+    let mut storage = VecStorage::new(punch_capacity(p).map_err(core_err)?);
+    let mut world = world_for(&mut storage, p)?;
+    build_punch(&mut world, p).map_err(core_err)?;
+    let dt = set_time_step(&mut world, params(p), run)?;
+    let needed = push_time(p);
+    if run.duration_s < needed {
+        anyhow::bail!(
+            "run.duration_s = {} is shorter than the push ({} m at {} m/s after a {} m ramp \
+             takes {needed:.3} s): set run.duration_s to at least {:.3}",
+            run.duration_s,
+            p.push_m,
+            p.push_speed_mps,
+            p.ramp_m,
+            1.05 * needed
+        );
+    }
+    Ok(dt)
+}
+
+/// Runs the punch test.
+pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
+    let started = std::time::Instant::now();
+    let mut storage = VecStorage::new(punch_capacity(p).map_err(core_err)?);
+    let mut world = world_for(&mut storage, p)?;
+    let layout = build_punch(&mut world, p).map_err(core_err)?;
+    let dt = set_time_step(&mut world, params(p), run)?;
+    let platter = layout.platter as usize;
+    let x0 = world.position(platter).x;
+    let heads: Vec<(usize, Vec3)> = layout
+        .posts
+        .iter()
+        .flatten()
+        .map(|post| (post.head as usize, world.position(post.head as usize)))
+        .collect();
+    let wires =
+        layout.mesh.first_bond as usize..(layout.mesh.first_bond + layout.mesh.bonds) as usize;
+    let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
+    let mut series = Table::new(
+        "timeseries",
+        &[
+            "time_s",
+            "displacement_m",
+            "force_n",
+            "work_j",
+            "kinetic_j",
+            "kinetic_over_work",
+        ],
+    );
+    let every = (run.output_interval_s / dt).round().max(1.0) as u64;
+    let frame_every = run
+        .frame_interval_s
+        .map(|f| (f / dt).round().max(1.0) as u64);
+    let mut out = RunOutput::default();
+    let mut ticker = Ticker::new(2000);
+    let (mut work, mut last_force, mut last_x) = (0.0f64, 0.0f64, 0.0f64);
+    let (mut ratio_max, mut max_tension, mut max_head) = (0.0f64, 0.0f64, 0.0f64);
+    let mut speed_level = -1i64;
+    let total_steps = (run.duration_s / dt).ceil() as u64;
+    let mut step = 0u64;
+    while step < total_steps {
+        let x = world.position(platter).x - x0;
+        if x >= p.push_m {
+            break;
+        }
+        // The ramp in 20 speed levels (each change re-prepares the model), each at the ramp's
+        // speed at the middle of its interval.
+        let t = world.time();
+        let tr = ramp_time(p);
+        let level = if t >= tr { 20 } else { (20.0 * t / tr) as i64 };
+        if level != speed_level {
+            speed_level = level;
+            let v = if level >= 20 {
+                p.push_speed_mps
+            } else {
+                platter_speed(p, (level as f64 + 0.5) / 20.0 * tr)
+            };
+            world
+                .edit_node(platter, |n| {
+                    n.motion = Motion::Prescribed {
+                        velocity: [v, 0.0, 0.0],
+                        angular_velocity: [0.0; 3],
+                    }
+                })
+                .map_err(core_err)?;
+        }
+        world.step_with(ctl.executor).map_err(core_err)?;
+        step += 1;
+        let x = world.position(platter).x - x0;
+        let force = -world.node(platter).force.x;
+        work += 0.5 * (force + last_force) * (x - last_x);
+        (last_force, last_x) = (force, x);
+        if step.is_multiple_of(every) {
+            let kinetic = world.kinetic_energy();
+            let ratio = if work > 0.0 { kinetic / work } else { 0.0 };
+            if x >= CHECK_FROM * p.push_m {
+                ratio_max = ratio_max.max(ratio);
+            }
+            for i in wires.clone() {
+                max_tension = max_tension.max(world.bond_axial(i));
+            }
+            for (h, at) in &heads {
+                max_head = max_head.max((world.position(*h) - *at).length());
+            }
+            curve.push(vec![x, force]);
+            series.push(vec![world.time(), x, force, work, kinetic, ratio]);
+        }
+        if frame_every.is_some_and(|f| step.is_multiple_of(f)) {
+            out.frames.push(frame(&world, &layout));
+        }
+        if ticker.tick(ctl, world.time(), run.duration_s) {
+            out.interrupted = true;
+            break;
+        }
+    }
+    out.frames.push(frame(&world, &layout));
+    let xs: Vec<f64> = curve.rows.iter().map(|r| r[0]).collect();
+    let ys: Vec<f64> = curve.rows.iter().map(|r| r[1]).collect();
+    let travel = xs.last().copied().unwrap_or(0.0);
+    let final_force = ys.last().copied().unwrap_or(0.0);
+    let d = p.platter_diameter();
+    let plateau = p.mesh.wire_plateau_n;
+    // A double twist is two wires: its plateau is twice a wire's.
+    let wires_over = wires
+        .clone()
+        .filter(|&i| {
+            let cap = match world.bonds()[i].law {
+                BondLaw::MeshWire(w) => w.params.plateau_force,
+                _ => plateau,
+            };
+            world.bond_axial(i) > 1.05 * cap
+        })
+        .count();
+    let quasi_static_ok = ratio_max <= KINETIC_LIMIT;
+    let mut s = Map::new();
+    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
+    s.insert("steps".into(), json!(world.steps()));
+    s.insert("simulated_s".into(), json!(world.time()));
+    s.insert("dt_s".into(), json!(dt));
+    s.insert("wall_s".into(), json!(started.elapsed().as_secs_f64()));
+    s.insert("nodes".into(), json!(world.node_count()));
+    s.insert("bonds".into(), json!(world.bonds().len()));
+    s.insert("post_case".into(), json!(p.post_case));
+    s.insert("posts".into(), json!(p.posts));
+    s.insert("platter_diameter_m".into(), json!(d));
+    s.insert("platter_ratio".into(), json!(p.platter_ratio));
+    s.insert("travel_m".into(), json!(travel));
+    s.insert(
+        "initial_stiffness_n_per_m".into(),
+        json!(slope(&xs, &ys, 0.0, 0.1)),
+    );
+    s.insert("final_force_n".into(), json!(final_force));
+    s.insert(
+        "final_force_over_diameter_n_per_m".into(),
+        json!(final_force / d),
+    );
+    s.insert("max_wire_tension_n".into(), json!(max_tension));
+    s.insert("wires_over_plateau_5pct".into(), json!(wires_over));
+    s.insert("max_post_head_deflection_m".into(), json!(max_head));
+    s.insert("external_work_j".into(), json!(work));
+    s.insert("kinetic_over_work_max".into(), json!(ratio_max));
+    s.insert("quasi_static_ok".into(), json!(quasi_static_ok));
+    out.summary = s;
+    out.plots.push(PlotSpec {
+        file: "force_displacement.png".into(),
+        title: format!(
+            "Punch test, posts {:?}, D/L = {:.3}",
+            p.post_case, p.platter_ratio
+        ),
+        x_label: "platter displacement (m)".into(),
+        y_label: "platter force (N)".into(),
+        curves: vec![Curve {
+            table: "force_displacement".into(),
+            x: "displacement_m".into(),
+            y: "force_n".into(),
+            label: "reaction on the platter".into(),
+            band: None,
+        }],
+    });
+    out.tables.push(curve);
+    out.tables.push(series);
+    if !quasi_static_ok {
+        eprintln!(
+            "warning: the punch test was not quasi-static: kinetic energy reached {:.2} % of \
+             the external work (limit 1 %; summary.json: quasi_static_ok = false); lower \
+             model.push_speed_mps or model.mesh.mass_scale",
+            100.0 * ratio_max
+        );
+    }
+    Ok(out)
+}
+
+/// A ParaView frame: the panel, selvedge and posts as lines with their axial force (the
+/// wire tensions) as cell data, and the platter as a point with its radius.
+fn frame(w: &World<'_>, layout: &PunchLayout) -> Frame {
+    let n = layout.platter as usize;
+    let points: Vec<[f64; 3]> = (0..n).map(|i| w.position(i).to_array()).collect();
+    let bonds = w.bonds();
+    let platter = w.node(n);
+    Frame {
+        time_s: w.time(),
+        bodies: vec![
+            PolyBody {
+                name: "panel".into(),
+                points,
+                lines: bonds.iter().map(|b| [b.a, b.b]).collect(),
+                point_data: vec![],
+                cell_data: vec![(
+                    "tension_n".into(),
+                    (0..bonds.len()).map(|i| w.bond_axial(i)).collect(),
+                )],
+            },
+            PolyBody {
+                name: "platter".into(),
+                points: vec![platter.pos.to_array()],
+                lines: vec![],
+                point_data: vec![("radius_m".into(), vec![platter.radius])],
+                cell_data: vec![],
+            },
+        ],
+    }
+}
