@@ -172,15 +172,21 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> 
 /// build the model (about 0.1 s for a rockfall scenario).
 pub fn parse_checked_before(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
     let parsed: ScenarioFile = deserialize_toml(src, file)?;
-    Ok(Scenario {
-        meta: parsed.scenario,
-        run: parsed.run,
-        model: parsed.model,
-        instruments: parsed.instruments,
-        output: parsed.output,
-        source: src.to_string(),
-        file: file.to_string(),
-    })
+    Ok(parsed.into_scenario(src, file))
+}
+
+impl ScenarioFile {
+    fn into_scenario(self, src: &str, file: &str) -> Scenario {
+        Scenario {
+            meta: self.scenario,
+            run: self.run,
+            model: self.model,
+            instruments: self.instruments,
+            output: self.output,
+            source: src.to_string(),
+            file: file.to_string(),
+        }
+    }
 }
 
 /// Checks a scenario given as text (`file` names it in messages).
@@ -250,13 +256,5 @@ pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
         diagnostics.sort_by_key(|d| (d.line, d.column));
         return Err(ScenarioError { diagnostics });
     }
-    Ok(Scenario {
-        meta: parsed.scenario,
-        run: parsed.run,
-        model: parsed.model,
-        instruments: parsed.instruments,
-        output: parsed.output,
-        source: src.to_string(),
-        file: file.to_string(),
-    })
+    Ok(parsed.into_scenario(src, file))
 }

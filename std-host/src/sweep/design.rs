@@ -22,6 +22,7 @@
 //! machine and for any worker count), mapped linearly onto `min … max` and rounded to 6
 //! significant digits.
 
+use super::replicates::{splitmix64, unit};
 use serde::Deserialize;
 use toml::Value;
 
@@ -239,20 +240,19 @@ pub fn unit_samples(kind: DesignKind, n: usize, dims: usize, seed: u64) -> Vec<V
     }
 }
 
-/// SplitMix64 (Steele, Lea and Flood 2014): small, fast, and the same on every machine.
+/// A SplitMix64 stream ([`splitmix64`] of a counter stepped by the golden ratio): small,
+/// fast, and the same on every machine.
 struct SplitMix64(u64);
 
 impl SplitMix64 {
     fn next(&mut self) -> u64 {
+        let out = splitmix64(self.0);
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
+        out
     }
     /// Uniform in `[0, 1)` with 53 random bits.
     fn unit(&mut self) -> f64 {
-        (self.next() >> 11) as f64 / 9_007_199_254_740_992.0
+        unit(self.next())
     }
 }
 

@@ -83,7 +83,7 @@ pub fn perturbed(base: f64, offset: f64) -> f64 {
 }
 
 /// SplitMix64 (Steele, Lea and Flood 2014): one 64-bit output per input.
-fn splitmix64(x: u64) -> u64 {
+pub(super) fn splitmix64(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
     z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
     z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
@@ -91,7 +91,7 @@ fn splitmix64(x: u64) -> u64 {
 }
 
 /// The top 53 bits as a number in [0, 1).
-fn unit(x: u64) -> f64 {
+pub(super) fn unit(x: u64) -> f64 {
     (x >> 11) as f64 / (1u64 << 53) as f64
 }
 
