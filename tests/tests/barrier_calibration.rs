@@ -153,6 +153,30 @@ fn ring_groups_break_at_loads_that_converge_in_nodes() {
     }
 }
 
+/// The coarse tier (`ring.model = "coarse"`, an octagon with the uncalibrated defaults) keeps
+/// the bundle's strength: its single ring breaks within 2 % of 2·F_b, as the fine ring does,
+/// with both legs at F_b. (Its force–displacement curve is not the fine ring's yet:
+/// docs/barrier-model.md, "The coarse tier".)
+#[test]
+fn coarse_single_ring_breaks_at_the_bundle_strength() {
+    let mut p = RingTensileParams {
+        pull_speed_mps: 0.01,
+        ..RingTensileParams::default()
+    };
+    p.ring.model = ringnet_core::model::RingModel::Coarse;
+    let out = run_model(ModelSection::RingTensile(p), 0.25 / 0.01);
+    assert!(
+        num(&out, "bonds_broken") > 0.0,
+        "the coarse ring did not break"
+    );
+    let target = target_break_load(&p);
+    let peak = num(&out, "peak_force_n");
+    assert!(
+        ((peak - target) / target).abs() < 0.02,
+        "coarse ring breaks at {peak} N, target {target} N"
+    );
+}
+
 /// What a transducer reads, checked on ring groups pulled quasi-statically (0.01 m/s for
 /// 12 s, kinetic energy below 1 % of strain energy): in equilibrium the whole contact force
 /// between two linked rings is what the link transmits, so in the chain of three each link's

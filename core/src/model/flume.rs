@@ -194,7 +194,7 @@ pub mod tags {
 pub fn capacity(p: &RockfallParams) -> Capacity {
     // Saturating: this may run on unchecked parameters (check() refuses them afterwards).
     let rings = (p.net.rows.min(10_000) as usize) * (p.net.columns.min(10_000) as usize);
-    let ring_nodes = rings.min(10_000) * p.ring.nodes.min(1000) as usize;
+    let ring_nodes = rings.min(10_000) * p.ring.node_count().min(1000) as usize;
     let perimeter = perimeter_count(&p.net);
     let loops = (perimeter + 4) * 8;
     // Rope: perimeter legs plus the corner legs, generously.

@@ -5,6 +5,7 @@
 //! firmware and the full barrier on the host. Each returns the index ranges a run needs to
 //! read its instruments (which nodes are which ring, which pair of rings a transducer links).
 
+pub mod coarse;
 pub mod flume;
 pub mod mesh;
 pub mod mesh_rigs;
@@ -16,6 +17,7 @@ pub mod ring;
 pub mod rope;
 pub mod tensile;
 
+pub use coarse::{CoarseRing, RingModel};
 pub use params::*;
 
 use crate::real::{Real, Vec3};

@@ -182,7 +182,7 @@ pub fn add_net(
         first_bond: world.bonds().len() as u32,
         rows: p.rows,
         columns: p.columns,
-        nodes_per_ring: ring.nodes,
+        nodes_per_ring: ring.node_count(),
         origin,
         axes: *axes,
         column_pitch: column_pitch(p, ring),

@@ -127,6 +127,10 @@ pub struct RingParams {
     /// Contact capsule radius of the wire bundle, m; 0 = `r_w·√n_w` (the radius of a circle of
     /// the bundle's wire area: 3.97 mm for 7 × 3 mm).
     pub capsule_radius_m: Real,
+    /// `"fine"` (the default: `nodes` nodes) or `"coarse"` (the calibrated ring of `coarse`).
+    pub model: super::RingModel,
+    /// The coarse ring's node count and calibration (used when `model = "coarse"`).
+    pub coarse: super::CoarseRing,
 }
 
 impl Default for RingParams {
@@ -152,11 +156,34 @@ impl Default for RingParams {
             bond_damping_ratio: 0.02,
             saddle_m: 0.035,
             capsule_radius_m: 0.0,
+            model: super::RingModel::Fine,
+            coarse: super::CoarseRing::default(),
         }
     }
 }
 
 impl RingParams {
+    /// True for the coarse tier.
+    pub fn is_coarse(&self) -> bool {
+        self.model == super::RingModel::Coarse
+    }
+    /// Nodes per ring of the model in use.
+    pub fn node_count(&self) -> u32 {
+        if self.is_coarse() {
+            self.coarse.nodes
+        } else {
+            self.nodes
+        }
+    }
+    /// Radius of the circle the ring's nodes sit on, m.
+    pub fn node_circle_radius(&self) -> Real {
+        let scale = if self.is_coarse() {
+            self.coarse.radius_scale
+        } else {
+            1.0
+        };
+        0.5 * self.diameter_m * scale
+    }
     /// Contact capsule radius, m.
     pub fn capsule_radius(&self) -> Real {
         if self.capsule_radius_m > 0.0 {

@@ -34,7 +34,7 @@ impl RingIndex {
 
 /// Position of the ring's centre line at angle `phi`.
 pub fn point(center: Vec3, axes: &Axes, p: &RingParams, phi: Real) -> Vec3 {
-    let r = 0.5 * p.diameter_m;
+    let r = p.node_circle_radius();
     center
         + axes.at(
             r * m::cos(phi),
@@ -60,16 +60,63 @@ pub fn beam(p: &RingParams) -> BeamParams {
             b.shear_strength = p.shear_strength_pa;
         }
     }
+    if p.is_coarse() {
+        // E·A by `axial_scale`, E·I by `bending_scale`: the modulus carries the first, the
+        // second-moment factor the ratio. Strengths stay forces and moments of the bundle.
+        let c = &p.coarse;
+        let stress_to_force = b.area();
+        let force = b.tensile_strength * stress_to_force;
+        b.young *= c.axial_scale;
+        b.shear_modulus *= c.axial_scale;
+        b.bending_scale = c.bending_scale / c.axial_scale;
+        b.plastic_moment *= c.moment_scale;
+        if b.plastic_moment.is_finite() {
+            b.hinge_hardening = c.hinge_hardening * b.plastic_moment;
+        }
+        b.tensile_strength = force / stress_to_force;
+    }
     b
 }
 
 /// Checks ring parameters.
 pub fn check(p: &RingParams) -> Result<()> {
-    let checks: [(&'static str, Real, bool); 8] = [
+    let c = &p.coarse;
+    let factor = |x: Real| x > 0.0 && x.is_finite();
+    let checks: [(&'static str, Real, bool); 14] = [
         (
             "ring.nodes (6 to 1000)",
             p.nodes as Real,
             p.nodes >= 6 && p.nodes <= 1000,
+        ),
+        (
+            "ring.coarse.nodes (6 to 12)",
+            c.nodes as Real,
+            c.nodes >= 6 && c.nodes <= 12,
+        ),
+        (
+            "ring.coarse.radius_scale (0.9 to 1.2)",
+            c.radius_scale,
+            (0.9..=1.2).contains(&c.radius_scale),
+        ),
+        (
+            "ring.coarse.axial_scale (> 0)",
+            c.axial_scale,
+            factor(c.axial_scale),
+        ),
+        (
+            "ring.coarse.bending_scale (> 0)",
+            c.bending_scale,
+            factor(c.bending_scale),
+        ),
+        (
+            "ring.coarse.hinge_hardening (>= 0)",
+            c.hinge_hardening,
+            c.hinge_hardening >= 0.0 && c.hinge_hardening.is_finite(),
+        ),
+        (
+            "ring.coarse.moment_scale (> 0)",
+            c.moment_scale,
+            factor(c.moment_scale),
         ),
         ("ring.diameter_m", p.diameter_m, p.diameter_m > 0.0),
         (
@@ -110,7 +157,7 @@ pub fn add_ring(
     tag: u32,
 ) -> Result<RingIndex> {
     check(p)?;
-    let n = p.nodes;
+    let n = p.node_count();
     let mut length: Real = 0.0;
     for k in 0..n {
         let a = point(center, axes, p, 2.0 * PI * k as Real / n as Real);

@@ -93,7 +93,7 @@ pub fn ring_capacity(p: &RingTensileParams) -> Capacity {
         RingGroup::Chain3 => 3,
         RingGroup::Square2x2 => 4,
     };
-    let nodes = rings * p.ring.nodes as usize + 8;
+    let nodes = rings * p.ring.node_count() as usize + 8;
     Capacity {
         nodes,
         bonds: nodes,
@@ -122,7 +122,7 @@ pub fn contact_speed_bound(p: &RingTensileParams) -> Real {
     let overlap = m::pow(force / k_hertz, 2.0 / 3.0);
     // Node mass of the ring, and half of it for two equal nodes.
     let length = PI * p.ring.diameter_m;
-    let m_eff = 0.5 * p.ring.linear_density() * length / p.ring.nodes as Real;
+    let m_eff = 0.5 * p.ring.linear_density() * length / p.ring.node_count() as Real;
     // ½·m·v² = (2/5)·k·δ^{5/2}
     m::sqrt(0.8 * k_hertz * m::pow(overlap, 2.5) / m_eff)
 }
@@ -154,7 +154,8 @@ pub fn build_ring_test(world: &mut World<'_>, p: &RingTensileParams) -> Result<T
         ring.saddle_m = 0.035 * p.ring.diameter_m / 0.3;
     }
     let net = add_net(world, Vec3::ZERO, &Axes::WORLD, &net_p, &ring, steel, 0)?;
-    let r = 0.5 * ring.diameter_m;
+    // The bars start 1 mm clear of the wire (of the coarse ring's node circle in that tier).
+    let r = ring.node_circle_radius();
     let gap = ring.capsule_radius() + p.bar_radius_m + 0.001;
     // One bar per column, along z (across the rings' plane), 0.1 m long.
     let bar = |world: &mut World<'_>, x: Real, y: Real, motion: Motion| -> Result<[u32; 2]> {

@@ -102,7 +102,8 @@ impl World<'_> {
                 check_positive("beam.radius", p.radius)?;
                 check_positive("beam.shear_coefficient", p.shear_coefficient)?;
                 check_range("beam.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
-                check_range("beam.bending_scale", p.bending_scale, 1e-9, 1.0)?;
+                // Above 1: a calibrated element stiffer in bending than its circle (the coarse ring).
+                check_range("beam.bending_scale", p.bending_scale, 1e-9, 1e3)?;
                 check_range("beam.hinge_hardening", p.hinge_hardening, 0.0, Real::MAX)?;
                 BondLaw::Beam(BeamBond::new(p, l0, m_red))
             }
