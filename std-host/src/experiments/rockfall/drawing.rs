@@ -75,7 +75,9 @@ fn hardware(w: &World<'_>, l: &RockfallLayout) -> PolyBody {
     }
 }
 
-pub(super) fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
+/// The ParaView frame of the present state, stamped `time_s` (seconds since the release, the
+/// time base of every rockfall output).
+pub(super) fn frame(w: &World<'_>, l: &RockfallLayout, time_s: f64) -> Frame {
     let net_nodes = l.net.nodes();
     let net_bonds = l.net.first_bond as usize
         ..(l.net.first_bond + l.net.rings() * l.net.nodes_per_ring) as usize;
@@ -83,7 +85,7 @@ pub(super) fn frame(w: &World<'_>, l: &RockfallLayout) -> Frame {
     let rope_bonds = l.rope.first_bond as usize..(l.rope.first_bond + l.rope.bonds) as usize;
     let b = w.node(l.boulder as usize);
     Frame {
-        time_s: w.time(),
+        time_s,
         bodies: vec![
             body(
                 "net",

@@ -361,9 +361,10 @@ pub fn run(
     let col_refs: Vec<&str> = cols.iter().map(|s| s.as_str()).collect();
     let mut series = Table::new("timeseries", &col_refs);
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
+    // Frames on rows: a whole number of output intervals apart.
     let frame_every = run
         .frame_interval_s
-        .map(|f| (f / dt).round().max(1.0) as u64);
+        .map(|f| every * (f / (every as f64 * dt)).round().max(1.0) as u64);
     let mut first_contact: Option<f64> = None;
     // Signal 0 is the impact force, 1..=n the transducer readings, n+1..=2n the forces the
     // links transmit: peaks over 1 ms windows from the first contact on (what the 1 kHz
@@ -478,7 +479,7 @@ pub fn run(
         }
         if let Some(fe) = frame_every {
             if k.is_multiple_of(fe) {
-                out.frames.push(frame(&world, &layout));
+                out.frames.push(frame(&world, &layout, t - release_time));
             }
         }
         if let Some(t0) = first_contact {
