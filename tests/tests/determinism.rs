@@ -1,5 +1,5 @@
 //! Determinism: run twice, golden digests per precision, energy balance of the reference
-//! model. (The firmware reproduces the host f32 digest: see firmware_qemu.rs.)
+//! model and of the coarse twin. (The firmware reproduces the host f32 digest: see firmware_qemu.rs.)
 
 // The cases are compiled once per precision: their `as f64` casts convert in the f32 module
 // and are no-ops in the f64 one.
@@ -9,6 +9,7 @@ mod double {
     use ringnet_core as rc;
     const IS_F32: bool = false;
     const GOLDEN: u64 = 0xe95a_4c66_df5d_6afc;
+    const COARSE_GOLDEN: u64 = 0x30e5_e4f5_adf3_51ab;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }
@@ -17,6 +18,7 @@ mod single {
     use ringnet_core_f32 as rc;
     const IS_F32: bool = true;
     const GOLDEN: u64 = 0xbc48_468f_d57b_8a3e;
+    const COARSE_GOLDEN: u64 = 0x7255_ecee_e4b3_b001;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }

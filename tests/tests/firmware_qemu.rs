@@ -1,4 +1,4 @@
-//! The firmware reproduces the host's f32 reference digest bit for bit.
+//! The firmware reproduces the host's f32 digests bit for bit.
 //!
 //! Builds `ringnet-firmware` for `thumbv7em-none-eabihf` (release, in the shared target dir),
 //! runs it on QEMU's `mps2-an386` (Cortex-M4F) with semihosting, decodes its defmt output with
@@ -10,6 +10,9 @@
 //!
 //! with `ringnet_core_f32::demo::reference_digest(steps)` computed here on the host.
 //!
+//! The coarse twin's timing binary (`ringnet-twin-timing`) runs under `-icount` and is held to
+//! its instruction bound per step, and to the host's digest.
+//!
 //! Needs `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target; `.ci/run`
 //! installs all three. A missing tool is a failure, not a skip.
 
@@ -20,8 +23,10 @@ use std::process::{Command, Stdio};
 const TARGET: &str = "thumbv7em-none-eabihf";
 const QEMU: &str = "qemu-system-arm";
 const DEFMT_PRINT: &str = "defmt-print";
-/// Seconds QEMU may run before `timeout` kills it (a release run takes well under a second).
-const QEMU_TIMEOUT_S: &str = "60";
+/// Seconds QEMU may run before `timeout` kills it (the monitoring firmware's run takes about
+/// 3 s; the twin's timing run 12 s alone under `-icount`, up to three times that while other
+/// QEMUs share the cores under `cargo test`).
+const QEMU_TIMEOUT_S: &str = "120";
 
 fn workspace_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR"))
@@ -44,9 +49,15 @@ fn require_tool(tool: &str) {
     }
 }
 
-/// Builds the firmware like `cargo fw` does and returns the ELF's path (from cargo's JSON
-/// messages, so any target-dir setting is honoured).
+/// Builds the firmware like `cargo fw` does and returns the path of the monitoring firmware's
+/// ELF.
 fn build_firmware() -> PathBuf {
+    build_firmware_bin("ringnet-firmware")
+}
+
+/// Builds the firmware crate like `cargo fw` does and returns the path of its binary `bin`
+/// (from cargo's JSON messages, so any target-dir setting is honoured).
+fn build_firmware_bin(bin: &str) -> PathBuf {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".to_string());
     let output = Command::new(cargo)
         .current_dir(workspace_root())
@@ -72,10 +83,10 @@ fn build_firmware() -> PathBuf {
     stdout
         .lines()
         .filter(|l| l.contains(r#""reason":"compiler-artifact""#))
-        .filter(|l| l.contains(r#""name":"ringnet-firmware""#))
+        .filter(|l| l.contains(&format!(r#""name":"{bin}""#)))
         .find_map(|l| json_string_field(l, "executable"))
         .map(PathBuf::from)
-        .expect("cargo reported no ringnet-firmware executable")
+        .unwrap_or_else(|| panic!("cargo reported no {bin} executable"))
 }
 
 /// The value of `"key":"value"` in one line of cargo's JSON (paths need no unescaping on the
@@ -97,10 +108,16 @@ fn json_string_field(line: &str, key: &str) -> Option<String> {
 
 /// Runs the ELF under QEMU piped into defmt-print; returns the decoded text.
 fn run_on_qemu(elf: &Path) -> String {
+    run_on_qemu_with(elf, &[])
+}
+
+/// [`run_on_qemu`] with extra QEMU arguments.
+fn run_on_qemu_with(elf: &Path, extra: &[&str]) -> String {
     let mut qemu = Command::new("timeout")
         .arg(QEMU_TIMEOUT_S)
         .arg(QEMU)
         .args(["-cpu", "cortex-m4", "-machine", "mps2-an386", "-nographic"])
+        .args(extra)
         .args(["-semihosting-config", "enable=on,target=native", "-kernel"])
         .arg(elf)
         .stdin(Stdio::null())
@@ -177,6 +194,72 @@ fn firmware_digest_matches_host_f32_digest() {
         digest, host,
         "firmware (Cortex-M4F, QEMU) digest {digest:#018x} != host f32 digest {host:#018x} \
          after {steps} steps; firmware output:\n{text}"
+    );
+}
+
+/// Bound on the coarse twin's worst step after the first, in instructions (measured
+/// 2026-12-23: 230,400, step 14,924, rustc 1.95 release build): 30 % above the measured figure,
+/// room for compiler and code drift, well below what would change the twin's real-time factor
+/// story in `docs/hil.md`.
+const TWIN_WORST_STEP_BOUND: u64 = 300_000;
+/// Bound on the twin's first step (set-up: contact laws, shapes, the first neighbour list), in
+/// instructions (measured 357,080), with the same 30 %.
+const TWIN_FIRST_STEP_BOUND: u64 = 465_000;
+
+/// The field `key=` of `line` as a number.
+fn number(line: &str, key: &str) -> u64 {
+    let start = line
+        .find(key)
+        .unwrap_or_else(|| panic!("no `{key}` in line {line:?}"))
+        + key.len();
+    let text = line[start..].split_whitespace().next().unwrap_or("");
+    let parsed = match text.strip_prefix("0x") {
+        Some(hex) => u64::from_str_radix(hex, 16),
+        None => text.parse(),
+    };
+    parsed.unwrap_or_else(|e| panic!("bad {key} {text:?} in {line:?}: {e}"))
+}
+
+/// The coarse twin (`demo::build_coarse`) on the Cortex-M4F under `qemu -icount shift=0`
+/// (1 ns of virtual time per instruction; SysTick at 25 MHz: 40 instructions a tick): its
+/// digest after the whole impact equals the host's f32 digest, the tick check's loop of
+/// 200,000 instructions reads 5,000 ticks (so ticks × 40 are instructions), and no step's
+/// instruction count passes its bound ([`TWIN_WORST_STEP_BOUND`], [`TWIN_FIRST_STEP_BOUND`]).
+#[test]
+fn coarse_twin_matches_the_host_and_stays_within_its_instruction_bound() {
+    require_tool(QEMU);
+    require_tool(DEFMT_PRINT);
+    let elf = build_firmware_bin("ringnet-twin-timing");
+    let text = run_on_qemu_with(&elf, &["-icount", "shift=0"]);
+    let line = |prefix: &str| {
+        text.lines()
+            .find(|l| l.contains(prefix))
+            .unwrap_or_else(|| panic!("no `{prefix}` line in the output:\n{text}"))
+            .to_string()
+    };
+    let check = line("tick_check");
+    assert_eq!(
+        number(&check, "ticks=") * 40,
+        number(&check, "loop_instructions="),
+        "SysTick does not count 40 instructions a tick under -icount shift=0: {check}"
+    );
+    let twin = line("coarse_twin");
+    let steps = number(&twin, "steps=") as u32;
+    let host = ringnet_core_f32::demo::coarse_digest(steps).expect("host coarse twin");
+    assert_eq!(
+        number(&twin, "digest="),
+        host,
+        "firmware coarse twin digest differs from the host's f32 digest {host:#018x}: {twin}"
+    );
+    let worst = number(&twin, "worst_step_ticks=") * 40;
+    let first = number(&twin, "first_step_ticks=") * 40;
+    assert!(
+        worst <= TWIN_WORST_STEP_BOUND,
+        "the twin's worst step takes {worst} instructions, bound {TWIN_WORST_STEP_BOUND}: {twin}"
+    );
+    assert!(
+        first <= TWIN_FIRST_STEP_BOUND,
+        "the twin's first step takes {first} instructions, bound {TWIN_FIRST_STEP_BOUND}: {twin}"
     );
 }
 

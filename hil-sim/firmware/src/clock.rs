@@ -15,10 +15,17 @@ static MS: AtomicU32 = AtomicU32::new(0);
 
 /// Starts the 1 ms tick.
 pub fn init(syst: &mut SYST) {
+    start_counter(syst);
+    syst.enable_interrupt();
+}
+
+/// Runs the SysTick counter over the 1 ms period without its interrupt (for timing code
+/// before [`init`]).
+pub fn start_counter(syst: &mut SYST) {
     syst.set_clock_source(SystClkSource::Core);
     syst.set_reload(TICKS_PER_MS - 1);
     syst.clear_current();
-    syst.enable_interrupt();
+    syst.disable_interrupt();
     syst.enable_counter();
 }
 

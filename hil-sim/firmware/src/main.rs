@@ -25,12 +25,14 @@
 #![no_main]
 
 mod clock;
+mod runtime;
 mod stack;
 mod uart;
 
 use cortex_m::peripheral::DWT;
-use cortex_m_rt::{entry, exception, ExceptionFrame};
+use cortex_m_rt::{entry, exception};
 use cortex_m_semihosting::debug::{self, EXIT_FAILURE, EXIT_SUCCESS};
+use runtime::{fail, halt};
 // Transport of the defmt frames: semihosting SYS_WRITE to the host's stdout.
 use defmt_semihosting as _;
 use ringnet_core_f32::demo::reference_digest;
@@ -241,20 +243,6 @@ fn main() -> ! {
     halt()
 }
 
-/// Logs `msg` and exits QEMU with a failure status.
-fn fail(msg: &str) -> ! {
-    defmt::println!("error: {=str}", msg);
-    debug::exit(EXIT_FAILURE);
-    halt()
-}
-
-/// Parks the core once semihosting exit has returned (it does not on QEMU).
-fn halt() -> ! {
-    loop {
-        cortex_m::asm::wfi();
-    }
-}
-
 #[exception]
 fn SysTick() {
     clock::on_tick();
@@ -270,25 +258,4 @@ unsafe fn DefaultHandler(irqn: i16) {
         defmt::println!("error: unexpected exception or interrupt {=i16}", irqn);
         debug::exit(EXIT_FAILURE);
     }
-}
-
-#[panic_handler]
-fn panic(info: &core::panic::PanicInfo) -> ! {
-    defmt::println!("panic: {}", defmt::Display2Format(info));
-    debug::exit(EXIT_FAILURE);
-    halt()
-}
-
-/// `defmt::panic!` and failed `defmt::assert!`s end here.
-#[defmt::panic_handler]
-fn defmt_panic() -> ! {
-    debug::exit(EXIT_FAILURE);
-    halt()
-}
-
-#[exception]
-unsafe fn HardFault(frame: &ExceptionFrame) -> ! {
-    defmt::println!("hard fault at pc={=u32:#010x}", frame.pc());
-    debug::exit(EXIT_FAILURE);
-    halt()
 }

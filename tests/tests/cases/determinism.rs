@@ -64,3 +64,42 @@ fn reference_model_exercises_contacts() {
     assert!(most >= 2, "at most {most} contacts touched at once");
     assert!(vz > -2.0, "the ball was not slowed by the net: vz = {vz} m/s");
 }
+
+/// Golden digest of the coarse twin after its whole impact (`demo::COARSE_STEPS`); the
+/// firmware's timing binary reproduces the f32 one (firmware_qemu.rs). Same rule as
+/// [`golden_digest`] when it changes.
+#[test]
+fn coarse_twin_golden_digest() {
+    let got = rc::demo::coarse_digest(rc::demo::COARSE_STEPS).unwrap();
+    assert_eq!(got, COARSE_GOLDEN, "coarse twin digest changed: {got:#018x}");
+}
+
+/// The coarse twin does what its doc promises within `COARSE_STEPS`: the ball strikes, the
+/// net stops it (its velocity turns upward) and throws it back up (at the end it moves up at
+/// more than half its 2 m/s strike speed; the light net stays draped over it), no bond breaks,
+/// and the energy balance closes. Measured: the ball turns at 0.155 s and moves up at
+/// 1.97 m/s at 0.2 s; balance error 0.11 J (f64) against the ball's 222 J; bound 0.5 % of that
+/// (10× margin in f64, room for the f32 rounding of the bonds' strain energy).
+#[test]
+fn coarse_twin_catches_and_throws_back_the_ball() {
+    let mut storage = rc::demo::CoarseStorage::new();
+    let mut w = World::new(storage.buffers(), Params::new(rc::demo::COARSE_DT)).unwrap();
+    rc::demo::build_coarse(&mut w).unwrap();
+    w.prepare().unwrap();
+    let ball = w.node_count() - 1;
+    let e0 = w.energy().balance() as f64;
+    let impact = w.energy().kinetic as f64;
+    let (mut worst, mut slowest) = (0.0f64, f64::INFINITY);
+    for k in 0..rc::demo::COARSE_STEPS {
+        w.step().unwrap();
+        slowest = slowest.min((w.node(ball).vel.z as f64).abs());
+        if k % 100 == 0 {
+            worst = worst.max((w.energy().balance() as f64 - e0).abs());
+        }
+    }
+    let vz = w.node(ball).vel.z as f64;
+    assert!(slowest < 0.1, "the net never stopped the ball (slowest |vz| {slowest} m/s)");
+    assert!(vz > 1.0, "the net did not throw the ball back up: vz = {vz} m/s at the end");
+    assert_eq!(w.bonds_broken(), 0);
+    assert!(worst < 0.005 * impact, "balance error {worst:e} J against {impact:e} J");
+}
