@@ -10,8 +10,8 @@
 //!   through its inner end, the rope through its outer end, 2 mm clear of the rod, so it
 //!   slides on both. Its sides are straight, so one beam (and one contact capsule) per side
 //!   gives the whole hoop; more nodes on a side would only add light, stiff modes that cut
-//!   the time step (SPEC §3: stiff small parts should not force a tiny dt). With 8 nodes
-//!   (the layout before 2026-12-17) the model's time step was 4.83 µs, with 4 it is 5.78.
+//!   the time step (SPEC §3: stiff small parts should not force a tiny dt): with 8 nodes a
+//!   hoop, the barrier's time step would be 4.83 µs instead of 5.78 (at N = 24).
 //! * A corner hoop is a fixed circle of 8 nodes around the rope at a post: the rope slides
 //!   and turns in it (SPEC §4: "attached to rigid posts … through rings that let it rotate
 //!   and slide").

@@ -248,8 +248,8 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         )?);
     }
     if wanted("rockfall_test2") {
-        // Rings of 24 nodes, the model this bench has followed since it was written (the
-        // scenario's default is 36 since 2026-12-18), so that its figures stay comparable.
+        // Rings of 24 nodes (the scenario's default is 36), so that this bench's figures stay
+        // comparable with those recorded in docs/performance.md.
         let mut p = RockfallParams::default();
         p.ring.nodes = 24;
         let rs = if quick { 500 } else { 4000 };
