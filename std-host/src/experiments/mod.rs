@@ -62,19 +62,27 @@ pub enum ModelSection {
     MeshShear(Box<MeshShearParams>),
 }
 
-/// Checks a model section before a run (values the types cannot express): returns
-/// `(key path, message)` for each problem. It builds the model in scratch storage, so every
+/// Checks a model section before a run (values the types cannot express): returns each
+/// [`Problem`]. It builds the model in scratch storage, so every
 /// check the core makes (sizes, ranges, geometry, capacity) is made here before a run.
 pub fn validate(
     model: &ModelSection,
     run: &RunSettings,
     instruments: Option<&toml::Table>,
-) -> Vec<(String, String)> {
+) -> Vec<Problem> {
+    let problem = |path: String, message: String| Problem {
+        path,
+        message,
+        core: None,
+    };
     match crate::instruments::InstrumentSettings::from_toml(instruments) {
         Ok(settings) => {
             let problems = settings.validate();
             if !problems.is_empty() {
-                return problems;
+                return problems
+                    .into_iter()
+                    .map(|(path, message)| problem(path, message))
+                    .collect();
             }
         }
         Err(e) => {
@@ -82,9 +90,9 @@ pub fn validate(
             let text = format!("{e:#}");
             return match text.split_once(": ") {
                 Some((path, msg)) if path.starts_with("instruments") && !path.contains(' ') => {
-                    vec![(path.to_string(), msg.to_string())]
+                    vec![problem(path.to_string(), msg.to_string())]
                 }
-                _ => vec![("instruments".to_string(), text)],
+                _ => vec![problem("instruments".to_string(), text)],
             };
         }
     }
@@ -102,7 +110,11 @@ pub fn validate(
     };
     match result {
         Ok(()) => Vec::new(),
-        Err(e) => vec![("model".to_string(), format!("{e:#}"))],
+        Err(e) => vec![Problem {
+            path: "model".to_string(),
+            message: format!("{e:#}"),
+            core: core_error(&e),
+        }],
     }
 }
 
@@ -140,13 +152,33 @@ pub fn set_time_step(
     let critical = world.critical_dt();
     params.dt = run.dt_s.unwrap_or(critical);
     world.set_params(params);
-    world.prepare().map_err(|e| anyhow::anyhow!("{e}"))?;
+    world.prepare().map_err(core_err)?;
     Ok(params.dt)
 }
 
-/// Converts a core error into an error message.
+/// Carries a core error into the host's `anyhow` errors as the typed value: its message is
+/// the core's, and [`core_error`] gets the value back (the scenario checker reads the
+/// parameter's name from it instead of from the text).
 pub fn core_err(e: ringnet_core::Error) -> anyhow::Error {
-    anyhow::anyhow!("{e}")
+    anyhow::Error::new(e)
+}
+
+/// The core error inside `e`, if it came from the core (through [`core_err`], with any
+/// context added since).
+pub fn core_error(e: &anyhow::Error) -> Option<ringnet_core::Error> {
+    e.downcast_ref::<ringnet_core::Error>().copied()
+}
+
+/// A problem found by [`validate`]: the key path it is about, the message, and the core's
+/// error when the core found it (the path is then `model` and the error names the parameter).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// Key path (`model`, `instruments.transducers.noise_n`, …).
+    pub path: String,
+    /// What is wrong, and what to give instead.
+    pub message: String,
+    /// The core's own error, if the core found it.
+    pub core: Option<ringnet_core::Error>,
 }
 
 /// Calls `ctl.progress` at most every `every` steps.

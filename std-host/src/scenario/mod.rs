@@ -215,9 +215,12 @@ pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
     }
     issues.extend(check_run(&parsed.run));
     let sections = serde_json::json!({ "model": &parsed.model, "run": &parsed.run });
-    for (path, message) in
-        experiments::validate(&parsed.model, &parsed.run, parsed.instruments.as_ref())
-    {
+    for problem in experiments::validate(&parsed.model, &parsed.run, parsed.instruments.as_ref()) {
+        let experiments::Problem {
+            path,
+            message,
+            core,
+        } = problem;
         let top = path.split(['.', '[']).next().unwrap_or("");
         let mut path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
             path
@@ -226,7 +229,7 @@ pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
         };
         let mut effective = None;
         if path == "model" {
-            if let Some((p, v)) = core_parameter_path(&sections, &message) {
+            if let Some((p, v)) = core.and_then(|e| core_parameter_path(&sections, &e)) {
                 path = p;
                 effective = v;
             }

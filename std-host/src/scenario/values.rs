@@ -106,29 +106,27 @@ pub(super) fn check_numbers(doc: &Spanned<DeTable<'_>>, issues: &mut Vec<Issue>)
 }
 
 /// The key a core error about the model section is about. The core names a parameter by its
-/// path in the model section (`parameter `boulder.diameter_m` has an invalid value 0`),
-/// sometimes with a remark in parentheses, or two names for one check (`net.rows/columns`,
-/// `pull_speed_mps / bar_radius_m`; then the one whose value is the reported one); a name
-/// that is no model key may be a `[run]` key (`dt_safety`), a name may lack the key's unit
-/// (`global_damping` for `global_damping_per_s`), and a time step above the
-/// critical one is `run.dt_s`. `sections`: `{"model": ..., "run": ...}` as serde writes
-/// them, defaults included. Returns the key path (`model.<name>` for the longest leading part
-/// of the name that is a key) and the key's value if it is a number, string or boolean
-/// (shown for a key that is not in the file).
+/// path in the model section (`boulder.diameter_m`), sometimes with a remark in parentheses,
+/// or two names for one check (`net.rows/columns`, `pull_speed_mps / bar_radius_m`; then the
+/// one whose value is the reported one); a name that is no model key may be a `[run]` key
+/// (`dt_safety`), a name may lack the key's unit (`global_damping` for
+/// `global_damping_per_s`), and a time step above the critical one is `run.dt_s`.
+/// `sections`: `{"model": ..., "run": ...}` as serde writes them, defaults included. Returns
+/// the key path (`model.<name>` for the longest leading part of the name that is a key) and
+/// the key's value if it is a number, string or boolean (shown for a key that is not in the
+/// file); `None` for errors that name no parameter.
 pub(super) fn core_parameter_path(
     sections: &serde_json::Value,
-    message: &str,
+    error: &ringnet_core::Error,
 ) -> Option<(String, Option<String>)> {
-    if message.starts_with("time step dt = ") {
-        let dt = sections["run"]["dt_s"].as_f64().map(|v| format!("{v:?}"));
-        return Some(("run.dt_s".into(), dt));
-    }
-    let (_, rest) = message.split_once("parameter `")?;
-    let (name, rest) = rest.split_once('`')?;
-    let reported: Option<f64> = rest
-        .strip_prefix(" has an invalid value ")
-        .and_then(|v| v.split_whitespace().next())
-        .and_then(|v| v.parse().ok());
+    let (name, reported) = match *error {
+        ringnet_core::Error::TimeStepTooLarge { .. } => {
+            let dt = sections["run"]["dt_s"].as_f64().map(|v| format!("{v:?}"));
+            return Some(("run.dt_s".into(), dt));
+        }
+        ringnet_core::Error::InvalidParameter { name, value } => (name, Some(value)),
+        _ => return None,
+    };
     let name = name.split(" (").next().unwrap_or(name);
     let mut names: Vec<String> = Vec::new();
     for (i, n) in name.split('/').map(str::trim).enumerate() {
