@@ -76,12 +76,11 @@ fn change(a: f64, b: f64) -> f64 {
     ((b - a) / a).abs()
 }
 
-/// A single hinged ring at 24, 48 and 96 nodes: the bending-domain stiffness, the
-/// tensile-domain stiffness and the break load each change by less than 5 % from one N to
-/// the next (the convergence criterion).
-#[test]
-fn single_ring_converges_in_nodes() {
-    let figures: Vec<[f64; 3]> = [24, 48, 96]
+/// A single hinged ring at `nodes[0]`, `nodes[1]`, …: the bending-domain stiffness, the
+/// tensile-domain stiffness and the break load each change by less than 5 % from one N to the
+/// next (the convergence criterion).
+fn assert_single_ring_converges(nodes: &[u32]) {
+    let figures: Vec<[f64; 3]> = nodes
         .iter()
         .map(|&nodes| {
             let mut p = RingTensileParams {
@@ -113,6 +112,23 @@ fn single_ring_converges_in_nodes() {
             );
         }
     }
+}
+
+/// The single ring converges from N = 24 to 48 (`assert_single_ring_converges`).
+#[test]
+fn single_ring_converges_in_nodes() {
+    assert_single_ring_converges(&[24, 48]);
+}
+
+/// The next step, N = 48 to 96, measured: bending stiffness +0.8 %, tensile stiffness −2.8 %,
+/// break load +1.1 %
+/// (docs/barrier-model.md, "Calibration tests"). Not in `cargo test`: the 96-node ring's
+/// small time step makes it the costliest run of the suite (about 2.5 minutes); run it with
+/// `cargo test --test barrier_calibration -- --ignored`.
+#[test]
+#[ignore = "about 2.5 minutes: the N = 96 ring; run with --ignored"]
+fn single_ring_converges_from_48_to_96_nodes() {
+    assert_single_ring_converges(&[48, 96]);
 }
 
 /// Pull speed of the convergence runs, m/s (the shipped scenario pulls at 0.01 m/s; see
