@@ -31,12 +31,28 @@ fn ring_params(p: &RingTensileParams) -> Params {
     params(p.global_damping_per_s, contact_speed_bound(p))
 }
 
+/// Factor on `run.dt_safety` for coarse rings in the rig. At the full safety the octagons'
+/// loaded links go unstable once they carry about 30 kN (kinetic energy growing tenfold every
+/// 1.5 mm of pull, then bonds breaking at 25–65 % of the fine ring's load), a mode the
+/// stability estimate misses (not found yet); at 0.5 of it every coarse pull ran stably and
+/// broke within 1 % of the fine load (single ring, chain of three). Fine rings: 1.
+const COARSE_RIG_DT_FACTOR: f64 = 0.5;
+
+/// `run` with the time-step safety the rig uses for `p`'s rings.
+fn rig_run(p: &RingTensileParams, run: &RunSettings) -> RunSettings {
+    let mut run = run.clone();
+    if p.ring.is_coarse() {
+        run.dt_safety *= COARSE_RIG_DT_FACTOR;
+    }
+    run
+}
+
 /// Builds the ring test in scratch storage and checks it (parameters, time step).
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(ring_capacity(p));
     let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
     build_ring_test(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, ring_params(p), run)
+    set_time_step(&mut world, ring_params(p), &rig_run(p, run))
 }
 
 /// Slope of `y` against `x` by least squares over the rows with `lo ≤ x ≤ hi`.
@@ -67,7 +83,7 @@ pub fn run_ring(
     let mut storage = VecStorage::new(ring_capacity(p));
     let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
     let layout = build_ring_test(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, ring_params(p), run)?;
+    let dt = set_time_step(&mut world, ring_params(p), &rig_run(p, run))?;
     let top: Vec<usize> = layout
         .top_bars
         .iter()
