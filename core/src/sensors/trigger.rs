@@ -11,7 +11,8 @@
 //! window (a camera frame completes after its exposure) is still emitted. Items may come from
 //! several sensors in one sequence, not necessarily in timestamp order.
 //!
-//! The ring buffer is caller-provided storage (`&mut [T]`) for the pre-trigger window of
+//! The ring buffer is caller-provided storage (a `&mut [T]`, or an owned buffer such as a
+//! `Vec<T>` where the trigger must outlive the caller's frame) for the pre-trigger window of
 //! everything pushed: `pre_us · fs + 1` items per channel (e.g. 0.5 s at 1000 Hz for 10
 //! transducers: 5010 samples); items older than the window are dropped. If it is too small, the oldest items still inside the window are
 //! overwritten: they are counted ([`Trigger::overwritten`]) and
@@ -20,6 +21,7 @@
 use crate::error::{Error, Result, Store};
 use crate::real::Real;
 use crate::wire::{Calibration, CameraFrame, Frame, Sample, TriggerEvent};
+use core::marker::PhantomData;
 
 /// Items that carry a timestamp in µs.
 pub trait Stamped {
@@ -130,24 +132,26 @@ pub enum TriggerState {
     },
 }
 
-/// A data-logger trigger over items `T`, with caller-provided ring-buffer storage.
+/// A data-logger trigger over items `T`, with caller-provided ring-buffer storage `S` (a
+/// borrowed `&mut [T]` or `&mut [T; N]`, or an owned buffer).
 #[derive(Debug)]
-pub struct Trigger<'a, T> {
+pub struct Trigger<T, S> {
     cfg: TriggerConfig,
-    buf: &'a mut [T],
+    buf: S,
     head: usize,
     len: usize,
     newest_us: u64,
     state: TriggerState,
     overwritten: u32,
     last_overwritten_us: Option<u64>,
+    item: PhantomData<T>,
 }
 
-impl<'a, T: Stamped + Clone> Trigger<'a, T> {
+impl<T: Stamped + Clone, S: AsRef<[T]> + AsMut<[T]>> Trigger<T, S> {
     /// An armed trigger using `storage` as its pre-trigger ring buffer (its contents are
     /// ignored; it must not be empty).
-    pub fn new(cfg: TriggerConfig, storage: &'a mut [T]) -> Result<Self> {
-        if storage.is_empty() {
+    pub fn new(cfg: TriggerConfig, storage: S) -> Result<Self> {
+        if storage.as_ref().is_empty() {
             return Err(Error::CapacityFull {
                 store: Store::Buffer,
                 capacity: 0,
@@ -162,6 +166,7 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
             state: TriggerState::Armed,
             overwritten: 0,
             last_overwritten_us: None,
+            item: PhantomData,
         })
     }
 
@@ -178,10 +183,11 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
         let ts = item.timestamp_us();
         match self.state {
             TriggerState::Armed => {
+                let buf = self.buf.as_mut();
                 if level.is_some_and(|l| self.cfg.fires(l)) {
                     self.state = TriggerState::Triggered { at_us: ts };
                     for i in 0..self.len {
-                        let it = &self.buf[(self.head + i) % self.buf.len()];
+                        let it = &buf[(self.head + i) % buf.len()];
                         if it.timestamp_us().saturating_add(self.cfg.pre_us) >= ts {
                             emit(it.clone());
                         }
@@ -197,19 +203,19 @@ impl<'a, T: Stamped + Clone> Trigger<'a, T> {
                 // Items stamped before `newest − pre` cannot be in the window of a later trigger.
                 let pre = self.cfg.pre_us;
                 while self.len > 0
-                    && self.buf[self.head].timestamp_us().saturating_add(pre) < self.newest_us
+                    && buf[self.head].timestamp_us().saturating_add(pre) < self.newest_us
                 {
-                    self.head = (self.head + 1) % self.buf.len();
+                    self.head = (self.head + 1) % buf.len();
                     self.len -= 1;
                 }
-                let cap = self.buf.len();
+                let cap = buf.len();
                 if self.len == cap {
-                    self.last_overwritten_us = Some(self.buf[self.head].timestamp_us());
+                    self.last_overwritten_us = Some(buf[self.head].timestamp_us());
                     self.head = (self.head + 1) % cap;
                     self.len -= 1;
                     self.overwritten += 1;
                 }
-                self.buf[(self.head + self.len) % cap] = item;
+                buf[(self.head + self.len) % cap] = item;
                 self.len += 1;
             }
             TriggerState::Triggered { .. } | TriggerState::Done { .. } => {
