@@ -155,6 +155,9 @@ pub struct Control<'a> {
     pub cancel: &'a std::sync::atomic::AtomicBool,
     /// Threads for the step stages (the bits do not depend on it).
     pub executor: &'a crate::parallel::Pool,
+    /// Where the instrument stream goes live as it is recorded (`ringnet hil --live`); an
+    /// experiment that records instruments takes it, the others leave it.
+    pub live: Option<crate::instruments::LiveTap>,
 }
 
 impl Control<'_> {

@@ -6,6 +6,7 @@
 //! ParaView frames removed; nothing else is deleted).
 
 use crate::experiments;
+use crate::instruments::LiveTap;
 use crate::output::{self, RunMeta};
 use crate::parallel::Pool;
 use crate::record::{Control, RunOutput};
@@ -162,11 +163,24 @@ pub fn simulate_with(
     progress: &mut dyn FnMut(f64, f64),
     cancel: &AtomicBool,
 ) -> anyhow::Result<(RunOutput, f64)> {
+    simulate_live(sc, pool, progress, cancel, None)
+}
+
+/// [`simulate_with`], handing the instrument stream to `live` as it is recorded (see
+/// [`crate::instruments::LiveTap`]; the outputs are the same).
+pub fn simulate_live(
+    sc: &Scenario,
+    pool: &Pool,
+    progress: &mut dyn FnMut(f64, f64),
+    cancel: &AtomicBool,
+    live: Option<LiveTap>,
+) -> anyhow::Result<(RunOutput, f64)> {
     let start = Instant::now();
     let mut ctl = Control {
         progress,
         cancel,
         executor: pool,
+        live,
     };
     let out = experiments::run(&sc.model, &sc.run, sc.instruments.as_ref(), &mut ctl)
         .with_context(|| format!("scenario {:?} ({})", sc.meta.name, sc.file))?;

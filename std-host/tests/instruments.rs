@@ -11,9 +11,11 @@ use ringnet::instruments::{InstrumentSettings, Recorder, STREAM_FILE};
 use ringnet::output::{self, OutputSettings, RunMeta};
 use ringnet::record::{GroundTruth, Recording, RigGeometry, RunOutput, Table};
 use ringnet::streams::decode_to_csv;
+use ringnet_core::wire::{self, Frame, MAX_FRAME};
 use std::collections::BTreeMap;
 use std::f64::consts::PI;
 use std::path::Path;
+use std::sync::{Arc, Mutex};
 
 /// Barrier centre, m.
 const CENTRE: [f64; 3] = [0.0, 0.0, 1.0];
@@ -72,9 +74,28 @@ fn net_points(t: f64) -> [[f64; 3]; 2] {
     ]
 }
 
+/// Frames handed live, with the simulated time of the step that handed them.
+type Handed = Arc<Mutex<Vec<(f64, Vec<Frame>)>>>;
+
 /// Runs the recorder from 0 to `t_end` at step `dt`.
 fn record(settings: &InstrumentSettings, dt: f64, t_end: f64) -> Recording {
+    record_with(settings, dt, t_end, None)
+}
+
+/// [`record`], handing the frames to a live tap that keeps them in `live`.
+fn record_with(
+    settings: &InstrumentSettings,
+    dt: f64,
+    t_end: f64,
+    live: Option<Handed>,
+) -> Recording {
     let mut rec = Recorder::new(settings, &rig(), &[1, 2]).unwrap();
+    if let Some(live) = live {
+        rec.set_live(Box::new(move |frames, t| {
+            live.lock().unwrap().push((t, frames.to_vec()));
+            Ok(())
+        }));
+    }
     let n = (t_end / dt).round() as u64;
     for i in 0..=n {
         let t = i as f64 * dt;
@@ -410,6 +431,83 @@ fn untriggered_and_continuous_recordings() {
     let t = table(&rec, "transducer_1");
     assert_eq!(t.rows.len(), 1001);
     assert_eq!(t.rows[0][0], 0.0);
+}
+
+/// The live tap sees the stream file frame for frame, each frame at the end of the step that
+/// made it final: the opening once the transducers are zeroed, the recorded window from the
+/// trigger on (its pre-trigger part at once), each later sample within one step of its instant,
+/// the end frame at the last step; never a frame before its instant.
+#[test]
+fn live_tap_hands_the_stream_file_over_as_it_becomes_final() {
+    let dt = 5e-5;
+    let mut untriggered = InstrumentSettings::default();
+    untriggered.trigger.threshold_n = 50_000.0;
+    let mut continuous = InstrumentSettings::default();
+    continuous.trigger.enabled = false;
+    for (what, st) in [
+        ("triggered", InstrumentSettings::default()),
+        ("untriggered", untriggered),
+        ("continuous", continuous),
+    ] {
+        let live: Handed = Arc::default();
+        let rec = record_with(&st, dt, 1.2, Some(live.clone()));
+        let handed = live.lock().unwrap().clone();
+        // Byte for byte the stream file, and the same as without a tap.
+        let mut bytes = vec![wire::DELIMITER];
+        let mut buf = [0u8; MAX_FRAME];
+        for f in handed.iter().flat_map(|(_, fs)| fs) {
+            let n = wire::encode(f, &mut buf).unwrap();
+            bytes.extend_from_slice(&buf[..n]);
+        }
+        assert_eq!(bytes, rec.streams[0].1, "{what}");
+        assert_eq!(record(&st, dt, 1.2).streams, rec.streams, "{what}");
+        // Never before its instant; handed times never decrease.
+        for (t, fs) in &handed {
+            for f in fs {
+                if let Some(us) = ringnet_hil::schedule::frame_time_us(f) {
+                    assert!(us as f64 <= t * 1e6 + 1e-3, "{what}: {f:?} handed at {t}");
+                }
+            }
+        }
+        assert!(handed.windows(2).all(|w| w[0].0 <= w[1].0), "{what}");
+        let (t_last, last) = handed.last().unwrap();
+        assert!(matches!(last.last(), Some(Frame::End(_))), "{what}");
+        assert!((t_last - 1.2).abs() < dt, "{what}: end at {t_last}");
+        // The opening (header and descriptions) once both channels have read past the 50 ms
+        // tare window.
+        let (t_first, first) = &handed[0];
+        assert!(matches!(first[0], Frame::Header(_)), "{what}");
+        assert!((t_first - 0.05).abs() < 2.0 * dt, "{what}: {t_first}");
+        let s = summary(&rec);
+        match what {
+            "triggered" => {
+                // The whole pre-trigger half second at the trigger's step.
+                assert!(first
+                    .iter()
+                    .all(|f| matches!(f, Frame::Header(_) | Frame::Sensor(_))));
+                let t0 = num(&s, "trigger_time_s");
+                let (t_burst, burst) = &handed[1];
+                assert!((t_burst - t0).abs() < dt, "{t_burst} vs {t0}");
+                let timed: Vec<u64> = burst
+                    .iter()
+                    .filter_map(ringnet_hil::schedule::frame_time_us)
+                    .collect();
+                assert_eq!(timed[0], (t0 * 1e6).round() as u64 - 500_000);
+                // After that, each sample within one step of its instant.
+                for (t, fs) in &handed[2..] {
+                    for f in fs {
+                        if let Frame::Sample(x) = f {
+                            assert!(t * 1e6 - (x.t_us as f64) < dt * 1e6 + 1e-3, "{x:?} at {t}");
+                        }
+                    }
+                }
+            }
+            // Nothing recorded: the opening, and the end frame at the end.
+            "untriggered" => assert_eq!(handed.len(), 2),
+            // Everything: the first 50 ms come with the opening.
+            _ => assert!(first.iter().any(|f| matches!(f, Frame::Sample(_)))),
+        }
+    }
 }
 
 #[test]

@@ -12,6 +12,7 @@ pub fn run_experiment(model: &ModelSection, settings: &RunSettings) -> RunOutput
         progress: &mut progress,
         cancel: &cancel,
         executor: &ringnet::parallel::Pool::Serial,
+        live: None,
     };
     run(model, settings, None, &mut ctl).expect("run")
 }

@@ -11,24 +11,26 @@
 //! ```
 //!
 //! [`Recorder::step`] feeds every instrument the true values of one solver step (the core
-//! models in `ringnet_core::sensors` sample at their own instants `k / rate`) and keeps what
-//! they emit, with the ground truth at the same instants, in memory. [`Recorder::finish`]
-//! plays that sequence through the logger: zeroing (tare) of the transducers, the trigger
-//! with its pre-trigger ring buffer, and writes the recorded window as one stream in the wire
-//! format (`instruments.bin`: header, sensor descriptions, samples, camera frames, the trigger
-//! event, end of stream) plus CSV tables of measured values beside the truth and the tracking
-//! results. The trigger sees the items in the order they were produced, so replaying them at
-//! the end records exactly what a live logger would have recorded. `docs/instruments.md`
-//! documents the models, their defaults and the errors measured.
+//! models in `ringnet_core::sensors` sample at their own instants `k / rate`) and passes what
+//! they emit, with the ground truth at the same instants, to the data logger: zeroing (tare)
+//! of the transducers, the trigger with its pre-trigger ring buffer, and the recorded window
+//! as one stream in the wire format (`instruments.bin`: header, sensor descriptions, samples,
+//! camera frames, the trigger event, end of stream), each frame encoded as soon as it is final
+//! (and handed to a [`LiveTap`] for `ringnet hil --live`). [`Recorder::finish`] ends the
+//! stream and adds CSV tables of measured values beside the truth and the tracking results.
+//! The logger sees the items in the order they were produced, exactly as a live logger would.
+//! `docs/instruments.md` documents the models, their defaults and the errors measured.
 //!
 //! This module owns the stream file's name; [`settings`] the `[instruments]` table,
-//! [`recorder`] the instruments run on the solver's steps and the logger's replay, [`tables`]
-//! the CSV tables and the tracking done with the camera tracks alone.
+//! [`recorder`] the instruments run on the solver's steps, [`logger`] the logger and the
+//! stream, [`tables`] the CSV tables and the tracking done with the camera tracks alone.
 
+mod logger;
 mod recorder;
 mod settings;
 mod tables;
 
+pub use logger::LiveTap;
 pub use recorder::Recorder;
 pub use settings::*;
 

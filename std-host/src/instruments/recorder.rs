@@ -1,21 +1,17 @@
-//! The recorder: every instrument fed the solver's ground truth step by step, then the
-//! logger's replay of what they emitted (tare, trigger, pre-trigger buffer) into one stream.
+//! The recorder: every instrument fed the solver's ground truth step by step, what they emit
+//! passed on to the data logger ([`super::logger`]: tare, trigger, pre-trigger buffer, the
+//! stream) at the end of each step, and at the end the recording: stream file, tables, summary.
 
+use super::logger::{LiveTap, Logged, Logger};
 use super::settings::*;
 use super::tables::*;
 use super::STREAM_FILE;
 use crate::record::{GroundTruth, Recording, RigGeometry, Table};
 use anyhow::{bail, Context, Result};
-use ringnet_core::sensors::{
-    AnalogSensor, Camera, CameraConfig, Edge, Sphere, Stamped, Trigger, TriggerConfig,
-};
-use ringnet_core::wire::{
-    self, Calibration, CameraFrame, Counts, EndOfStream, Frame, SensorCount, SensorInfo,
-    StreamHeader, TriggerEvent, FORMAT_VERSION, MAX_FRAME, MAX_SENSORS, MAX_TARGETS,
-};
+use ringnet_core::sensors::{AnalogSensor, Camera, CameraConfig, Sphere, Stamped};
+use ringnet_core::wire::{self, CameraFrame, TriggerEvent, MAX_SENSORS, MAX_TARGETS};
 use ringnet_core::Vec3;
 use serde_json::{Map, Value};
-use std::collections::BTreeMap;
 
 /// One item an instrument produced, with the truth at its instant.
 #[derive(Clone, Debug)]
@@ -77,10 +73,10 @@ pub(super) struct CamTruth {
 }
 
 pub(super) struct Cam {
-    key: &'static str,
-    name: &'static str,
-    cam: Camera,
-    cfg: CameraConfig,
+    pub(super) key: &'static str,
+    pub(super) name: &'static str,
+    pub(super) cam: Camera,
+    pub(super) cfg: CameraConfig,
     /// Indices into `GroundTruth::net_points` of targets 1, 2, ...
     net: Vec<usize>,
     /// Next frame index k whose truth is due (at k/fps + exposure/2).
@@ -88,14 +84,17 @@ pub(super) struct Cam {
     truths: Vec<CamTruth>,
 }
 
-/// Feeds the instruments every solver step and builds the [`Recording`].
+/// Feeds the instruments every solver step, passes what they produce to the data logger, and
+/// builds the [`Recording`].
 pub struct Recorder {
     settings: InstrumentSettings,
     rig: RigGeometry,
     links: Vec<Link>,
     /// Created at the first step, when the number of net points is known.
     cams: Option<Vec<Cam>>,
+    /// What the instruments produced during the current step (then passed to the logger).
     items: Vec<Item>,
+    logger: Logger,
     t_prev: Option<f64>,
     prev_boulder: Vec3,
     prev_net: Vec<Vec3>,
@@ -153,7 +152,9 @@ impl Recorder {
                 bail!("instruments.trigger.channel: {ch} is not a transducer id");
             }
         }
+        let ids: Vec<u16> = links.iter().map(|l| l.id).collect();
         Ok(Recorder {
+            logger: Logger::new(settings, rig.digest, &ids),
             settings: settings.clone(),
             rig: rig.clone(),
             links,
@@ -171,6 +172,13 @@ impl Recorder {
     /// (default 0).
     pub fn set_state_digest(&mut self, digest: u64) {
         self.state_digest = digest;
+    }
+
+    /// Streams live: `tap` gets the stream's frames at the end of the step that made them
+    /// final, the end-of-stream frame at [`Recorder::finish`] (see `logger`). The stream file
+    /// is the same with or without a tap.
+    pub fn set_live(&mut self, tap: LiveTap) {
+        self.logger.set_live(tap);
     }
 
     fn init_cameras(&self, n_net: usize) -> Result<Vec<Cam>> {
@@ -387,11 +395,14 @@ impl Recorder {
         }
         self.t_prev = Some(t);
         self.steps += 1;
-        Ok(())
+        let cams = self.cams.as_deref().unwrap_or_default();
+        for item in self.items.drain(..) {
+            self.logger.push(item, &self.links, cams)?;
+        }
+        self.logger.flush_live(t)
     }
 
-    /// Runs the logger over what the instruments produced and builds the stream file, the
-    /// tables and the summary.
+    /// Ends the logger's stream and builds the stream file, the tables and the summary.
     pub fn finish(self) -> Result<Recording> {
         if !self.settings.enabled {
             let mut summary = Map::new();
@@ -403,164 +414,20 @@ impl Recorder {
         }
         let cams = self.cams.unwrap_or_default();
         let s = &self.settings;
-        let cfg = s.transducers.analog_config();
-        let nominal = cfg.calibration();
-        let index: BTreeMap<u16, usize> = self
-            .links
-            .iter()
-            .enumerate()
-            .map(|(i, l)| (l.id, i))
-            .collect();
-
-        // Zero balance: mean reading of each channel over its first `tare_s`.
-        let tare_us = (s.transducers.tare_s * 1e6).round() as u64;
-        let mut first_us: Vec<Option<u64>> = vec![None; self.links.len()];
-        let mut sums = vec![(0.0f64, 0u64); self.links.len()];
-        for it in &self.items {
-            if let Item::Sample { s: smp, .. } = it {
-                let i = index[&smp.sensor];
-                let t0 = *first_us[i].get_or_insert(smp.t_us);
-                if smp.t_us < t0 + tare_us {
-                    sums[i].0 += nominal.apply(smp.raw);
-                    sums[i].1 += 1;
-                }
-            }
-        }
-        let cals: Vec<Calibration> = sums
-            .iter()
-            .map(|&(sum, n)| {
-                let tare = if n > 0 { sum / n as f64 } else { 0.0 };
-                Calibration {
-                    gain: nominal.gain,
-                    offset: (nominal.offset as f64 - tare) as f32,
-                }
-            })
-            .collect();
-        // The logger arms once every channel is zeroed.
-        let arm_us = first_us.iter().flatten().map(|&t| t + tare_us).max();
-
-        // Trigger replay.
         let g = &s.trigger;
-        let pre_us = (g.pre_s * 1e6).round() as u64;
-        let post_us = (g.post_s * 1e6).round() as u64;
-        let mut recorded: Vec<Item> = Vec::new();
-        let mut event: Option<TriggerEvent> = None;
-        let mut pre_complete = true;
-        let mut overwritten = 0;
-        if g.enabled {
-            let rates: u64 = self
-                .links
-                .iter()
-                .map(|_| s.transducers.rate_hz as u64)
-                .chain(cams.iter().map(|c| c.cfg.fps as u64))
-                .map(|r| (pre_us * r).div_ceil(1_000_000) + 4)
-                .sum();
-            let mut storage = vec![Item::default(); rates.max(1) as usize];
-            let first_id = self.links.first().map_or(0, |l| l.id);
-            let tcfg = TriggerConfig {
-                sensor: g.channel.map_or(first_id, |c| c as u16),
-                calibration: cals.first().copied().unwrap_or(nominal),
-                threshold: g.threshold_n,
-                edge: Edge::Rising,
-                pre_us,
-                post_us,
-            };
-            let mut tr = Trigger::new(tcfg, &mut storage).map_err(core_err)?;
-            let n_avg = g.average_samples as usize;
-            let mut rings: Vec<(Vec<f64>, usize, f64)> =
-                vec![(vec![0.0; n_avg], 0, 0.0); self.links.len()];
-            for item in self.items {
-                let mut from = None;
-                let level = match &item {
-                    Item::Sample { s: smp, .. } => {
-                        let i = index[&smp.sensor];
-                        let x = cals[i].apply(smp.raw);
-                        let (ring, filled, sum) = &mut rings[i];
-                        let slot = *filled % n_avg;
-                        if *filled >= n_avg {
-                            *sum -= ring[slot];
-                        }
-                        ring[slot] = x;
-                        *sum += x;
-                        *filled += 1;
-                        let armed = arm_us.is_some_and(|a| smp.t_us >= a);
-                        let watched = g.channel.is_none_or(|c| c == smp.sensor as u32);
-                        from = Some(smp.sensor);
-                        (armed && watched && *filled >= n_avg).then(|| *sum / n_avg as f64)
-                    }
-                    _ => None,
-                };
-                if let Some(mut e) = tr.push(item, level, |x| recorded.push(x)) {
-                    e.sensor = from.unwrap_or(e.sensor);
-                    recorded.push(Item::Trigger(e));
-                    event = Some(e);
-                }
-            }
-            pre_complete = tr.pre_trigger_complete();
-            overwritten = tr.overwritten();
-        } else {
-            recorded = self.items;
-        }
-
-        // Renumber counters within the recording (the logger counts what it recorded).
-        let mut counts: BTreeMap<u16, u32> = BTreeMap::new();
-        for it in recorded.iter_mut() {
-            let (id, c) = match it {
-                Item::Sample { s, .. } => (s.sensor, &mut s.counter),
-                Item::Camera { f, .. } => (f.camera, &mut f.counter),
-                Item::Trigger(_) => continue,
-            };
-            let n = counts.entry(id).or_default();
-            *c = *n;
-            *n += 1;
-        }
-
-        // Stream.
-        let mut infos: Vec<SensorInfo> = Vec::new();
-        for (l, cal) in self.links.iter().zip(&cals) {
-            let mut info = l.sensor.info(&l.name);
-            info.calibration = *cal;
-            infos.push(info);
-        }
-        for c in &cams {
-            infos.push(c.cam.info(c.name));
-        }
-        let mut bytes = vec![wire::DELIMITER];
-        let mut buf = [0u8; MAX_FRAME];
-        let mut put = |f: &Frame| -> Result<()> {
-            let n = wire::encode(f, &mut buf).map_err(core_err)?;
-            bytes.extend_from_slice(&buf[..n]);
-            Ok(())
-        };
-        put(&Frame::Header(StreamHeader {
-            version: FORMAT_VERSION,
-            scenario_digest: self.rig.digest,
-            seed: s.seed,
-            sensor_count: infos.len() as u16,
-        }))?;
-        for info in &infos {
-            put(&Frame::Sensor(info.clone()))?;
-        }
-        for it in &recorded {
-            match it {
-                Item::Sample { s, .. } => put(&Frame::Sample(*s))?,
-                Item::Camera { f, .. } => put(&Frame::Camera(f.clone()))?,
-                Item::Trigger(e) => put(&Frame::Trigger(*e))?,
-            }
-        }
-        let mut end = Counts::new();
-        for info in &infos {
-            let count = counts.get(&info.id).copied().unwrap_or(0);
-            end.push(SensorCount {
-                sensor: info.id,
-                count,
-            })
-            .map_err(|_| anyhow::anyhow!("more than {MAX_SENSORS} sensors"))?;
-        }
-        put(&Frame::End(EndOfStream {
-            counts: end,
-            state_digest: self.state_digest,
-        }))?;
+        let Logged {
+            cals,
+            recorded,
+            event,
+            pre_complete,
+            overwritten,
+            bytes,
+        } = self.logger.finish(
+            &self.links,
+            &cams,
+            self.state_digest,
+            self.t_prev.unwrap_or(0.0),
+        )?;
 
         // Tables and summary.
         let mut tables = Vec::new();

@@ -120,6 +120,7 @@ pub(super) fn run_one(
         progress: &mut progress,
         cancel,
         executor,
+        live: None,
     };
     let res = runner(&pr.scenario, &mut ctl).and_then(|out| {
         let wall_s = start.elapsed().as_secs_f64();

@@ -263,7 +263,11 @@ pub fn run(
             digest: world.digest(),
         };
         let ids: Vec<u32> = layout.transducers.iter().map(|t| t.0).collect();
-        Some(Recorder::new(instruments, &rig, &ids)?)
+        let mut rec = Recorder::new(instruments, &rig, &ids)?;
+        if let Some(tap) = ctl.live.take() {
+            rec.set_live(tap);
+        }
+        Some(rec)
     } else {
         None
     };
