@@ -24,20 +24,28 @@ use std::time::{Duration, Instant};
 pub enum Speed {
     /// Simulated time = wall time.
     RealTime,
-    /// A virtual clock `factor` times faster than real time (0.5: half speed).
+    /// `factor` times faster than real time on the wall clock (0.5: half speed).
     Factor(f64),
     /// No pacing: each slot as soon as the link takes the previous one.
     Max,
+    /// Live only: `factor` times faster than the *virtual* clock, whose time is the simulated
+    /// time the running simulation has reached (`crate::live_play::VirtualClock`).
+    Virtual(f64),
 }
 
 impl Speed {
-    /// The factor between simulated and wall time (`None` for [`Speed::Max`]).
+    /// The factor between stream time and clock time (`None` for [`Speed::Max`]).
     pub fn factor(&self) -> Option<f64> {
         match self {
             Speed::RealTime => Some(1.0),
-            Speed::Factor(f) => Some(*f),
+            Speed::Factor(f) | Speed::Virtual(f) => Some(*f),
             Speed::Max => None,
         }
+    }
+
+    /// Whether this is a [`Speed::Virtual`] clock.
+    pub fn is_virtual(&self) -> bool {
+        matches!(self, Speed::Virtual(_))
     }
 }
 
@@ -47,29 +55,41 @@ impl fmt::Display for Speed {
             Speed::RealTime => f.write_str("real time"),
             Speed::Factor(x) => write!(f, "{x}× real time"),
             Speed::Max => f.write_str("as fast as the link takes it"),
+            Speed::Virtual(x) if *x == 1.0 => f.write_str("the virtual clock (simulated time)"),
+            Speed::Virtual(x) => write!(f, "{x}× the virtual clock (simulated time)"),
         }
+    }
+}
+
+fn parse_factor(s: &str, x: &str) -> Result<f64, String> {
+    let f: f64 = x.trim_end_matches(['x', 'X']).parse().map_err(|_| {
+        format!(
+            "{s:?} is not a speed: use `realtime`, `max`, a factor such as `20`, or (with \
+             --live) `virtual` or `virtual:20`"
+        )
+    })?;
+    if (0.001..=1e6).contains(&f) {
+        Ok(f)
+    } else {
+        Err(format!(
+            "speed {f} is out of range: give a factor from 0.001 to 1000000"
+        ))
     }
 }
 
 impl FromStr for Speed {
     type Err = String;
-    /// `realtime`, `max`, or a factor such as `20` or `20x` (from 0.001 to 1e6).
+    /// `realtime`, `max`, a factor such as `20` or `20x` (from 0.001 to 1e6), `virtual` or
+    /// `virtual:FACTOR`.
     fn from_str(s: &str) -> Result<Self, String> {
         match s.trim() {
             "realtime" | "real-time" | "1" | "1x" => Ok(Speed::RealTime),
             "max" => Ok(Speed::Max),
-            x => {
-                let f: f64 = x.trim_end_matches(['x', 'X']).parse().map_err(|_| {
-                    format!("{s:?} is not a speed: use `realtime`, `max` or a factor such as `20`")
-                })?;
-                if (0.001..=1e6).contains(&f) {
-                    Ok(Speed::Factor(f))
-                } else {
-                    Err(format!(
-                        "speed {f} is out of range: give a factor from 0.001 to 1000000"
-                    ))
-                }
-            }
+            "virtual" => Ok(Speed::Virtual(1.0)),
+            x => match x.strip_prefix("virtual:") {
+                Some(v) => parse_factor(s, v).map(Speed::Virtual),
+                None => parse_factor(s, x).map(Speed::Factor),
+            },
         }
     }
 }
@@ -90,7 +110,7 @@ pub trait Clock {
 /// The monotonic wall clock, sleeping to within `spin` of a deadline and yielding from there.
 #[derive(Clone, Copy, Debug)]
 pub struct WallClock {
-    start: Instant,
+    pub(crate) start: Instant,
     spin: Duration,
 }
 
@@ -165,6 +185,10 @@ pub struct LatenessStats {
     pub max_us: f64,
     /// Mean, µs.
     pub mean_us: f64,
+    /// Frames later than 1 ms.
+    pub over_1ms: u64,
+    /// Frames later than 5 ms.
+    pub over_5ms: u64,
 }
 
 impl LatenessStats {
@@ -184,6 +208,8 @@ impl LatenessStats {
             p99_us: rank(0.99),
             max_us: v[n - 1] as f64 * 1e-3,
             mean_us: v.iter().map(|&x| x as f64).sum::<f64>() / n as f64 * 1e-3,
+            over_1ms: v.iter().filter(|&&x| x > 1_000_000).count() as u64,
+            over_5ms: v.iter().filter(|&&x| x > 5_000_000).count() as u64,
         }
     }
 }
@@ -192,8 +218,15 @@ impl fmt::Display for LatenessStats {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "lateness over {} frames: median {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-            self.count, self.median_us, self.p99_us, self.max_us
+            "lateness over {} frames: median {:.1} µs, p99 {:.1} µs, max {:.1} µs, mean {:.1} \
+             µs; {} later than 1 ms, {} later than 5 ms",
+            self.count,
+            self.median_us,
+            self.p99_us,
+            self.max_us,
+            self.mean_us,
+            self.over_1ms,
+            self.over_5ms
         )
     }
 }
@@ -255,6 +288,85 @@ impl fmt::Display for PlayReport {
     }
 }
 
+/// Writes slots to a link, through the fault injector if there is one, and keeps what the
+/// accounting needs (shared by [`play`] and the live pacer).
+pub(crate) struct SlotWriter<'a> {
+    faults: Option<&'a mut Injector>,
+    buf: Vec<u8>,
+    /// Every byte written (kept only with an injector).
+    emitted: Vec<u8>,
+    /// The slots' bytes before faults (kept only with an injector).
+    sent: Vec<u8>,
+    pub(crate) bytes_written: u64,
+}
+
+impl<'a> SlotWriter<'a> {
+    pub(crate) fn new(faults: Option<&'a mut Injector>) -> Self {
+        SlotWriter {
+            faults,
+            buf: Vec::new(),
+            emitted: Vec::new(),
+            sent: Vec::new(),
+            bytes_written: 0,
+        }
+    }
+
+    /// The leading `0x00` ([`PlayOptions::leading_delimiter`]).
+    pub(crate) fn leading<W: Write + ?Sized>(&mut self, link: &mut W) -> io::Result<()> {
+        link.write_all(&[DELIMITER])?;
+        self.bytes_written += 1;
+        self.emitted.push(DELIMITER);
+        Ok(())
+    }
+
+    /// Writes one slot and flushes; `clean`: the clean end ([`PlayOptions::clean_end`]).
+    pub(crate) fn write<C: Clock, W: Write + ?Sized>(
+        &mut self,
+        slot: &[u8],
+        clean: bool,
+        clock: &mut C,
+        link: &mut W,
+    ) -> io::Result<()> {
+        let bytes: &[u8] = match self.faults.as_deref_mut() {
+            Some(inj) if !clean => {
+                let d = inj.slot_delay();
+                if d > Duration::ZERO {
+                    clock.pause(d);
+                }
+                self.buf.clear();
+                inj.apply(slot, &mut self.buf);
+                &self.buf
+            }
+            Some(_) => {
+                self.buf.clear();
+                self.buf.push(DELIMITER);
+                self.buf.extend_from_slice(slot);
+                &self.buf
+            }
+            None => slot,
+        };
+        link.write_all(bytes)?;
+        link.flush()?;
+        if self.faults.is_some() {
+            self.emitted.extend_from_slice(bytes);
+            self.sent.extend_from_slice(slot);
+        }
+        self.bytes_written += bytes.len() as u64;
+        Ok(())
+    }
+
+    /// Fills the report's byte count, fault statistics and accounting.
+    pub(crate) fn finish(self, report: &mut PlayReport) {
+        report.bytes_written = self.bytes_written;
+        if let Some(inj) = self.faults {
+            report.faults = Some(inj.stats());
+            // A stopped play is compared with the part of the stream it sent.
+            report.accounting = Some(account(&self.sent, &self.emitted));
+            report.emitted = self.emitted;
+        }
+    }
+}
+
 /// Plays `schedule` into `link`; with `faults`, every byte goes through the injector (except
 /// the clean end, see [`PlayOptions::clean_end`]) and the report says what a receiver counts.
 pub fn play<C: Clock, W: Write + ?Sized>(
@@ -262,20 +374,17 @@ pub fn play<C: Clock, W: Write + ?Sized>(
     opts: &PlayOptions,
     clock: &mut C,
     link: &mut W,
-    mut faults: Option<&mut Injector>,
+    faults: Option<&mut Injector>,
 ) -> io::Result<PlayReport> {
     let mut lateness: Vec<i64> = Vec::with_capacity(schedule.frame_count());
-    let mut emitted = Vec::new();
-    let mut buf = Vec::new();
+    let mut writer = SlotWriter::new(faults);
     let mut report = PlayReport {
         simulated_s: schedule.duration_us() as f64 * 1e-6,
         ..PlayReport::default()
     };
     let start = clock.now();
     if opts.leading_delimiter {
-        link.write_all(&[DELIMITER])?;
-        report.bytes_written += 1;
-        emitted.push(DELIMITER);
+        writer.leading(link)?;
     }
     let last = schedule.slots.len().saturating_sub(1);
     for (k, slot) in schedule.slots.iter().enumerate() {
@@ -291,31 +400,8 @@ pub fn play<C: Clock, W: Write + ?Sized>(
             clock.sleep_until(due);
         }
         let clean = opts.clean_end && k == last && k > 0;
-        let bytes: &[u8] = match faults.as_deref_mut() {
-            Some(inj) if !clean => {
-                let d = inj.slot_delay();
-                if d > Duration::ZERO {
-                    clock.pause(d);
-                }
-                buf.clear();
-                inj.apply(&slot.bytes, &mut buf);
-                &buf
-            }
-            Some(_) => {
-                buf.clear();
-                buf.push(DELIMITER);
-                buf.extend_from_slice(&slot.bytes);
-                &buf
-            }
-            None => &slot.bytes,
-        };
-        link.write_all(bytes)?;
-        link.flush()?;
+        writer.write(&slot.bytes, clean, clock, link)?;
         let done = clock.now();
-        if faults.is_some() {
-            emitted.extend_from_slice(bytes);
-        }
-        report.bytes_written += bytes.len() as u64;
         report.slots += 1;
         report.frames += slot.frames as u64;
         if let Some(due) = due {
@@ -327,16 +413,7 @@ pub fn play<C: Clock, W: Write + ?Sized>(
     if opts.speed.factor().is_some() {
         report.lateness = Some(LatenessStats::of(&lateness));
     }
-    if let Some(inj) = faults {
-        report.faults = Some(inj.stats());
-        // A stopped play is compared with the part of the schedule it sent.
-        let sent: Vec<u8> = schedule.slots[..report.slots as usize]
-            .iter()
-            .flat_map(|s| s.bytes.iter().copied())
-            .collect();
-        report.accounting = Some(account(&sent, &emitted));
-        report.emitted = emitted;
-    }
+    writer.finish(&mut report);
     Ok(report)
 }
 
@@ -464,6 +541,9 @@ mod tests {
         let l = LatenessStats::of(&v);
         assert_eq!((l.median_us, l.p99_us, l.max_us), (500.0, 990.0, 1000.0));
         assert_eq!(LatenessStats::of(&[]).count, 0);
+        // Strictly later than 1 ms / 5 ms.
+        let l = LatenessStats::of(&[999_999, 1_000_000, 1_000_001, 5_000_000, 5_000_001, -3]);
+        assert_eq!((l.over_1ms, l.over_5ms), (3, 1));
     }
 
     #[test]
@@ -502,5 +582,12 @@ mod tests {
         assert_eq!("max".parse::<Speed>().unwrap(), Speed::Max);
         assert!("fast".parse::<Speed>().unwrap_err().contains("realtime"));
         assert!("0".parse::<Speed>().unwrap_err().contains("range"));
+        assert_eq!("virtual".parse::<Speed>().unwrap(), Speed::Virtual(1.0));
+        assert_eq!("virtual:50".parse::<Speed>().unwrap(), Speed::Virtual(50.0));
+        assert!("virtual:0".parse::<Speed>().unwrap_err().contains("range"));
+        assert!("virtual:x"
+            .parse::<Speed>()
+            .unwrap_err()
+            .contains("virtual:20"));
     }
 }

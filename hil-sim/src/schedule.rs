@@ -102,6 +102,8 @@ pub enum ScheduleError {
     Encode(String),
     /// Nothing to send.
     Empty,
+    /// A frame came after the end-of-stream frame (live).
+    AfterEnd,
 }
 
 impl fmt::Display for ScheduleError {
@@ -121,6 +123,7 @@ impl fmt::Display for ScheduleError {
             ),
             ScheduleError::Encode(e) => write!(f, "cannot encode a frame: {e}"),
             ScheduleError::Empty => write!(f, "the stream has no frame to send"),
+            ScheduleError::AfterEnd => write!(f, "a frame came after the end-of-stream frame"),
         }
     }
 }
@@ -156,11 +159,19 @@ pub fn encode_frame(f: &Frame) -> Result<Vec<u8>, ScheduleError> {
     Ok(buf[..n].to_vec())
 }
 
-impl Schedule {
-    /// The timetable of `frames`, keeping the sensors `filter` selects.
-    pub fn from_frames(frames: &[Frame], filter: &SensorFilter) -> Result<Self, ScheduleError> {
-        // Sensor kinds from the descriptions (samples of undeclared sensors are kept only by
-        // `All` and by an id list naming them).
+/// A [`SensorFilter`] applied to one stream: which frames it keeps, with the header's and the
+/// end frame's counts rewritten.
+#[derive(Clone, Debug)]
+pub(crate) struct Keep {
+    filter: SensorFilter,
+    kinds: BTreeMap<u16, SensorKind>,
+    kept_ids: BTreeSet<u16>,
+}
+
+impl Keep {
+    /// The filter for a stream whose sensor descriptions are among `frames` (samples of
+    /// undeclared sensors are kept only by `All` and by an id list naming them).
+    pub(crate) fn new(filter: &SensorFilter, frames: &[Frame]) -> Self {
         let kinds: BTreeMap<u16, SensorKind> = frames
             .iter()
             .filter_map(|f| match f {
@@ -168,78 +179,129 @@ impl Schedule {
                 _ => None,
             })
             .collect();
-        let kept = |id: u16| match (filter, kinds.get(&id)) {
+        let mut k = Keep {
+            filter: filter.clone(),
+            kinds,
+            kept_ids: BTreeSet::new(),
+        };
+        k.kept_ids = k.kinds.keys().copied().filter(|&id| k.kept(id)).collect();
+        k
+    }
+
+    fn kept(&self, id: u16) -> bool {
+        match (&self.filter, self.kinds.get(&id)) {
             (SensorFilter::All, _) => true,
-            (_, Some(&k)) => filter.keeps(id, k),
+            (f, Some(&k)) => f.keeps(id, k),
             (SensorFilter::Ids(ids), None) => ids.contains(&id),
             _ => false,
+        }
+    }
+
+    /// The frame as sent, or `None` if the filter leaves it out.
+    pub(crate) fn apply(&self, f: &Frame) -> Option<Frame> {
+        let keep = match f {
+            Frame::Sensor(i) => self.kept(i.id),
+            Frame::Sample(s) => self.kept(s.sensor),
+            Frame::Camera(c) => self.kept(c.camera),
+            Frame::Trigger(t) => self.kept(t.sensor),
+            // (an Event report is a unit's answer, not instrument data: left out)
+            Frame::Event(_) => false,
+            Frame::Header(_) | Frame::End(_) => true,
         };
-        let kept_ids: BTreeSet<u16> = kinds.keys().copied().filter(|&id| kept(id)).collect();
+        if !keep {
+            return None;
+        }
+        Some(match f {
+            Frame::Header(h) if self.filter != SensorFilter::All => {
+                let mut h = *h;
+                h.sensor_count = self.kept_ids.len() as u16;
+                Frame::Header(h)
+            }
+            Frame::End(e) if self.filter != SensorFilter::All => {
+                let mut e = e.clone();
+                e.counts = e
+                    .counts
+                    .iter()
+                    .filter(|c| self.kept(c.sensor))
+                    .copied()
+                    .collect::<Counts>();
+                Frame::End(e)
+            }
+            f => f.clone(),
+        })
+    }
+}
+
+/// Groups frames into slots as they come, by the rule of [`Schedule`]: a frame is due at its
+/// instant after the first timed frame (never before the latest due time so far; the end frame
+/// with the last instant), and a slot is complete once a frame due later arrives, or at the end.
+#[derive(Clone, Debug, Default)]
+pub struct Slotter {
+    t0_us: Option<u64>,
+    latest: u64,
+    open: Option<Slot>,
+}
+
+impl Slotter {
+    /// Takes the next frame; returns the slot it completed, if any.
+    pub fn push(&mut self, f: &Frame) -> Result<Option<Slot>, ScheduleError> {
+        let due = match f {
+            Frame::End(_) => self.latest,
+            f => frame_time_us(f).map_or(0, |t| t.saturating_sub(*self.t0_us.get_or_insert(t))),
+        }
+        .max(self.latest);
+        self.latest = due;
+        let bytes = encode_frame(f)?;
+        match &mut self.open {
+            Some(s) if s.due_us == due => {
+                s.bytes.extend_from_slice(&bytes);
+                s.frames += 1;
+                Ok(None)
+            }
+            open => Ok(open.replace(Slot {
+                due_us: due,
+                bytes,
+                frames: 1,
+            })),
+        }
+    }
+
+    /// The slot still open (the last one).
+    pub fn finish(&mut self) -> Option<Slot> {
+        self.open.take()
+    }
+
+    /// Instant of the first timed frame so far, µs (due time 0).
+    pub fn t0_us(&self) -> Option<u64> {
+        self.t0_us
+    }
+}
+
+impl Schedule {
+    /// The timetable of `frames`, keeping the sensors `filter` selects.
+    pub fn from_frames(frames: &[Frame], filter: &SensorFilter) -> Result<Self, ScheduleError> {
+        let keep = Keep::new(filter, frames);
         let mut out: Vec<Frame> = Vec::with_capacity(frames.len());
         let mut filtered_out = 0;
         for f in frames {
-            let keep = match f {
-                Frame::Sensor(i) => kept(i.id),
-                Frame::Sample(s) => kept(s.sensor),
-                Frame::Camera(c) => kept(c.camera),
-                Frame::Trigger(t) => kept(t.sensor),
-                // (an Event report is a unit's answer, not instrument data: left out)
-                Frame::Event(_) => false,
-                Frame::Header(_) | Frame::End(_) => true,
-            };
-            if !keep {
-                filtered_out += 1;
-                continue;
+            match keep.apply(f) {
+                Some(f) => out.push(f),
+                None => filtered_out += 1,
             }
-            out.push(match f {
-                Frame::Header(h) if *filter != SensorFilter::All => {
-                    let mut h = *h;
-                    h.sensor_count = kept_ids.len() as u16;
-                    Frame::Header(h)
-                }
-                Frame::End(e) if *filter != SensorFilter::All => {
-                    let mut e = e.clone();
-                    e.counts = e
-                        .counts
-                        .iter()
-                        .filter(|c| kept(c.sensor))
-                        .copied()
-                        .collect::<Counts>();
-                    Frame::End(e)
-                }
-                f => f.clone(),
-            });
         }
         if out.is_empty() {
             return Err(ScheduleError::Empty);
         }
-        let t0_us = out.iter().find_map(frame_time_us).unwrap_or(0);
+        let mut slotter = Slotter::default();
         let mut slots: Vec<Slot> = Vec::new();
-        let mut latest = 0u64;
         for f in &out {
-            let due = match f {
-                Frame::End(_) => latest,
-                f => frame_time_us(f).map_or(0, |t| t.saturating_sub(t0_us)),
-            }
-            .max(latest);
-            latest = due;
-            let bytes = encode_frame(f)?;
-            match slots.last_mut() {
-                Some(s) if s.due_us == due => {
-                    s.bytes.extend_from_slice(&bytes);
-                    s.frames += 1;
-                }
-                _ => slots.push(Slot {
-                    due_us: due,
-                    bytes,
-                    frames: 1,
-                }),
-            }
+            slots.extend(slotter.push(f)?);
         }
+        slots.extend(slotter.finish());
         Ok(Schedule {
             slots,
             frames: out,
-            t0_us,
+            t0_us: slotter.t0_us().unwrap_or(0),
             filtered_out,
         })
     }
