@@ -98,8 +98,14 @@ pub struct LiveReport {
     pub max_behind_ms: f64,
     /// Stream time (due, s after `t0_s`) of the first slot behind.
     pub first_behind_s: Option<f64>,
+    /// The smallest lead of the simulation over the stream (due − ready) over the slots after
+    /// the first (which starts the clock), ms; negative when it fell behind (absent at `max`
+    /// speed or with one slot).
+    pub min_lead_ms: Option<f64>,
     /// The end-of-stream frame was sent.
     pub complete: bool,
+    /// Bytes of the slots written, before faults (the leading `0x00` not counted).
+    pub slot_bytes: u64,
     /// When the first byte was written.
     #[serde(skip)]
     pub first_write: Option<Instant>,
@@ -130,8 +136,12 @@ impl fmt::Display for LiveReport {
                 self.max_behind_ms,
                 self.first_behind_s.unwrap_or(0.0)
             )?;
-        } else if self.play.lateness.is_some() {
-            writeln!(f, "  kept up: every slot was computed before it was due")?;
+        } else if let Some(lead) = self.min_lead_ms {
+            writeln!(
+                f,
+                "  kept up: every slot was computed before it was due, the closest {lead:.3} ms \
+                 before"
+            )?;
         }
         if !self.complete && !self.play.stopped {
             writeln!(f, "  the stream ended without its end-of-stream frame")?;
@@ -178,6 +188,10 @@ pub fn play_live<C: LiveClock, W: Write + ?Sized>(
         clock.sleep_until(ready);
         let due = factor.map(|f| Duration::from_secs_f64(r.slot.due_us as f64 * 1e-6 / f));
         if let Some(due) = due {
+            if rep.play.slots > 0 {
+                let lead = (due.as_secs_f64() - ready.as_secs_f64()) * 1e3;
+                rep.min_lead_ms = Some(rep.min_lead_ms.map_or(lead, |m: f64| m.min(lead)));
+            }
             if ready > due {
                 rep.slots_behind += 1;
                 rep.frames_behind += r.slot.frames as u64;
@@ -190,8 +204,10 @@ pub fn play_live<C: LiveClock, W: Write + ?Sized>(
         let clean = opts.clean_end && r.last && rep.play.slots > 0;
         writer.write(&r.slot.bytes, clean, clock, link)?;
         let done = clock.now();
+        rep.last_write = Some(Instant::now());
         rep.play.slots += 1;
         rep.play.frames += r.slot.frames as u64;
+        rep.slot_bytes += r.slot.bytes.len() as u64;
         rep.play.simulated_s = r.slot.due_us as f64 * 1e-6;
         rep.complete |= r.last;
         if let Some(due) = due {
@@ -200,8 +216,8 @@ pub fn play_live<C: LiveClock, W: Write + ?Sized>(
         }
         next = stream.next_slot()?;
     }
-    rep.last_write = Some(Instant::now());
-    rep.play.wall_s = wall_start.elapsed().as_secs_f64();
+    let end = *rep.last_write.get_or_insert_with(Instant::now);
+    rep.play.wall_s = end.duration_since(wall_start).as_secs_f64();
     rep.fell_behind = rep.slots_behind > 0;
     rep.max_behind_ms = max_behind.as_secs_f64() * 1e3;
     if factor.is_some() {
@@ -283,6 +299,8 @@ mod tests {
         );
         assert!(!r.fell_behind && r.complete, "{r}");
         assert!((r.started_sim_s - 0.105).abs() < 1e-12 && (r.t0_s - 0.005).abs() < 1e-12);
+        // The closest call: slot 1, due 1 ms after the start, ready with the burst.
+        assert!((r.min_lead_ms.unwrap() - 1.0).abs() < 1e-9, "{r}");
         // Four times faster than the simulation: slot k (due 1000·k µs of stream, ÷ 4) is
         // ready when the simulation reaches the next instant, 1000·(k + 1) − 100 000 µs after
         // the clock started; the last one with the end frame, 1 µs after its own instant.
@@ -306,6 +324,7 @@ mod tests {
         assert_eq!(r.slots_behind, n_behind);
         let worst = behind.iter().cloned().fold(0.0, f64::max);
         assert!((r.max_behind_ms - worst * 1e-3).abs() < 1e-9, "{r}");
+        assert!((r.min_lead_ms.unwrap() + worst * 1e-3).abs() < 1e-9, "{r}");
         let first = behind.iter().position(|&b| b > 0.0).unwrap();
         assert!((r.first_behind_s.unwrap() - first as f64 * 1e-3).abs() < 1e-12);
         // Lateness on the virtual clock is how far behind.

@@ -146,18 +146,25 @@ enum Command {
     ///
     /// SOURCE is a recorded stream (`streams/instruments.bin` of `ringnet run`), replayed, or a
     /// scenario (.toml): the simulation runs first (a rockfall run takes minutes, at about
-    /// 0.014× real time), then its instruments are streamed. Frames go out when their
-    /// timestamps fall due on the wall clock (or a faster virtual clock); pacing lateness,
-    /// fault statistics and any frames sent back (the monitoring firmware's Event report) are
+    /// 0.014× real time), then its instruments are streamed; with --live the scenario is
+    /// simulated while its stream is played, as it is computed. Frames go out when their
+    /// timestamps fall due on the wall clock (or a faster one); pacing lateness, fault
+    /// statistics and any frames sent back (the monitoring firmware's Event report) are
     /// printed. See docs/hil.md.
     Hil {
-        /// Stream file, or a scenario file (.toml) to simulate first.
+        /// Stream file, or a scenario file (.toml) to simulate first (or live).
         source: PathBuf,
+        /// Simulate the scenario on a thread of its own and stream its instruments as they are
+        /// computed, from the logger's trigger on; says whether the simulation fell behind.
+        /// Messages go to stderr.
+        #[arg(long)]
+        live: bool,
         /// stdout, tcp:HOST:PORT (e.g. QEMU's UART on a chardev socket server), listen:PORT
         /// (serve one client on 127.0.0.1), unix:PATH, or pty (a new pseudo-terminal).
         #[arg(long, value_name = "LINK", default_value = "stdout")]
         link: ringnet_hil::LinkSpec,
-        /// realtime, a factor of real time (e.g. 20), or max (as fast as the link takes it).
+        /// realtime, a factor of real time (e.g. 20), max (as fast as the link takes it), or
+        /// with --live virtual / virtual:FACTOR (a clock of simulated time: no machine load).
         #[arg(long, value_name = "SPEED", default_value = "realtime")]
         speed: ringnet_hil::Speed,
         /// all, transducers, cameras, or a list of sensor ids (1,2,11).
@@ -535,6 +542,7 @@ fn main() -> ExitCode {
         },
         Command::Hil {
             source,
+            live,
             link,
             speed,
             sensors,
@@ -546,8 +554,9 @@ fn main() -> ExitCode {
             spin_us,
         } => {
             install_ctrlc();
-            // The stream may be on stdout: every message goes to stderr then.
-            let to_stdout = link == ringnet_hil::LinkSpec::Stdout;
+            // The stream may be on stdout: every message goes to stderr then. Live, they go
+            // there always, beside the simulation's progress and log lines.
+            let to_stderr = live || link == ringnet_hil::LinkSpec::Stdout;
             let opts = hil::HilOptions {
                 source,
                 link,
@@ -560,8 +569,9 @@ fn main() -> ExitCode {
                 connect_timeout: Duration::from_secs_f64(connect_timeout),
                 spin: Duration::from_micros(spin_us),
                 progress,
+                live,
             };
-            let result = if to_stdout {
+            let result = if to_stderr {
                 hil::run_hil(&opts, &CANCEL, &mut std::io::stderr())
             } else {
                 hil::run_hil(&opts, &CANCEL, &mut std::io::stdout())

@@ -1,13 +1,15 @@
 //! `ringnet hil` as a user calls it: each link delivers the stream byte for byte, a fake
 //! monitoring unit's Event reply is shown and reported, bad input exits 2 naming the flag.
 
+mod common;
+
+use common::fake_unit;
 use ringnet::streams::StreamWriter;
-use ringnet_core::monitor::{Config, Monitor};
 use ringnet_core::wire::{
-    self, Calibration, Counts, EndOfStream, Frame, FrameDecoder, RxCounts, Sample, SensorCount,
-    SensorInfo, SensorKind, StreamHeader, FORMAT_VERSION, MAX_FRAME,
+    Calibration, Counts, EndOfStream, Frame, FrameDecoder, Sample, SensorCount, SensorInfo,
+    SensorKind, StreamHeader, FORMAT_VERSION,
 };
-use std::io::{BufRead, BufReader, Read, Write};
+use std::io::{BufRead, BufReader, Read};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
@@ -197,39 +199,6 @@ fn sensor_selection_and_json_report() {
         .file_name()
         .to_string_lossy()
         .contains("tmp")));
-}
-
-/// A fake monitoring unit on the other end of a TCP link: decodes until the End frame, runs
-/// the core monitor, answers with its Event report.
-fn fake_unit(mut s: TcpStream) -> Vec<u8> {
-    let mut dec = FrameDecoder::new();
-    let mut mon = Monitor::new(Config::DEFAULT);
-    let mut all = Vec::new();
-    let mut buf = [0u8; 1024];
-    'read: loop {
-        let n = s.read(&mut buf).unwrap();
-        assert!(n > 0, "link closed before the End frame");
-        all.extend_from_slice(&buf[..n]);
-        for f in dec.feed(&buf[..n]).flatten() {
-            mon.push(&f);
-            if matches!(f, Frame::End(_)) {
-                break 'read;
-            }
-        }
-    }
-    let st = dec.stats();
-    let report = mon.report(RxCounts {
-        frames: st.frames,
-        cobs: st.cobs,
-        crc: st.crc,
-        postcard: st.postcard,
-        overlong: st.overlong,
-        queue_overflow: 0,
-    });
-    let mut out = [0u8; MAX_FRAME];
-    let n = wire::encode(&Frame::Event(report), &mut out).unwrap();
-    s.write_all(&out[..n]).unwrap();
-    all
 }
 
 #[test]

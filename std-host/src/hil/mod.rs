@@ -5,7 +5,13 @@
 //!
 //! The source is a recorded stream (`streams/instruments.bin` of `ringnet run`), replayed, or
 //! a scenario file: the simulation runs first (a rockfall run takes minutes, at about 0.014×
-//! real time) and its instrument stream is then played.
+//! real time) and its instrument stream is then played. With `--live` ([`live`]) the scenario
+//! is simulated on a thread of its own while its stream is played as it is computed.
+//!
+//! This module owns the options, the replay and what both modes do once the stream is sent
+//! (the reply, the messages, the report).
+
+mod live;
 
 use crate::instruments::STREAM_FILE;
 use crate::output::atomic;
@@ -63,6 +69,8 @@ pub struct HilOptions {
     pub spin: Duration,
     /// Progress of a simulation.
     pub progress: bool,
+    /// Simulate the scenario and stream it as it is computed (`--live`).
+    pub live: bool,
 }
 
 /// What `ringnet hil` did.
@@ -80,6 +88,10 @@ pub struct HilOutcome {
     pub host_peaks: BTreeMap<u16, (f64, u64)>,
     /// Seconds from the first byte to the arrival of the firmware's event report.
     pub reply_after_s: Option<f64>,
+    /// Seconds from the stream's end (the last write returned) to that arrival.
+    pub reply_after_end_s: Option<f64>,
+    /// The live play's report (`--live`).
+    pub live: Option<ringnet_hil::LiveReport>,
     /// The JSON report (also written to `--report`).
     pub report: Value,
 }
@@ -158,6 +170,18 @@ pub fn run_hil(
         )
         .into());
     }
+    if opts.live {
+        return live::run_live(opts, cancel, msg);
+    }
+    if opts.speed.is_virtual() {
+        return Err(HilInputError(format!(
+            "--speed {}: the virtual clock is the time of a running simulation, so it needs \
+             --live with a scenario file; to replay a recording faster, give a factor such as \
+             `--speed 20`, or `--speed max`",
+            play_speed_arg(opts.speed)
+        ))
+        .into());
+    }
     let bytes = load_stream(&opts.source, opts.progress, cancel, msg)?;
     let schedule = Schedule::from_stream_bytes(&bytes, &opts.sensors).map_err(|e| {
         HilInputError(format!(
@@ -166,15 +190,6 @@ pub fn run_hil(
             opts.sensors
         ))
     })?;
-    let host_peaks = ringnet_hil::sampled_peaks(&schedule.frames);
-    let mut mon = Monitor::new(MonitorConfig::DEFAULT);
-    for f in &schedule.frames {
-        mon.push(f);
-    }
-    let host_monitor = mon.report(RxCounts {
-        frames: schedule.frame_count() as u32,
-        ..RxCounts::default()
-    });
     writeln!(
         msg,
         "{} frames ({} left out by --sensors), {} bytes, {:.3} s of stream from t = {:.6} s; \
@@ -189,7 +204,47 @@ pub fn run_hil(
     )?;
     msg.flush()?;
 
-    let mut link = link::open(
+    let mut link = open_link(opts, msg)?;
+    let replies = link.reader.take().map(Replies::spawn);
+    let mut injector = opts.faults.filter(|f| !f.is_clean()).map(Injector::new);
+    let mut clock = WallClock::new(opts.spin);
+    let started = Instant::now();
+    let play = ringnet_hil::play(
+        &schedule,
+        &play_options(opts, cancel),
+        &mut clock,
+        &mut *link.writer,
+        injector.as_mut(),
+    )
+    .with_context(|| format!("writing to {}", link.description))?;
+    let ended = Instant::now();
+    write!(msg, "{play}")?;
+    let sent = Sent {
+        frames: schedule.frames.clone(),
+        slots: schedule.slots.len(),
+        bytes: schedule.byte_count(),
+        t0_us: schedule.t0_us,
+        duration_s: schedule.duration_us() as f64 * 1e-6,
+        filtered_out: schedule.filtered_out,
+    };
+    conclude(
+        opts,
+        msg,
+        Played {
+            sent,
+            play,
+            live: None,
+            replies,
+            started,
+            ended,
+            link: Some(link),
+        },
+    )
+}
+
+/// Opens the link, telling `msg` where it can be reached and what it connected to.
+fn open_link(opts: &HilOptions, msg: &mut dyn Write) -> anyhow::Result<ringnet_hil::Link> {
+    let link = link::open(
         &opts.link,
         &OpenOptions {
             timeout: opts.connect_timeout,
@@ -201,28 +256,65 @@ pub fn run_hil(
     )
     .with_context(|| format!("cannot open link {}", opts.link))?;
     writeln!(msg, "connected: {}", link.description)?;
-    let replies = link.reader.take().map(Replies::spawn);
-    let mut injector = opts.faults.filter(|f| !f.is_clean()).map(Injector::new);
-    let popts = PlayOptions {
+    Ok(link)
+}
+
+fn play_options(opts: &HilOptions, cancel: &'static AtomicBool) -> PlayOptions {
+    PlayOptions {
         speed: opts.speed,
         spin: opts.spin,
         stop: Some(cancel),
         ..PlayOptions::default()
-    };
-    let mut clock = WallClock::new(opts.spin);
-    let started = Instant::now();
-    let play = ringnet_hil::play(
-        &schedule,
-        &popts,
-        &mut clock,
-        &mut *link.writer,
-        injector.as_mut(),
-    )
-    .with_context(|| format!("writing to {}", link.description))?;
-    write!(msg, "{play}")?;
+    }
+}
+
+/// What was sent (a replayed or a live schedule), for the host's monitor and the report.
+struct Sent {
+    frames: Vec<Frame>,
+    slots: usize,
+    bytes: usize,
+    t0_us: u64,
+    duration_s: f64,
+    filtered_out: usize,
+}
+
+/// A finished play, in either mode.
+struct Played {
+    sent: Sent,
+    play: PlayReport,
+    live: Option<ringnet_hil::LiveReport>,
+    replies: Option<Replies>,
+    /// The first write, and the return of the last one (the stream's end).
+    started: Instant,
+    ended: Instant,
+    /// Kept open until the reply has come.
+    link: Option<ringnet_hil::Link>,
+}
+
+/// After the stream: waits for the reply, compares it with the host's own monitor, writes the
+/// messages and the report; fails if `--expect-reply` got none.
+fn conclude(opts: &HilOptions, msg: &mut dyn Write, p: Played) -> anyhow::Result<HilOutcome> {
+    let Played {
+        sent,
+        play,
+        live,
+        replies,
+        started,
+        ended,
+        link,
+    } = p;
     if play.stopped {
         writeln!(msg, "interrupted: the stream was not sent to its end")?;
     }
+    let host_peaks = ringnet_hil::sampled_peaks(&sent.frames);
+    let mut mon = Monitor::new(MonitorConfig::DEFAULT);
+    for f in &sent.frames {
+        mon.push(f);
+    }
+    let host_monitor = mon.report(RxCounts {
+        frames: sent.frames.len() as u32,
+        ..RxCounts::default()
+    });
 
     let is_event = |r: &Received| r.frames.iter().any(|f| matches!(f, Frame::Event(_)));
     let received = replies.map(|r| {
@@ -234,6 +326,7 @@ pub fn run_hil(
         r.wait_until(wait, is_event);
         r.snapshot()
     });
+    drop(link);
     let event = received.as_ref().and_then(|r| {
         r.frames.iter().rev().find_map(|f| match f {
             Frame::Event(e) => Some(e.clone()),
@@ -242,18 +335,24 @@ pub fn run_hil(
     });
     // When the report arrived: the firmware sends it as soon as it has processed the End
     // frame, so this is the end-to-end delivery time of the stream (socket buffers included).
-    let reply_after_s = received.as_ref().and_then(|r| {
+    let arrival = received.as_ref().and_then(|r| {
         r.frames
             .iter()
             .zip(&r.arrivals)
             .find(|(f, _)| matches!(f, Frame::Event(_)))
-            .map(|(_, t)| t.duration_since(started).as_secs_f64())
+            .map(|(_, t)| *t)
     });
-    if let Some(t) = reply_after_s {
+    let reply_after_s = arrival.map(|t| t.duration_since(started).as_secs_f64());
+    let since_end = |t: Instant| match t.checked_duration_since(ended) {
+        Some(d) => d.as_secs_f64(),
+        None => -ended.duration_since(t).as_secs_f64(),
+    };
+    let reply_after_end_s = arrival.map(since_end);
+    if let (Some(t), Some(e)) = (reply_after_s, reply_after_end_s) {
         writeln!(
             msg,
-            "event report arrived {t:.3} s after the first byte: the stream reached the \
-             firmware at {:.2}× real time",
+            "event report arrived {t:.3} s after the first byte, {e:.3} s after the stream's \
+             end: the stream reached the firmware at {:.2}× real time",
             play.simulated_s / t
         )?;
     }
@@ -290,18 +389,29 @@ pub fn run_hil(
         )?;
     }
 
+    let live_json = live
+        .as_ref()
+        .map(|l| -> anyhow::Result<Value> {
+            let mut v = serde_json::to_value(l)?;
+            if let Some(o) = v.as_object_mut() {
+                o.remove("play");
+            }
+            Ok(v)
+        })
+        .transpose()?;
     let report = json!({
         "source": opts.source.display().to_string(),
         "link": opts.link.to_string(),
         "speed": play_speed_json(opts.speed),
         "sensors": format!("{:?}", opts.sensors),
         "schedule": {
-            "frames": schedule.frame_count(), "slots": schedule.slots.len(),
-            "bytes": schedule.byte_count(), "t0_us": schedule.t0_us,
-            "duration_s": schedule.duration_us() as f64 * 1e-6,
-            "filtered_out": schedule.filtered_out,
+            "frames": sent.frames.len(), "slots": sent.slots,
+            "bytes": sent.bytes, "t0_us": sent.t0_us,
+            "duration_s": sent.duration_s,
+            "filtered_out": sent.filtered_out,
         },
         "play": serde_json::to_value(&play)?,
+        "live": live_json,
         "fault_config": opts.faults.map(serde_json::to_value).transpose()?,
         "received": received.as_ref().map(|r| json!({
             "bytes": r.bytes.len(), "decoder": stats_json(&r.stats), "closed": r.closed,
@@ -311,6 +421,7 @@ pub fn run_hil(
         })),
         "event": event.as_ref().map(serde_json::to_value).transpose()?,
         "reply_after_s": reply_after_s,
+        "reply_after_end_s": reply_after_end_s,
         "host_monitor": serde_json::to_value(&host_monitor)?,
         "host_peaks": host_peaks.iter().map(|(id, (p, t))| (id.to_string(), json!({
             "peak": p, "t_us": t,
@@ -323,7 +434,7 @@ pub fn run_hil(
     }
     if opts.expect_reply && event.is_none() {
         bail!(
-            "no Event frame came back within {:?} (--expect-reply)",
+            "no Event frame came back within {:?} of the stream's end (--expect-reply)",
             opts.reply_timeout
         );
     }
@@ -334,6 +445,8 @@ pub fn run_hil(
         host_monitor,
         host_peaks,
         reply_after_s,
+        reply_after_end_s,
+        live,
         report,
     })
 }
@@ -343,6 +456,18 @@ fn play_speed_json(s: Speed) -> Value {
         Speed::RealTime => json!(1.0),
         Speed::Factor(f) => json!(f),
         Speed::Max => json!("max"),
+        Speed::Virtual(f) => json!(format!("virtual:{f}")),
+    }
+}
+
+/// The `--speed` value as a user would write it.
+fn play_speed_arg(s: Speed) -> String {
+    match s {
+        Speed::RealTime => "realtime".into(),
+        Speed::Factor(f) => format!("{f}"),
+        Speed::Max => "max".into(),
+        Speed::Virtual(1.0) => "virtual".into(),
+        Speed::Virtual(f) => format!("virtual:{f}"),
     }
 }
 
