@@ -98,9 +98,10 @@ pub struct LiveReport {
     pub max_behind_ms: f64,
     /// Stream time (due, s after `t0_s`) of the first slot behind.
     pub first_behind_s: Option<f64>,
-    /// The smallest lead of the simulation over the stream (due − ready) over the slots after
-    /// the first (which starts the clock), ms; negative when it fell behind (absent at `max`
-    /// speed or with one slot).
+    /// The smallest lead of the simulation over the stream (due − ready), ms, over the slots
+    /// it completed after the clock started (those ready at the start, such as the
+    /// pre-trigger window, are not a race); negative when it fell behind (absent at `max`
+    /// speed, or when every slot was ready at the start).
     pub min_lead_ms: Option<f64>,
     /// The end-of-stream frame was sent.
     pub complete: bool,
@@ -136,12 +137,12 @@ impl fmt::Display for LiveReport {
                 self.max_behind_ms,
                 self.first_behind_s.unwrap_or(0.0)
             )?;
-        } else if let Some(lead) = self.min_lead_ms {
-            writeln!(
-                f,
-                "  kept up: every slot was computed before it was due, the closest {lead:.3} ms \
-                 before"
-            )?;
+        } else if self.play.lateness.is_some() {
+            write!(f, "  kept up: every slot was computed before it was due")?;
+            match self.min_lead_ms {
+                Some(lead) => writeln!(f, ", the closest {lead:.3} ms before")?,
+                None => writeln!(f)?,
+            }
         }
         if !self.complete && !self.play.stopped {
             writeln!(f, "  the stream ended without its end-of-stream frame")?;
@@ -188,7 +189,7 @@ pub fn play_live<C: LiveClock, W: Write + ?Sized>(
         clock.sleep_until(ready);
         let due = factor.map(|f| Duration::from_secs_f64(r.slot.due_us as f64 * 1e-6 / f));
         if let Some(due) = due {
-            if rep.play.slots > 0 {
+            if ready > Duration::ZERO {
                 let lead = (due.as_secs_f64() - ready.as_secs_f64()) * 1e3;
                 rep.min_lead_ms = Some(rep.min_lead_ms.map_or(lead, |m: f64| m.min(lead)));
             }
@@ -299,8 +300,9 @@ mod tests {
         );
         assert!(!r.fell_behind && r.complete, "{r}");
         assert!((r.started_sim_s - 0.105).abs() < 1e-12 && (r.t0_s - 0.005).abs() < 1e-12);
-        // The closest call: slot 1, due 1 ms after the start, ready with the burst.
-        assert!((r.min_lead_ms.unwrap() - 1.0).abs() < 1e-9, "{r}");
+        // The closest call among the slots computed after the start: 99 ms (the burst's 100 ms
+        // less the 1 ms until an instant's slot is complete), 99.999 ms for the end slot.
+        assert!((r.min_lead_ms.unwrap() - 99.0).abs() < 1e-9, "{r}");
         // Four times faster than the simulation: slot k (due 1000·k µs of stream, ÷ 4) is
         // ready when the simulation reaches the next instant, 1000·(k + 1) − 100 000 µs after
         // the clock started; the last one with the end frame, 1 µs after its own instant.
