@@ -28,6 +28,6 @@ pub mod schedule;
 pub use faults::{account, Accounting, FaultConfig, FaultStats, Injector};
 pub use link::{open, Link, LinkSpec, OpenOptions, Received, Replies};
 pub use live::{Handoff, LiveSchedule, LiveStream, ReadySlot};
-pub use live_play::{play_live, LiveClock, LiveReport, VirtualClock};
+pub use live_play::{play_live, LiveClock, LiveReport, RealtimePriority, VirtualClock};
 pub use pacer::{play, Clock, LatenessStats, PlayOptions, PlayReport, Speed, WallClock};
 pub use schedule::{sampled_peaks, Schedule, SensorFilter, Slot, Slotter};

@@ -107,6 +107,8 @@ pub struct LiveReport {
     pub complete: bool,
     /// Bytes of the slots written, before faults (the leading `0x00` not counted).
     pub slot_bytes: u64,
+    /// How the pacer thread was scheduled (filled in by the caller, see [`RealtimePriority`]).
+    pub pacer: String,
     /// When the first byte was written.
     #[serde(skip)]
     pub first_write: Option<Instant>,
@@ -118,6 +120,9 @@ pub struct LiveReport {
 impl fmt::Display for LiveReport {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}", self.play)?;
+        if !self.pacer.is_empty() {
+            writeln!(f, "  pacer thread: {}", self.pacer)?;
+        }
         writeln!(
             f,
             "  {} clock started at t = {:.6} s simulated; the stream (from t = {:.6} s) ran \
@@ -228,6 +233,60 @@ pub fn play_live<C: LiveClock, W: Write + ?Sized>(
     Ok(rep)
 }
 
+/// The calling thread scheduled `SCHED_FIFO` at priority [`PACER_PRIORITY`] while this lives
+/// (Linux), back to the normal policy when dropped. A pacer that sleeps between slots then
+/// preempts the simulation, and everything else at normal priority, the moment it wakes.
+/// Never for a thread that does not sleep (`max` speed, the virtual clock): it would take a
+/// core from the simulation.
+#[derive(Debug)]
+pub struct RealtimePriority(());
+
+/// The `SCHED_FIFO` priority of a live pacer (1–99; modest, below the kernel's own threads).
+pub const PACER_PRIORITY: i32 = 10;
+
+impl RealtimePriority {
+    /// Asks for it; fails where it is not permitted (neither `CAP_SYS_NICE` nor an `rtprio`
+    /// limit of at least [`PACER_PRIORITY`]) or not supported.
+    pub fn acquire() -> io::Result<Self> {
+        set_fifo(true)?;
+        Ok(RealtimePriority(()))
+    }
+}
+
+impl Drop for RealtimePriority {
+    fn drop(&mut self) {
+        let _ = set_fifo(false);
+    }
+}
+
+#[cfg(target_os = "linux")]
+fn set_fifo(on: bool) -> io::Result<()> {
+    let (policy, priority) = if on {
+        (libc::SCHED_FIFO, PACER_PRIORITY)
+    } else {
+        (libc::SCHED_OTHER, 0)
+    };
+    let param = libc::sched_param {
+        sched_priority: priority,
+    };
+    // SAFETY: `param` is a valid sched_param that outlives the call, which only reads it;
+    // pthread_self() is the calling thread, alive for the call.
+    let r = unsafe { libc::pthread_setschedparam(libc::pthread_self(), policy, &param) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(io::Error::from_raw_os_error(r))
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn set_fifo(_on: bool) -> io::Result<()> {
+    Err(io::Error::new(
+        io::ErrorKind::Unsupported,
+        "real-time scheduling is only asked for on Linux",
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -334,6 +393,24 @@ mod tests {
         assert!(r
             .to_string()
             .contains("warning: the simulation fell behind"));
+    }
+
+    /// Either the thread runs `SCHED_FIFO` while the guard lives and normally after, or the
+    /// request is refused as not permitted (no `CAP_SYS_NICE`, no `rtprio` limit).
+    #[cfg(target_os = "linux")]
+    #[test]
+    fn realtime_priority_is_given_and_given_back_or_refused() {
+        // SAFETY: a query about the calling thread, no memory passed.
+        let policy = || unsafe { libc::sched_getscheduler(0) };
+        assert_eq!(policy(), libc::SCHED_OTHER);
+        match RealtimePriority::acquire() {
+            Ok(g) => {
+                assert_eq!(policy(), libc::SCHED_FIFO);
+                drop(g);
+                assert_eq!(policy(), libc::SCHED_OTHER);
+            }
+            Err(e) => assert_eq!(e.kind(), io::ErrorKind::PermissionDenied, "{e}"),
+        }
     }
 
     #[test]

@@ -186,9 +186,10 @@ enum Command {
         /// Seconds to wait for the other end of the link (server, client, pty peer).
         #[arg(long, value_name = "S", default_value_t = 30.0, value_parser = positive_seconds)]
         connect_timeout: f64,
-        /// Microseconds of each wait spent yielding instead of sleeping (finer timing, more CPU).
-        #[arg(long, value_name = "US", default_value_t = 200)]
-        spin_us: u64,
+        /// Microseconds of each wait spent yielding instead of sleeping (finer timing, more
+        /// CPU); default 200, with --live 0 (the CPU is the simulation's).
+        #[arg(long, value_name = "US")]
+        spin_us: Option<u64>,
     },
     /// Decode a binary instrument stream into one CSV file per sensor.
     Decode {
@@ -567,7 +568,7 @@ fn main() -> ExitCode {
                 expect_reply,
                 reply_timeout: Duration::from_secs_f64(reply_timeout),
                 connect_timeout: Duration::from_secs_f64(connect_timeout),
-                spin: Duration::from_micros(spin_us),
+                spin: Duration::from_micros(spin_us.unwrap_or(if live { 0 } else { 200 })),
                 progress,
                 live,
             };

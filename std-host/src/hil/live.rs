@@ -24,8 +24,9 @@ use crate::parallel::Pool;
 use crate::run::{self, Progress};
 use crate::scenario;
 use anyhow::{anyhow, bail, Context};
+use ringnet_hil::live_play::PACER_PRIORITY;
 use ringnet_hil::{
-    play_live, Handoff, Injector, LiveReport, LiveStream, Replies, VirtualClock, WallClock,
+    play_live, Handoff, Injector, LiveStream, RealtimePriority, Replies, VirtualClock, WallClock,
 };
 use std::io::Write;
 use std::sync::atomic::AtomicBool;
@@ -156,26 +157,40 @@ fn stream(
     let mut injector = opts.faults.filter(|f| !f.is_clean()).map(Injector::new);
     let popts = play_options(opts, cancel);
     let writer = &mut *link.writer;
-    let report: LiveReport = if opts.speed.is_virtual() {
+    let faults = injector.as_mut();
+    let report = if opts.speed.is_virtual() {
         let mut clock = VirtualClock::default();
-        play_live(
-            &mut live,
-            first,
-            &popts,
-            &mut clock,
-            writer,
-            injector.as_mut(),
-        )
+        play_live(&mut live, first, &popts, &mut clock, writer, faults).map(|mut r| {
+            r.pacer = "normal priority (on the virtual clock it does not sleep)".into();
+            r
+        })
     } else {
+        // A pacer that sleeps to each slot's due time preempts the simulation (and whatever
+        // else runs at normal priority) when it wakes, if the system lets it.
+        let (guard, pacer) = match opts.speed.factor() {
+            None => (
+                None,
+                "normal priority (at max speed it does not sleep)".to_string(),
+            ),
+            Some(_) => match RealtimePriority::acquire() {
+                Ok(g) => (Some(g), format!("SCHED_FIFO priority {PACER_PRIORITY}")),
+                Err(e) => (
+                    None,
+                    format!(
+                        "normal priority: SCHED_FIFO was refused ({e}); on a loaded machine \
+                         frames will go out later (allow it with CAP_SYS_NICE or `ulimit -r \
+                         {PACER_PRIORITY}`)"
+                    ),
+                ),
+            },
+        };
         let mut clock = WallClock::new(opts.spin);
-        play_live(
-            &mut live,
-            first,
-            &popts,
-            &mut clock,
-            writer,
-            injector.as_mut(),
-        )
+        let r = play_live(&mut live, first, &popts, &mut clock, writer, faults);
+        drop(guard);
+        r.map(|mut r| {
+            r.pacer = pacer;
+            r
+        })
     }
     .with_context(|| format!("writing to {}", link.description))?;
     write!(msg, "{report}")?;
