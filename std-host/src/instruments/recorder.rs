@@ -6,6 +6,7 @@ use super::logger::{LiveTap, Logged, Logger};
 use super::settings::*;
 use super::tables::*;
 use super::STREAM_FILE;
+pub(super) use crate::experiments::core_err;
 use crate::record::{GroundTruth, Recording, RigGeometry, Table};
 use anyhow::{bail, Context, Result};
 use ringnet_core::sensors::{AnalogSensor, Camera, CameraConfig, Sphere, Stamped};
@@ -100,10 +101,6 @@ pub struct Recorder {
     prev_net: Vec<Vec3>,
     state_digest: u64,
     steps: u64,
-}
-
-pub(super) fn core_err(e: ringnet_core::Error) -> anyhow::Error {
-    anyhow::anyhow!("{e}")
 }
 
 pub(super) fn v3(a: [f64; 3]) -> Vec3 {
