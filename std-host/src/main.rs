@@ -137,7 +137,8 @@ enum Command {
         #[arg(long, value_name = "N", default_value_t = 1)]
         threads: usize,
         /// Run only this scenario (repeatable): ring_chain_bonds, ring_chain_contacts,
-        /// sphere_pack, peer_n12, peer_n24, peer_n36, rockfall_test2, large_net.
+        /// sphere_pack, peer_n12, peer_n24, peer_n36, rockfall_test2, rockfall_test2_coarse,
+        /// large_net.
         #[arg(long = "scenario", value_name = "NAME",
               value_parser = clap::builder::PossibleValuesParser::new(ringnet::bench::SCENARIOS))]
         scenarios: Vec<String>,

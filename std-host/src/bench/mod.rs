@@ -10,7 +10,8 @@
 //! * `peer_n12`, `peer_n24`, `peer_n36`: the peer benchmark model of `../shared/peers/`
 //!   (4 × 7 net, corners held, 0.6 m granite sphere at 8 m/s), 20,000 steps from the start.
 //! * `rockfall_test2`: the full barrier model of test 2 (net, rope, shackles, hoops) in its
-//!   settle phase.
+//!   settle phase; `rockfall_test2_coarse` the same in the coarse ring tier (octagons, not
+//!   calibrated: docs/barrier-model.md).
 //!
 //! Every scenario first runs a warm-up (0.15 s simulated for the chains, so that every link
 //! has engaged; 0.01 s for the barrier); then `repeats` timed runs of `steps` steps each, from the same warmed-up state
@@ -160,7 +161,7 @@ pub struct BenchOptions {
 }
 
 /// Names of the benchmark scenarios, in the order they run.
-pub const SCENARIOS: [&str; 11] = [
+pub const SCENARIOS: [&str; 12] = [
     "ring_chain_bonds",
     "ring_chain_contacts",
     "sphere_pack",
@@ -168,6 +169,7 @@ pub const SCENARIOS: [&str; 11] = [
     "peer_n24",
     "peer_n36",
     "rockfall_test2",
+    "rockfall_test2_coarse",
     "large_net",
     "granular_chute_5000",
     "granular_chute_20000",
@@ -247,14 +249,21 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
             opts,
         )?);
     }
-    if wanted("rockfall_test2") {
-        // Rings of 24 nodes (the scenario's default is 36), so that this bench's figures stay
-        // comparable with those recorded in docs/performance.md.
+    for (name, coarse) in [("rockfall_test2", false), ("rockfall_test2_coarse", true)] {
+        if !wanted(name) {
+            continue;
+        }
         let mut p = RockfallParams::default();
-        p.ring.nodes = 24;
+        if coarse {
+            p.ring.model = ringnet_core::model::RingModel::Coarse;
+        } else {
+            // Rings of 24 nodes (the scenario's default is 36), so that this bench's figures
+            // stay comparable with those recorded in docs/performance.md.
+            p.ring.nodes = 24;
+        }
         let rs = if quick { 500 } else { 4000 };
         out.push(time_world(
-            "rockfall_test2",
+            name,
             capacity(&p),
             &|w| {
                 flume::build(w, &p).map_err(super::experiments::core_err)?;

@@ -49,7 +49,13 @@ pub fn summary_figures(summary: &Map<String, Json>) -> Vec<(String, f64)> {
 }
 
 /// Summary keys that are wall-clock times, not results.
-pub const WALL_CLOCK_KEYS: &[&str] = &["wall_s", "compute_s"];
+pub const WALL_CLOCK_KEYS: &[&str] = &[
+    "wall_s",
+    "compute_s",
+    "settle_wall_s",
+    "impact_wall_s",
+    "impact_realtime_factor",
+];
 
 /// One row per run as text cells: `run`, `dir`, (with replicates `point`, `replicate` and
 /// the perturbed key's offset), the swept keys, `status`, `digest`, then the summary figures (columns

@@ -239,6 +239,7 @@ pub fn run(
         }
     }
     let settle_s = world.time();
+    let settle_wall_s = wall_start.elapsed().as_secs_f64();
     let settle_ke = world.kinetic_energy();
     let ring_bonds = layout.net.bonds().start as usize..layout.net.bonds().end as usize;
     let settled_use = ring_bonds
@@ -390,6 +391,8 @@ pub fn run(
     // The ring bond nearest to breaking after first contact: (utilisation, bond, time).
     let mut peak_use = (0.0f64, 0usize, 0.0f64);
     let t_handoff = world.time();
+    // Wall clock at the first contact: the impact phase's real-time factor is timed from it.
+    let mut contact_wall: Option<std::time::Instant> = None;
     let mut k: u64 = 0;
     while world.time() - t_handoff < run.duration_s {
         world.step_with(ctl.executor).map_err(core_err)?;
@@ -398,6 +401,7 @@ pub fn run(
         let t = world.time();
         if first_contact.is_none() && r.impact_force > 0.0 {
             first_contact = Some(t);
+            contact_wall = Some(std::time::Instant::now());
         }
         let b = world.node(boulder);
         for i in rope_bonds.clone() {
@@ -601,6 +605,17 @@ pub fn run(
         "compute_s".into(),
         json!(wall_start.elapsed().as_secs_f64()),
     );
+    // Wall-clock figures (left out of sweep tables): the settle, and the impact phase from
+    // the first contact to the end of the run with its real-time factor.
+    s.insert("settle_wall_s".into(), json!(settle_wall_s));
+    if let (Some(t0), Some(w0)) = (first_contact, contact_wall) {
+        let wall = w0.elapsed().as_secs_f64();
+        s.insert("impact_wall_s".into(), json!(wall));
+        s.insert(
+            "impact_realtime_factor".into(),
+            json!((world.time() - t0) / wall.max(1e-9)),
+        );
+    }
     out.summary = s;
     out.plots = plots(&probe.transducers);
     out.tables.push(series);
