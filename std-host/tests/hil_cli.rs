@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::fake_unit;
+use common::{fake_unit, ringnet};
 use ringnet::streams::StreamWriter;
 use ringnet_core::wire::{
     Calibration, Counts, EndOfStream, Frame, FrameDecoder, Sample, SensorCount, SensorInfo,
@@ -12,16 +12,8 @@ use ringnet_core::wire::{
 use std::io::{BufRead, BufReader, Read};
 use std::net::TcpStream;
 use std::path::{Path, PathBuf};
-use std::process::{Child, Command, Output, Stdio};
+use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn ringnet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ringnet"))
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .unwrap()
-}
 
 fn spawn(args: &[&str]) -> Child {
     Command::new(env!("CARGO_BIN_EXE_ringnet"))

@@ -6,23 +6,14 @@
 
 mod common;
 
-use common::fake_unit;
+use common::{fake_unit, ringnet};
 use std::io::Read;
 use std::net::TcpListener;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 use std::thread::JoinHandle;
 
 fn scenario(name: &str) -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../examples/scenarios/{name}.toml"))
-}
-
-fn ringnet(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_ringnet"))
-        .args(args)
-        .env_remove("RUST_LOG")
-        .output()
-        .unwrap()
 }
 
 fn arg(p: &Path) -> &str {

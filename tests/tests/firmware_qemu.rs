@@ -157,19 +157,32 @@ fn run_on_qemu_with(elf: &Path, extra: &[&str]) -> String {
     text
 }
 
+/// The text after `key` in `line`, up to the next whitespace.
+fn field<'a>(line: &'a str, key: &str) -> &'a str {
+    let start = line
+        .find(key)
+        .unwrap_or_else(|| panic!("no `{key}` in line {line:?}"))
+        + key.len();
+    line[start..].split_whitespace().next().unwrap_or("")
+}
+
+/// The field `key` of `line` as a number (decimal, or hexadecimal after `0x`).
+fn number(line: &str, key: &str) -> u64 {
+    let text = field(line, key);
+    let parsed = match text.strip_prefix("0x") {
+        Some(hex) => u64::from_str_radix(hex, 16),
+        None => text.parse(),
+    };
+    parsed.unwrap_or_else(|e| panic!("bad {key} {text:?} in {line:?}: {e}"))
+}
+
 /// Parses `digest=0x… steps=N precision=P` out of the firmware's log.
 fn parse_digest_line(text: &str) -> (u64, u32, String) {
     let line = text
         .lines()
         .find(|l| l.contains("digest="))
         .unwrap_or_else(|| panic!("no `digest=` line in the firmware output:\n{text}"));
-    let field = |key: &str| -> &str {
-        let start = line
-            .find(key)
-            .unwrap_or_else(|| panic!("no `{key}` in line {line:?}"))
-            + key.len();
-        line[start..].split_whitespace().next().unwrap_or("")
-    };
+    let field = |key: &str| field(line, key);
     let hex = field("digest=");
     let digest = u64::from_str_radix(hex.trim_start_matches("0x"), 16)
         .unwrap_or_else(|e| panic!("bad digest {hex:?} in {line:?}: {e}"));
@@ -205,20 +218,6 @@ const TWIN_WORST_STEP_BOUND: u64 = 300_000;
 /// Bound on the twin's first step (set-up: contact laws, shapes, the first neighbour list), in
 /// instructions (measured 357,080), with the same 30 %.
 const TWIN_FIRST_STEP_BOUND: u64 = 465_000;
-
-/// The field `key=` of `line` as a number.
-fn number(line: &str, key: &str) -> u64 {
-    let start = line
-        .find(key)
-        .unwrap_or_else(|| panic!("no `{key}` in line {line:?}"))
-        + key.len();
-    let text = line[start..].split_whitespace().next().unwrap_or("");
-    let parsed = match text.strip_prefix("0x") {
-        Some(hex) => u64::from_str_radix(hex, 16),
-        None => text.parse(),
-    };
-    parsed.unwrap_or_else(|e| panic!("bad {key} {text:?} in {line:?}: {e}"))
-}
 
 /// The coarse twin (`demo::build_coarse`) on the Cortex-M4F under `qemu -icount shift=0`
 /// (1 ns of virtual time per instruction; SysTick at 25 MHz: 40 instructions a tick): its

@@ -62,10 +62,9 @@ pub fn beam(p: &RingParams) -> BeamParams {
     }
     if p.is_coarse() {
         // E·A by `axial_scale`, E·I by `bending_scale`: the modulus carries the first, the
-        // second-moment factor the ratio. Strengths stay forces and moments of the bundle.
+        // second-moment factor the ratio. The section is unchanged, so the strengths stay the
+        // bundle's forces.
         let c = &p.coarse;
-        let stress_to_force = b.area();
-        let force = b.tensile_strength * stress_to_force;
         b.young *= c.axial_scale;
         b.shear_modulus *= c.axial_scale;
         b.bending_scale = c.bending_scale / c.axial_scale;
@@ -73,7 +72,6 @@ pub fn beam(p: &RingParams) -> BeamParams {
         if b.plastic_moment.is_finite() {
             b.hinge_hardening = c.hinge_hardening * b.plastic_moment;
         }
-        b.tensile_strength = force / stress_to_force;
     }
     b
 }

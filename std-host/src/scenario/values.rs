@@ -124,7 +124,7 @@ pub(super) fn core_parameter_path(
             let dt = sections["run"]["dt_s"].as_f64().map(|v| format!("{v:?}"));
             return Some(("run.dt_s".into(), dt));
         }
-        ringnet_core::Error::InvalidParameter { name, value } => (name, Some(value)),
+        ringnet_core::Error::InvalidParameter { name, value } => (name, value),
         _ => return None,
     };
     let name = name.split(" (").next().unwrap_or(name);
@@ -170,7 +170,7 @@ pub(super) fn core_parameter_path(
     }
     let (path, value) = found
         .iter()
-        .find(|(_, v)| reported.is_some() && v.as_f64() == reported)
+        .find(|(_, v)| v.as_f64() == Some(reported))
         .or(found.first())?
         .clone();
     let value = match value {

@@ -4,6 +4,16 @@ use ringnet_core::monitor::{Config, Monitor};
 use ringnet_core::wire::{self, Frame, FrameDecoder, RxCounts, MAX_FRAME};
 use std::io::{Read, Write};
 use std::net::TcpStream;
+use std::process::{Command, Output};
+
+/// Runs the `ringnet` command with `args` (no `RUST_LOG` from the caller's environment).
+pub fn ringnet(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ringnet"))
+        .args(args)
+        .env_remove("RUST_LOG")
+        .output()
+        .unwrap()
+}
 
 /// A fake monitoring unit on the other end of a TCP link: decodes until the End frame, runs
 /// the core monitor, answers with its Event report.

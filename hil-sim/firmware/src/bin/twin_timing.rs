@@ -106,26 +106,23 @@ fn run() -> Result<Timing, Error> {
     let mut storage = CoarseStorage::new();
     let mut world = World::new(storage.buffers(), Params::new(COARSE_DT))?;
     build_coarse(&mut world)?;
-    let mut t = Timing {
-        digest: 0,
-        first: 0,
-        worst: 0,
-        worst_step: 0,
-        mean: 0,
-    };
-    let mut total = 0u64;
+    let (mut first, mut worst, mut worst_step, mut total) = (0u32, 0u32, 0u32, 0u64);
     for k in 0..COARSE_STEPS {
         let start = clock::counter();
         world.step()?;
         let ticks = clock::elapsed(start, clock::counter());
         if k == 0 {
-            t.first = ticks;
-        } else if ticks > t.worst {
-            (t.worst, t.worst_step) = (ticks, k);
+            first = ticks;
+        } else if ticks > worst {
+            (worst, worst_step) = (ticks, k);
         }
         total += ticks as u64;
     }
-    t.digest = world.digest();
-    t.mean = (total / COARSE_STEPS as u64) as u32;
-    Ok(t)
+    Ok(Timing {
+        digest: world.digest(),
+        first,
+        worst,
+        worst_step,
+        mean: (total / COARSE_STEPS as u64) as u32,
+    })
 }
