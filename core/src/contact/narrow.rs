@@ -88,14 +88,20 @@ impl Lane4 {
     }
 }
 
-/// The waiting contacts, by normal law ([`normal_code`]).
+/// Batch slots: one per normal law ([`normal_code`]) without rolling resistance, then one per
+/// normal law with it ([`ROLLING_SLOT`] + the code).
+const SLOTS: usize = 6;
+/// Offset of the rolling-resistance slots.
+const ROLLING_SLOT: u8 = 3;
+
+/// The waiting contacts, by slot.
 struct Batch {
-    waiting: [Lane4; 3],
+    waiting: [Lane4; SLOTS],
 }
 
 impl Batch {
     const EMPTY: Batch = Batch {
-        waiting: [Lane4::EMPTY; 3],
+        waiting: [Lane4::EMPTY; SLOTS],
     };
 }
 
@@ -151,9 +157,9 @@ impl Narrow<'_> {
     }
 
     /// Narrow phase and contact law of every pair of a block: touching sphere–sphere and
-    /// node–wall contacts without rolling resistance go through the law four at a time
-    /// ([`law::law`] over lanes of `W`), the rest one at a time; either way each pair gets the
-    /// bits of [`Narrow::resolve`]'s law. Adds each pair's dissipation to its total and
+    /// node–wall contacts go through the law four at a time ([`law::law`] over lanes of `W`,
+    /// grouped by normal law and by whether they have rolling resistance), the rest one at a
+    /// time; either way each pair gets the bits of [`Narrow::resolve`]'s law. Adds each pair's dissipation to its total and
     /// returns how many touch and the block's dissipation this step.
     #[inline(always)]
     pub(crate) fn resolve_block<W: Wide>(&self, pairs: &mut [ContactPair], dt: Real) -> BlockTally {
@@ -165,11 +171,8 @@ impl Narrow<'_> {
             let batched = match pair.geometry {
                 Geometry::SphereSphere | Geometry::NodeWall => {
                     let law = &self.laws[pair.law as usize];
-                    if law.rolling > 0.0 {
-                        None
-                    } else {
-                        Some(normal_code(law.kind))
-                    }
+                    let rolling = if law.rolling > 0.0 { ROLLING_SLOT } else { 0 };
+                    Some(normal_code(law.kind) + rolling)
                 }
                 _ => None,
             };
@@ -210,16 +213,17 @@ impl Narrow<'_> {
     }
 
     /// The contact law of up to four touching pairs of `pairs` side by side (empty lanes
-    /// repeat the first and are not written back).
+    /// repeat the first and are not written back); `slot` is their batch slot.
     #[inline(always)]
     fn laws4<W: Wide>(
         &self,
         pairs: &mut [ContactPair],
         b: &Lane4,
-        normal: u8,
+        slot: u8,
         dt: Real,
         tally: &mut i64,
     ) {
+        let (normal, rolling) = (slot % ROLLING_SLOT, slot >= ROLLING_SLOT);
         let idx: [usize; LANES] = core::array::from_fn(|k| b.pair[if k < b.len { k } else { 0 }]);
         let cps: [&ContactPoint; LANES] =
             core::array::from_fn(|k| &b.point[if k < b.len { k } else { 0 }]);
@@ -271,7 +275,11 @@ impl Narrow<'_> {
             alpha: s!(k => laws[k].alpha),
             damping_ratio: s!(k => laws[k].damping_ratio),
             friction: s!(k => laws[k].friction),
-            rolling: W::splat(0.0),
+            rolling: if rolling {
+                s!(k => laws[k].rolling)
+            } else {
+                W::splat(0.0)
+            },
         };
         let point = Point {
             normal: v!(k => cps[k].normal),
@@ -285,15 +293,27 @@ impl Narrow<'_> {
         };
         let mut h = Hist {
             tangential: v!(k => hist[k].0.tangential),
-            rolling: V3::zero(),
+            rolling: if rolling {
+                v!(k => hist[k].0.rolling)
+            } else {
+                V3::zero()
+            },
             energy: s!(k => hist[k].0.energy),
-            rolling_torque: V3::zero(),
+            rolling_torque: if rolling {
+                v!(k => hist[k].0.rolling_torque)
+            } else {
+                V3::zero()
+            },
             last_force: v!(k => hist[k].1),
         };
-        let out = match normal {
-            HERTZ => law::<W, HERTZ, false>(&lp, &point, &mut h, W::splat(dt)),
-            LINEAR => law::<W, LINEAR, false>(&lp, &point, &mut h, W::splat(dt)),
-            _ => law::<W, DASHPOT, false>(&lp, &point, &mut h, W::splat(dt)),
+        let dtw = W::splat(dt);
+        let out = match (normal, rolling) {
+            (HERTZ, false) => law::<W, HERTZ, false>(&lp, &point, &mut h, dtw),
+            (LINEAR, false) => law::<W, LINEAR, false>(&lp, &point, &mut h, dtw),
+            (_, false) => law::<W, DASHPOT, false>(&lp, &point, &mut h, dtw),
+            (HERTZ, true) => law::<W, HERTZ, true>(&lp, &point, &mut h, dtw),
+            (LINEAR, true) => law::<W, LINEAR, true>(&lp, &point, &mut h, dtw),
+            (_, true) => law::<W, DASHPOT, true>(&lp, &point, &mut h, dtw),
         };
         let (force, t1, t2) = (
             arrays(out.force),
@@ -301,6 +321,7 @@ impl Narrow<'_> {
             arrays(out.torque_2),
         );
         let (xi, energy) = (arrays(h.tangential), h.energy.to_array());
+        let (roll, roll_torque) = (arrays(h.rolling), arrays(h.rolling_torque));
         let (fnorm, diss) = (out.normal_force.to_array(), out.dissipated.to_array());
         let at = |x: &[[Real; LANES]; 3], k: usize| Vec3::new(x[0][k], x[1][k], x[2][k]);
         for k in 0..b.len {
@@ -313,9 +334,9 @@ impl Narrow<'_> {
             };
             p.history = History {
                 tangential: at(&xi, k),
-                rolling: Vec3::ZERO,
+                rolling: at(&roll, k),
                 energy: energy[k],
-                rolling_torque: Vec3::ZERO,
+                rolling_torque: at(&roll_torque, k),
             };
             p.touching = true;
             p.book(diss[k], tally);
