@@ -138,3 +138,100 @@ fn rolling_resistance_decelerates_at_closed_form() {
     assert!(rel(a, want) < 0.03, "a = {a} vs {want}");
     let _ = Motion::Free;
 }
+
+/// The linear spring–dashpot of the granular flume (SPEC §6), two equal spheres head on (no
+/// gravity, no friction): returns (restitution, contact duration). The contact is the
+/// damped oscillator m*·δ̈ + 2β√(m*k)·δ̇ + k·δ = 0, whose closed form gives the restitution
+/// e exactly (β = −ln e/√(π² + ln² e)) and the duration π/(ω₀√(1 − β²)), ω₀ = √(k/m*).
+fn linear_pair(e: f64, steps_per_contact: f64) -> (f64, f64, f64) {
+    let (r, rho, v, k) = (0.003f64, 2650.0, 1.0, 2.0e5);
+    let mass = rho * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let m_eff = 0.5 * mass;
+    let ln = e.ln();
+    let beta = -ln / (std::f64::consts::PI.powi(2) + ln * ln).sqrt();
+    let t_c = std::f64::consts::PI / ((k / m_eff).sqrt() * (1.0 - beta * beta).sqrt());
+    let dt = t_c / steps_per_contact;
+    let mut st = VecStorage::new(2, 0, 0, 2, 8);
+    let mut w = World::new(st.buffers(), params_no_gravity(dt)).unwrap();
+    let mat = w
+        .add_material(Material {
+            law: rc::NormalLaw::SpringDashpot {
+                normal_stiffness: (2.0 * k) as Real,
+                tangential_ratio: 1.0,
+            },
+            young: 1.0e9,
+            poisson: 0.3,
+            friction: 0.0,
+            restitution: e as Real,
+            rolling: 0.0,
+        })
+        .unwrap();
+    let gap = 0.5 * v * dt;
+    for (x, u) in [(-(r + gap), 0.5 * v), (r + gap, -0.5 * v)] {
+        let ball = Node::sphere(Vec3::new(x as Real, 0.0, 0.0), r as Real, rho as Real)
+            .with_material(mat)
+            .with_velocity(Vec3::new(u as Real, 0.0, 0.0));
+        w.add_node(ball).unwrap();
+    }
+    let (mut first, mut last) = (-1.0f64, -1.0f64);
+    for _ in 0..(3.0 * steps_per_contact) as usize {
+        w.step().unwrap();
+        let touching = (w.position(1).x - w.position(0).x) < (2.0 * r) as Real;
+        if touching {
+            if first < 0.0 {
+                first = w.time() as f64;
+            }
+            last = w.time() as f64;
+        }
+    }
+    let rebound = (w.node(1).vel.x - w.node(0).vel.x) as f64 / v;
+    (rebound, last - first + dt, t_c)
+}
+
+/// The flume's restitutions (0.15 grain–grain, 0.55 grain–base) measured within 2 % and the
+/// contact duration within 3 % of the closed form (the bounds). At 400 steps per
+/// contact the duration is resolved to 0.25 % (one step) and the integration error of
+/// velocity Verlet with a velocity-dependent force is of order (ω dt)² ~ 1e-4.
+#[test]
+fn linear_spring_dashpot_restitution_and_duration_are_the_closed_form() {
+    for e in [0.15, 0.3, 0.55] {
+        let (rebound, duration, t_c) = linear_pair(e, 400.0);
+        assert!(rel(rebound, e) < 0.02, "e = {e}: measured {rebound}");
+        assert!(rel(duration, t_c) < 0.03, "e = {e}: duration {duration} s vs {t_c} s");
+    }
+}
+
+/// Rolling resistance on an incline (the flume's μ_r = 0.45 against a grain–base friction of
+/// 0.48): a ball rolling down a 15° slope with the rolling torque limited to μ_r·R·F_n
+/// decelerates, as tan 15° < μ_r, at a = (5/7)·g·(sin θ − μ_r cos θ) (rolling without slip:
+/// the friction it needs, (2/7)(tan θ − μ_r) + μ_r = 0.40 of the normal force, is below
+/// 0.48), so it stops after v₀²/(2|a|) and stays. Bound 3 % on the distance (the
+/// elastic–plastic rolling spring takes a few steps to reach its limit).
+#[test]
+fn rolling_resistance_stops_a_ball_on_an_incline_at_the_closed_form_distance() {
+    let (theta, mu_r, v0, r) = (15f64.to_radians(), 0.45f64, 0.5f64, 0.01f64);
+    let mut st = VecStorage::new(1, 0, 1, 1, 4);
+    let mut w = World::new(st.buffers(), Params::new(2e-6)).unwrap();
+    let mat = w.add_material(steel(0.48, 0.3).with_rolling(mu_r as Real)).unwrap();
+    let n = Vec3::new(-(theta.sin() as Real), 0.0, theta.cos() as Real);
+    w.add_wall(Wall::plane(Vec3::ZERO, n).with_material(mat)).unwrap();
+    let down = Vec3::new(theta.cos() as Real, 0.0, theta.sin() as Real) * -1.0;
+    let mut ball = Node::sphere(Vec3::ZERO, r as Real, 7850.0);
+    let e_star = E_STEEL / (2.0 * (1.0 - NU * NU));
+    let fn_static = ball.mass as f64 * 9.81 * theta.cos();
+    let delta = (fn_static / (4.0 / 3.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    ball.pos = n * ((r - delta) as Real);
+    ball.vel = down * (v0 as Real);
+    // Rolling without slip down the slope: ω = v/r about n × down.
+    ball.angvel = n.cross(down) * ((v0 / r) as Real);
+    let start = ball.pos;
+    w.add_node(ball).unwrap();
+    let a = 5.0 / 7.0 * 9.81 * (theta.sin() - mu_r * theta.cos());
+    let want = v0 * v0 / (2.0 * a.abs());
+    let t_stop = v0 / a.abs();
+    w.run((1.5 * t_stop / 2e-6) as u32).unwrap();
+    let travelled = (w.node(0).pos - start).dot(down) as f64;
+    let speed = w.node(0).vel.length() as f64;
+    assert!(rel(travelled, want) < 0.03, "stopped after {travelled} m, closed form {want} m");
+    assert!(speed < 1e-3, "still moving at {speed} m/s after 1.5× the stopping time");
+}
