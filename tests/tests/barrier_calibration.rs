@@ -13,6 +13,7 @@ fn run_model(model: ModelSection, duration_s: f64) -> RunOutput {
         duration_s,
         output_interval_s: 0.002,
         frame_interval_s: None,
+        checkpoint: None,
     };
     run_experiment(&model, &settings)
 }
@@ -135,38 +136,46 @@ fn single_ring_converges_from_48_to_96_nodes() {
 /// `single_ring_converges_in_nodes`).
 const SINGLE_PULL_MPS: f64 = 0.02;
 
-/// Ring groups pulled between bars at 24 and 48 nodes: both carry load through their links,
-/// reach a tensile domain at least 20 times stiffer than their bending domain, break, and
-/// their break loads change by less than 10 % from N = 24 to 48.
+/// Ring groups pulled between bars at 24 and 48 nodes: each carries load through its links,
+/// reaches a tensile domain at least 20 times stiffer than its bending domain, breaks, and
+/// its break load changes by less than 10 % from N = 24 to 48. One test per group, so that
+/// the two (the costliest of the suite, about 2 minutes each) run side by side.
+fn assert_group_break_load_converges(group: RingGroup) {
+    let loads: Vec<f64> = [24, 48]
+        .iter()
+        .map(|&nodes| {
+            let mut p = RingTensileParams {
+                group,
+                pull_speed_mps: 0.1,
+                ..RingTensileParams::default()
+            };
+            p.ring.nodes = nodes;
+            let out = run_model(ModelSection::RingTensile(p), 10.0);
+            assert!(
+                num(&out, "bonds_broken") > 0.0,
+                "{group:?} N = {nodes}: no break"
+            );
+            let ratio = num(&out, "stiffness_ratio");
+            assert!(ratio > 20.0, "{group:?}: stiffness ratio {ratio}");
+            num(&out, "peak_force_n")
+        })
+        .collect();
+    let c = change(loads[0], loads[1]);
+    assert!(
+        c < 0.10,
+        "{group:?}: break loads {loads:?} ({:.1} %)",
+        100.0 * c
+    );
+}
+
 #[test]
-fn ring_groups_break_at_loads_that_converge_in_nodes() {
-    for group in [RingGroup::Chain3, RingGroup::Square2x2] {
-        let loads: Vec<f64> = [24, 48]
-            .iter()
-            .map(|&nodes| {
-                let mut p = RingTensileParams {
-                    group,
-                    pull_speed_mps: 0.1,
-                    ..RingTensileParams::default()
-                };
-                p.ring.nodes = nodes;
-                let out = run_model(ModelSection::RingTensile(p), 10.0);
-                assert!(
-                    num(&out, "bonds_broken") > 0.0,
-                    "{group:?} N = {nodes}: no break"
-                );
-                let ratio = num(&out, "stiffness_ratio");
-                assert!(ratio > 20.0, "{group:?}: stiffness ratio {ratio}");
-                num(&out, "peak_force_n")
-            })
-            .collect();
-        let c = change(loads[0], loads[1]);
-        assert!(
-            c < 0.10,
-            "{group:?}: break loads {loads:?} ({:.1} %)",
-            100.0 * c
-        );
-    }
+fn chain_of_three_breaks_at_a_load_that_converges_in_nodes() {
+    assert_group_break_load_converges(RingGroup::Chain3);
+}
+
+#[test]
+fn square_group_breaks_at_a_load_that_converges_in_nodes() {
+    assert_group_break_load_converges(RingGroup::Square2x2);
 }
 
 /// The coarse tier (`ring.model = "coarse"`, an octagon with the uncalibrated defaults) keeps

@@ -16,6 +16,8 @@ fn shipped_scenarios_are_valid() {
         "rockfall_test1_straight_rope",
         "rockfall_test2_straight_rope",
         "ring_tensile",
+        "flume_rigid",
+        "flume_embankment",
     ] {
         let path = root().join(format!("examples/scenarios/{name}.toml"));
         ringnet::scenario::load(&path).unwrap_or_else(|e| panic!("{name}: {e}"));

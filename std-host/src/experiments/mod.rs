@@ -5,11 +5,13 @@ pub mod mesh_punch;
 pub mod mesh_rigs;
 pub mod peaks;
 pub mod rockfall;
+pub mod small_flume;
 pub mod tensile;
 
 use crate::record::{Control, RunOutput};
 use ringnet_core::contact::{ContactPair, Shape};
 use ringnet_core::model::flume::RockfallParams;
+use ringnet_core::model::granular_flume::SmallFlumeParams;
 use ringnet_core::model::mesh_rigs::{MeshRig, MeshRigParams, MeshShearParams};
 use ringnet_core::model::punch::PunchParams;
 use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
@@ -35,6 +37,11 @@ pub struct RunSettings {
     /// Interval between ParaView frames, s (absent: no frames).
     #[serde(default)]
     pub frame_interval_s: Option<f64>,
+    /// A state file to start from and keep (`small_flume`: the packed release). Read if it
+    /// holds this model's packing, else written after packing; relative to the working
+    /// directory. Absent: the release is packed at every run.
+    #[serde(default)]
+    pub checkpoint: Option<String>,
 }
 
 fn default_dt_safety() -> f64 {
@@ -60,6 +67,8 @@ pub enum ModelSection {
     MeshTensile(Box<MeshRigParams>),
     /// The mesh's rail shear test (calibration).
     MeshShear(Box<MeshShearParams>),
+    /// The small-scale granular flume of SPEC §6.
+    SmallFlume(Box<SmallFlumeParams>),
 }
 
 /// Checks a model section before a run (values the types cannot express): returns each
@@ -107,6 +116,7 @@ pub fn validate(
         )),
         ModelSection::MeshTensile(p) => mesh_rigs::prepare(p, run).map(|_| ()),
         ModelSection::MeshShear(p) => mesh_rigs::prepare(&p.rig(), run).map(|_| ()),
+        ModelSection::SmallFlume(p) => small_flume::prepare(p, run).map(|_| ()),
     };
     match result {
         Ok(()) => Vec::new(),
@@ -136,6 +146,10 @@ pub fn run(
         ModelSection::MeshPunch(p) => mesh_punch::run(p, run, ctl),
         ModelSection::MeshTensile(p) => mesh_rigs::run(p, run, ctl),
         ModelSection::MeshShear(p) => mesh_rigs::run(&p.rig(), run, ctl),
+        ModelSection::SmallFlume(p) => {
+            let checkpoint = run.checkpoint.as_deref().map(std::path::Path::new);
+            small_flume::run(p, run, checkpoint, ctl)
+        }
     }
 }
 
