@@ -38,6 +38,7 @@ pub mod contact;
 pub mod digest;
 pub mod error;
 pub mod executor;
+pub mod membrane;
 pub mod model;
 pub mod node;
 pub mod num;

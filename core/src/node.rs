@@ -265,12 +265,15 @@ pub(crate) struct Incidence {
     pub bonds: [u32; 2],
     /// Range of the node's entries in the contact incidence list.
     pub contacts: [u32; 2],
+    /// Range of the node's entries in the membrane incidence list.
+    pub membrane: [u32; 2],
 }
 
 impl Incidence {
     pub(crate) const EMPTY: Incidence = Incidence {
         bonds: [0; 2],
         contacts: [0; 2],
+        membrane: [0; 2],
     };
 }
 

@@ -1,8 +1,10 @@
 //! Contacts: shapes, candidate pairs with their history, the narrow phase and the laws.
 //!
-//! Shapes are node spheres (boulders, grains) and wire segments: capsules along bonds, so that
+//! Shapes are node spheres (boulders, grains), wire segments: capsules along bonds, so that
 //! interlocked rings and a cable through rings can never pass between nodes, whatever the node
-//! count. A shape is described by two end nodes: a sphere is a segment whose ends coincide.
+//! count, and membrane triangles ([`triangle`]), which only spheres touch. A sphere or a
+//! segment is described by two end nodes (a sphere is a segment whose ends coincide), a
+//! triangle by three.
 //! The contact point on a segment carries the weights `(1 − s, s)` of its end nodes: forces,
 //! velocities and masses are interpolated with them, which keeps the total force and its
 //! moment exact.
@@ -16,6 +18,7 @@ pub mod geometry;
 pub mod law;
 pub mod material;
 pub(crate) mod narrow;
+pub mod triangle;
 
 use crate::real::Real;
 pub use law::{ContactLoads, ContactPoint, History};
@@ -36,8 +39,10 @@ pub struct Shape {
     pub radius: Real,
     /// Contact material.
     pub material: u8,
-    /// The bond this segment follows, or `u32::MAX` for a sphere.
+    /// The bond this segment follows, or `u32::MAX` for a sphere or a triangle.
     pub bond: u32,
+    /// A triangle's third node, or `u32::MAX` for a sphere or a segment.
+    pub c: u32,
 }
 
 impl Shape {
@@ -48,11 +53,22 @@ impl Shape {
         radius: 0.0,
         material: 0,
         bond: u32::MAX,
+        c: u32::MAX,
     };
     /// True for a wire segment.
     #[inline]
     pub fn is_segment(&self) -> bool {
         self.bond != u32::MAX
+    }
+    /// True for a membrane triangle.
+    #[inline]
+    pub fn is_triangle(&self) -> bool {
+        self.c != u32::MAX
+    }
+    /// True for a node sphere.
+    #[inline]
+    pub fn is_sphere(&self) -> bool {
+        !self.is_segment() && !self.is_triangle()
     }
 }
 
@@ -79,6 +95,9 @@ pub(crate) enum Geometry {
     SegmentSphere,
     /// Two segments.
     SegmentSegment,
+    /// A sphere (first) and a membrane triangle (`nodes`: the sphere, then the triangle's
+    /// three; `s`, `t`: the weights of its second and third vertex).
+    SphereTriangle,
     /// A node and a wall.
     NodeWall,
 }
@@ -163,5 +182,6 @@ impl ContactPair {
 }
 
 /// Most contact pairs a node can be an end of in one neighbour list is not bounded; the
-/// contact incidence list holds at most this many entries per pair (two nodes a side).
+/// contact incidence list holds at most this many entries per pair (two nodes a side, or a
+/// sphere and a triangle's three).
 pub const ENDS_PER_PAIR: usize = 4;

@@ -26,6 +26,10 @@ pub(crate) struct Narrow<'w> {
     pub info: &'w [NodeInfo],
     pub shapes: &'w [Shape],
     pub bond_params: ColumnsRef<'w, { param::COUNT }>,
+    /// Membrane triangles, their first shape index and the membrane incidence list.
+    pub triangles: &'w [crate::membrane::Triangle],
+    pub first_triangle: u32,
+    pub membrane_incidence: &'w [u32],
     pub walls: &'w [Wall],
     pub laws: &'w [PairLaw; MAX_MATERIALS * MAX_MATERIALS],
 }
@@ -100,21 +104,21 @@ impl Batch {
 }
 
 /// The kinematics of a node the narrow phase reads.
-struct Kin {
-    pos: Vec3,
-    vel: Vec3,
-    spin: Vec3,
-    inv_mass: Real,
+pub(super) struct Kin {
+    pub pos: Vec3,
+    pub vel: Vec3,
+    pub spin: Vec3,
+    pub inv_mass: Real,
 }
 
 impl Narrow<'_> {
     #[inline(always)]
-    fn v3(&self, c: usize, i: u32) -> Vec3 {
+    pub(super) fn v3(&self, c: usize, i: u32) -> Vec3 {
         Vec3::from_array(self.nodes.get3(c, i as usize))
     }
 
     #[inline(always)]
-    fn kin(&self, i: u32) -> Kin {
+    pub(super) fn kin(&self, i: u32) -> Kin {
         Kin {
             pos: self.v3(col::POS, i),
             vel: self.v3(col::VEL, i),
@@ -130,6 +134,7 @@ impl Narrow<'_> {
         let point = match pair.geometry {
             Geometry::SphereSphere => self.spheres(pair),
             Geometry::NodeWall => self.wall(pair),
+            Geometry::SphereTriangle => self.sphere_triangle(pair),
             _ => self.segments(pair),
         };
         match point {

@@ -13,6 +13,10 @@ pub struct Energy {
     pub kinetic: Real,
     /// Elastic energy in bonds.
     pub bond_strain: Real,
+    /// Elastic energy in membrane triangles and hinges.
+    pub membrane_strain: Real,
+    /// Dissipated by membrane damping (cumulative).
+    pub dissipated_membrane: Real,
     /// Elastic energy in contact springs.
     pub contact_strain: Real,
     /// Gravitational potential of free nodes (zero at the origin).
@@ -43,12 +47,14 @@ impl Energy {
             + self.dissipated_global
             + self.dissipated_plastic
             + self.dissipated_fracture
+            + self.dissipated_membrane
     }
     /// Mechanical energy plus everything dissipated minus the boundary work: conserved.
     pub fn balance(&self) -> Real {
         self.kinetic
             + self.bond_strain
             + self.contact_strain
+            + self.membrane_strain
             + self.gravitational
             + self.dissipated()
             - self.boundary_work
@@ -107,6 +113,7 @@ impl World<'_> {
                 e.bond_strain += b.strain_energy(&self.deformation(i));
             }
         }
+        (e.membrane_strain, e.dissipated_membrane) = self.membrane_energy();
         for p in self.pairs() {
             e.dissipated_contact += p.dissipated;
             if p.touching {

@@ -6,10 +6,11 @@
 //! 2. **neighbour list**: rebuilt by the broad phase when a node moved past its margin
 //!    ([`neighbours`]);
 //! 3. **bonds**: each bond's loads from its two nodes; breaks are applied in bond order;
+//!    then the membrane elements' loads from their nodes ([`membrane`]);
 //! 4. **contacts**: narrow phase and law of each candidate pair;
-//! 5. **nodes**: each node gathers gravity, global damping, its bonds' loads (in bond order)
-//!    and its contacts' loads (in pair order) and takes the second half velocity step
-//!    ([`nodepass`]).
+//! 5. **nodes**: each node gathers gravity, global damping, its bonds' loads (in bond order),
+//!    its membrane elements' loads (in element order) and its contacts' loads (in pair order)
+//!    and takes the second half velocity step ([`nodepass`]).
 //!
 //! Stages 1 and 3–5 run block by block on an [`Executor`] (threads on the host): the nodes,
 //! the bonds and the pairs are cut into contiguous blocks, every item keeps its own
@@ -19,6 +20,7 @@
 
 mod build;
 mod energy;
+mod membrane;
 mod neighbours;
 mod nodepass;
 mod prepare;
@@ -134,6 +136,7 @@ pub struct World<'a> {
     bond_keys: &'a mut [BondKey],
     bond_incidence: &'a mut [u32],
     contact_incidence: &'a mut [u32],
+    membrane: crate::membrane::Store<'a>,
     n_nodes: usize,
     n_bonds: usize,
     n_walls: usize,
@@ -226,6 +229,7 @@ impl<'a> World<'a> {
             bond_keys: buffers.bond_keys,
             bond_incidence: buffers.bond_incidence,
             contact_incidence: buffers.contact_incidence,
+            membrane: crate::membrane::Store::new(crate::membrane::MembraneBuffers::empty()),
             n_nodes: 0,
             n_bonds: 0,
             n_walls: 0,

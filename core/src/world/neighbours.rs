@@ -11,6 +11,19 @@ use crate::real::{Real, Vec3};
 /// A fresh candidate pair of shapes `x < y`.
 fn shape_pair(x: u32, y: u32, shapes: &[Shape]) -> ContactPair {
     let (sx, sy) = (&shapes[x as usize], &shapes[y as usize]);
+    if sy.is_triangle() {
+        // A sphere (shapes before the triangles) and a triangle.
+        return ContactPair {
+            kind: PairKind::Shapes,
+            i: x,
+            j: y,
+            geometry: Geometry::SphereTriangle,
+            law: (sx.material as usize * MAX_MATERIALS + sy.material as usize) as u8,
+            nodes: [sx.a, sy.a, sy.b, sy.c],
+            radii: [sx.radius, sy.radius],
+            ..ContactPair::EMPTY
+        };
+    }
     let geometry = match (sx.is_segment(), sy.is_segment()) {
         (false, false) => Geometry::SphereSphere,
         (false, true) => Geometry::SphereSegment,
@@ -29,8 +42,9 @@ fn shape_pair(x: u32, y: u32, shapes: &[Shape]) -> ContactPair {
     }
 }
 
-/// True if shapes `x`, `y` may not touch: they share a node, none of their nodes moves, or
-/// they are two spheres joined by an intact bond.
+/// True if shapes `x`, `y` may not touch: they share a node, none of their nodes moves,
+/// they are two spheres joined by an intact bond, or a triangle and anything but a sphere
+/// (triangles are touched by spheres only).
 fn excluded(
     x: u32,
     y: u32,
@@ -40,6 +54,14 @@ fn excluded(
     broken: impl Fn(u32) -> bool,
 ) -> bool {
     let (sx, sy) = (&shapes[x as usize], &shapes[y as usize]);
+    if sx.is_triangle() || sy.is_triangle() {
+        // Triangles are the last shapes: `sy` is the triangle.
+        if !sx.is_sphere() || [sy.a, sy.b, sy.c].contains(&sx.a) {
+            return true;
+        }
+        let free = |v: u32| info[v as usize].is_free();
+        return !(free(sx.a) || free(sy.a) || free(sy.b) || free(sy.c));
+    }
     if sx.a == sy.a || sx.a == sy.b || sx.b == sy.a || sx.b == sy.b {
         return true;
     }
@@ -94,10 +116,17 @@ impl World<'_> {
                 continue;
             }
             let (pa, pb) = (pos_of(sh.a), pos_of(sh.b));
-            let pad = Vec3::splat(sh.radius + margin_of(sh.a).max(margin_of(sh.b)));
+            let mut margin = margin_of(sh.a).max(margin_of(sh.b));
+            let (mut lo, mut hi) = (pa.min(pb), pa.max(pb));
+            if sh.is_triangle() {
+                let pc = pos_of(sh.c);
+                (lo, hi) = (lo.min(pc), hi.max(pc));
+                margin = margin.max(margin_of(sh.c));
+            }
+            let pad = Vec3::splat(sh.radius + margin);
             self.grid[ne] = BroadEntry {
-                lo: pa.min(pb) - pad,
-                hi: pa.max(pb) + pad,
+                lo: lo - pad,
+                hi: hi + pad,
                 shape: k as u32,
                 cell: [0; 3],
             };
@@ -126,7 +155,7 @@ impl World<'_> {
                 let sy = &shapes[y as usize];
                 // Two spheres: the boxes of diagonal neighbours overlap, their spheres do not
                 // come within the margins (compared on squares).
-                if !sx.is_segment() && !sy.is_segment() {
+                if sx.is_sphere() && sy.is_sphere() {
                     let d = pos_of(sx.a) - pos_of(sy.a);
                     let reach = sx.radius + sy.radius + margin_of(sx.a) + margin_of(sy.a);
                     if !(d.length_squared() < reach * reach) {

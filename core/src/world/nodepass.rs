@@ -3,7 +3,8 @@
 //!
 //! Each node reads its loads itself, through its *incidence lists* (caller storage,
 //! [`crate::Buffers`]): the bonds it is an end of, in bond order, built once by
-//! [`crate::World::prepare`], and the pair ends it takes, in pair order, built with every
+//! [`crate::World::prepare`], its membrane elements, in element order (triangles, then
+//! hinges), built there too, and the pair ends it takes, in pair order, built with every
 //! neighbour list. A node therefore adds the same values in the same order whatever the
 //! blocks, and needs nothing from any other node, so the pass runs on any number of threads.
 //!
@@ -14,6 +15,7 @@
 use crate::bond::state;
 use crate::columns::{lanes, put3, vec3, Block, ColumnsRef, Group};
 use crate::contact::{ContactPair, PairKind, Shape, ENDS_PER_PAIR};
+use crate::membrane::{entry, Hinge, Triangle};
 use crate::node::{col, pass, Incidence, Motion, NodeInfo};
 use crate::num::{Wide, LANES, V3};
 use crate::real::{Real, Vec3};
@@ -32,8 +34,14 @@ mod role {
     pub const SECOND_A: u32 = 4;
     /// The second side's segment, its second node: weight `t`.
     pub const SECOND_B: u32 = 5;
+    /// The second side's triangle, its first vertex: weight `1 − s − t`, no torque.
+    pub const TRI_0: u32 = 6;
+    /// The second side's triangle, its second vertex: weight `s`, no torque.
+    pub const TRI_1: u32 = 7;
+    /// The second side's triangle, its third vertex: weight `t`, no torque.
+    pub const TRI_2: u32 = 8;
     /// Bits of the role in an entry.
-    pub const BITS: u32 = 3;
+    pub const BITS: u32 = 4;
 }
 
 /// The nodes a pair loads and how, in a fixed order.
@@ -51,7 +59,12 @@ fn pair_ends(pair: &ContactPair, shapes: &[Shape]) -> ([(u32, u32); ENDS_PER_PAI
                 (shapes[pair.j as usize], role::SECOND),
             ];
             for (sh, whole) in sides {
-                if sh.a == sh.b {
+                if sh.is_triangle() {
+                    out[k] = (sh.a, role::TRI_0);
+                    out[k + 1] = (sh.b, role::TRI_1);
+                    out[k + 2] = (sh.c, role::TRI_2);
+                    k += 3;
+                } else if sh.a == sh.b {
                     out[k] = (sh.a, whole);
                     k += 1;
                 } else {
@@ -81,7 +94,7 @@ pub(super) fn build_bond_incidence(nodes: &mut [NodeInfo], ends: &[[u32; 2]], li
     );
 }
 
-/// Builds the contact incidence list: for every node, `pair << 3 | role` of the pair ends it
+/// Builds the contact incidence list: for every node, `pair << 4 | role` of the pair ends it
 /// takes, in pair order.
 pub(super) fn build_contact_incidence(
     nodes: &mut [NodeInfo],
@@ -107,7 +120,7 @@ pub(super) fn build_contact_incidence(
 /// Fills an incidence list by counting sort: `entries` calls its argument with
 /// `(node, entry)` for every entry in item order (twice: once to count, once to place), and
 /// each node's `range` of `list` receives its entries in that order.
-fn build_incidence(
+pub(super) fn build_incidence(
     nodes: &mut [NodeInfo],
     list: &mut [u32],
     range: fn(&mut Incidence) -> &mut [u32; 2],
@@ -145,6 +158,9 @@ pub(super) struct NodePass<'w> {
     /// Whether each pair touches (read first: most candidates do not).
     pub touching: &'w [u8],
     pub contact_incidence: &'w [u32],
+    pub triangles: &'w [Triangle],
+    pub hinges: &'w [Hinge],
+    pub membrane_incidence: &'w [u32],
     pub gravity: Vec3,
     pub damping: Real,
     pub dt: Real,
@@ -318,6 +334,15 @@ impl NodePass<'_> {
                 }
                 role::SECOND_A => (-l.force, l.torque_2, 1.0 - p.t),
                 role::SECOND_B => (-l.force, l.torque_2, p.t),
+                role::TRI_0 | role::TRI_1 | role::TRI_2 => {
+                    let wt = match e & ((1 << role::BITS) - 1) {
+                        role::TRI_0 => 1.0 - p.s - p.t,
+                        role::TRI_1 => p.s,
+                        _ => p.t,
+                    };
+                    force += -l.force * wt;
+                    continue;
+                }
                 _ => continue, // no other roles are made
             };
             force += f * wt;
@@ -387,6 +412,15 @@ impl NodePass<'_> {
                 }
             }
         }
+        let [m0, m1] = n.incidence.membrane;
+        for &e in &self.membrane_incidence[m0 as usize..m1 as usize] {
+            let (k, slot) = ((e >> entry::BITS) as usize, (e & entry::SLOT) as usize);
+            force += if e & entry::HINGE != 0 {
+                self.hinges[k].force[slot]
+            } else {
+                self.triangles[k].force[slot]
+            };
+        }
         let (force, torque) = self.add_contacts(n.incidence.contacts, force, torque);
         c.set3(col::FORCE, i, force.to_array());
         c.set3(col::TORQUE, i, torque.to_array());
@@ -440,7 +474,8 @@ pub(super) fn chain_of(n: &NodeInfo, bond_incidence: &[u32]) -> (Real, Real) {
     let [b0, b1] = n.incidence.bonds;
     let entries = &bond_incidence[b0 as usize..b1 as usize];
     let irregular = (col::IRREGULAR as Real, 0.0);
-    if n.pass & pass::BOUNDARY != 0 {
+    // Boundary nodes and membrane nodes gather on the single path.
+    if n.pass & pass::BOUNDARY != 0 || n.incidence.membrane[1] > n.incidence.membrane[0] {
         return irregular;
     }
     match *entries {

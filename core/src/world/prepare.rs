@@ -76,6 +76,7 @@ impl World<'_> {
             &self.ends[..self.n_bonds],
             self.bond_incidence,
         );
+        self.prepare_membranes()?;
         for i in 0..self.n_nodes {
             let (chain, next) = super::nodepass::chain_of(&self.info[i], self.bond_incidence);
             self.nodes.set(col::CHAIN, i, chain);
@@ -137,6 +138,7 @@ impl World<'_> {
                     radius: n.radius,
                     material: n.material,
                     bond: u32::MAX,
+                    c: u32::MAX,
                 };
                 k += 1;
             }
@@ -150,6 +152,7 @@ impl World<'_> {
                     radius: b.capsule_radius,
                     material: b.material,
                     bond: bi as u32,
+                    c: u32::MAX,
                 };
                 for v in [b.a, b.b] {
                     let node = &mut self.info[v as usize];
@@ -161,7 +164,7 @@ impl World<'_> {
                 k += 1;
             }
         }
-        self.n_shapes = k;
+        self.n_shapes = self.build_triangle_shapes(k)?;
         Ok(())
     }
 

@@ -84,6 +84,8 @@ impl World<'_> {
                 node.stiffness[1] += bend.max(twist);
             }
         }
+        self.membrane_stiffness();
+        let info = &mut self.info[..self.n_nodes];
         let v = self.params.max_contact_speed;
         // The largest sphere (the boulder): a wire node can touch it and another wire at once.
         let big_sphere = info
@@ -98,8 +100,12 @@ impl World<'_> {
             }
             let mut contact: Real = 0.0;
             if n.flags != 0 || n.vertex_owner != u32::MAX {
+                let owner = self.shapes.get(n.vertex_owner as usize);
                 let r = if n.flags & flags::SPHERE != 0 || n.vertex_owner == u32::MAX {
                     n.radius
+                } else if owner.is_some_and(|s| s.is_triangle()) {
+                    // A sphere on a membrane: a plane to it.
+                    big_sphere.max(owner.map_or(0.0, |s| s.radius))
                 } else {
                     self.shapes[n.vertex_owner as usize].radius
                 };

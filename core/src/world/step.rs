@@ -180,6 +180,7 @@ impl World<'_> {
         if breaks {
             self.apply_breaks();
         }
+        self.membrane_pass(dt, kick);
         // Contacts: narrow phase and laws per pair (a segment whose bond broke above is gone).
         {
             let narrow = Narrow {
@@ -187,6 +188,9 @@ impl World<'_> {
                 info: &self.info[..self.n_nodes],
                 shapes: &self.shapes[..self.n_shapes],
                 bond_params: self.bond_params.view(),
+                triangles: &self.membrane.triangles[..self.membrane.n_triangles],
+                first_triangle: self.membrane.first_shape,
+                membrane_incidence: &*self.membrane.incidence,
                 walls: &self.walls[..self.n_walls],
                 laws: &self.laws,
             };
@@ -224,6 +228,9 @@ impl World<'_> {
                 pairs: &self.pairs[..self.n_pairs],
                 touching: &self.pair_flags[..self.n_pairs],
                 contact_incidence: &*self.contact_incidence,
+                triangles: &self.membrane.triangles[..self.membrane.n_triangles],
+                hinges: &self.membrane.hinges[..self.membrane.n_hinges],
+                membrane_incidence: &*self.membrane.incidence,
                 gravity: self.params.gravity,
                 damping: self.params.global_damping,
                 dt,

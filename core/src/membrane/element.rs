@@ -1,0 +1,206 @@
+//! The membrane triangle's mechanics: a 3-node constant-strain plane-stress element (CST) in
+//! its own rotating frame, with Kelvin–Voigt damping of its strain rate.
+//!
+//! The strain is the Green–Lagrange strain `E = ½(FᵀF − I)` of the in-plane deformation
+//! gradient `F = [x₁ − x₀, x₂ − x₀]·D⁻¹` (3 × 2, `D` the reference edges in a 2-D frame of the
+//! reference triangle). `FᵀF` does not see a rigid rotation of the triangle, so the element is
+//! corotational without a polar decomposition, and for the small strains of a net it is the
+//! linear CST in the triangle's rotated frame. The stress is plane stress
+//! `S = λ·tr(E)·I + 2μ·E` (`λ = Eν/(1 − ν²)`, `μ = E/(2(1 + ν))`), the strain energy
+//! `A·h·(μ·E:E + ½λ·tr(E)²)`, and the nodal forces its exact gradient, so the elastic forces
+//! do no net work over a closed path and the energy account balances.
+//!
+//! Damping: a viscous stress `τ·(λ·tr(Ė)·I + 2μ·Ė)` of the strain rate, `τ = C/K` with
+//! `C = 2η√(m·K)`, i.e. `τ = 2η·√(m/K)`: `m` is the mass one vertex takes from the element
+//! (areal density · area / 3) and `K = E·h/(1 − ν²)` the element's membrane stiffness, N/m
+//! (the force per unit stretch of a square patch of it, whatever its size). The damping power
+//! `A·h·S_v : Ė ≥ 0` is what it dissipates.
+
+use crate::real::{Real, Vec3};
+
+/// A triangle's constants, set when it is made (from its reference geometry).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reference {
+    /// Inverse of the reference edge matrix in the reference frame, row-major 2 × 2.
+    pub dm_inv: [Real; 4],
+    /// Reference area, m².
+    pub area: Real,
+}
+
+impl Reference {
+    /// The reference of the triangle `x0, x1, x2`; `None` if it is degenerate.
+    pub fn of(x0: Vec3, x1: Vec3, x2: Vec3) -> Option<Reference> {
+        let (e1, e2) = (x1 - x0, x2 - x0);
+        let l1 = e1.length();
+        let n = e1.cross(e2);
+        let twice = n.length();
+        if !(l1 > 0.0) || !(twice > 1e-12 * l1 * l1) {
+            return None;
+        }
+        let u = e1 / l1;
+        let v = (n / twice).cross(u);
+        // D = [[l1, e2·u], [0, e2·v]] (columns: the two edges in the frame).
+        let (a, b, d) = (l1, e2.dot(u), e2.dot(v));
+        let det = a * d;
+        Some(Reference {
+            dm_inv: [d / det, -b / det, 0.0, a / det],
+            area: 0.5 * twice,
+        })
+    }
+}
+
+/// Plane-stress elastic constants of a membrane.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Elastic {
+    /// Lamé's λ for plane stress, `Eν/(1 − ν²)`, Pa.
+    pub lambda: Real,
+    /// Shear modulus `E/(2(1 + ν))`, Pa.
+    pub mu: Real,
+}
+
+impl Elastic {
+    /// From Young's modulus and Poisson's ratio.
+    pub fn new(young: Real, poisson: Real) -> Self {
+        Elastic {
+            lambda: young * poisson / (1.0 - poisson * poisson),
+            mu: young / (2.0 * (1.0 + poisson)),
+        }
+    }
+}
+
+/// A triangle's forces and energy at one state.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Loads {
+    /// Force on each vertex, N (elastic and damping).
+    pub force: [Vec3; 3],
+    /// Strain energy, J.
+    pub energy: Real,
+    /// Damping power, W (≥ 0).
+    pub damping_power: Real,
+}
+
+/// `F = [a, b]·M` for 3-vectors `a`, `b` and the 2 × 2 `M` (row-major): its two columns.
+#[inline(always)]
+fn times(a: Vec3, b: Vec3, m: &[Real; 4]) -> (Vec3, Vec3) {
+    (a * m[0] + b * m[2], a * m[1] + b * m[3])
+}
+
+/// Symmetric 2 × 2 `(xx, xy, yy)` of a stress from a strain with constants `c`, times `s`.
+#[inline(always)]
+fn stress(c: &Elastic, e: [Real; 3], s: Real) -> [Real; 3] {
+    let tr = c.lambda * (e[0] + e[2]);
+    [
+        s * (tr + 2.0 * c.mu * e[0]),
+        s * 2.0 * c.mu * e[1],
+        s * (tr + 2.0 * c.mu * e[2]),
+    ]
+}
+
+/// Forces and energy of a triangle at positions `x`, velocities `v` (damping time constant
+/// `tau`, s; 0 for none), thickness `h`.
+#[inline]
+pub fn loads(x: [Vec3; 3], v: [Vec3; 3], r: &Reference, c: &Elastic, h: Real, tau: Real) -> Loads {
+    let (f0, f1) = times(x[1] - x[0], x[2] - x[0], &r.dm_inv);
+    // Green strain (xx, xy, yy).
+    let e = [
+        0.5 * (f0.dot(f0) - 1.0),
+        0.5 * f0.dot(f1),
+        0.5 * (f1.dot(f1) - 1.0),
+    ];
+    let mut s = stress(c, e, 1.0);
+    let energy = r.area
+        * h
+        * (c.mu * (e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2])
+            + 0.5 * c.lambda * (e[0] + e[2]) * (e[0] + e[2]));
+    let mut damping_power = 0.0;
+    if tau > 0.0 {
+        let (g0, g1) = times(v[1] - v[0], v[2] - v[0], &r.dm_inv);
+        let rate = [f0.dot(g0), 0.5 * (f0.dot(g1) + f1.dot(g0)), f1.dot(g1)];
+        let sv = stress(c, rate, tau);
+        damping_power = r.area * h * (sv[0] * rate[0] + 2.0 * sv[1] * rate[1] + sv[2] * rate[2]);
+        s = [s[0] + sv[0], s[1] + sv[1], s[2] + sv[2]];
+    }
+    // P = F·S (3 × 2), forces on vertices 1, 2: −A·h·P·D⁻ᵀ; vertex 0 balances them.
+    let p0 = f0 * s[0] + f1 * s[1];
+    let p1 = f0 * s[1] + f1 * s[2];
+    let m = &r.dm_inv;
+    let k = -r.area * h;
+    let a1 = (p0 * m[0] + p1 * m[1]) * k;
+    let a2 = (p0 * m[2] + p1 * m[3]) * k;
+    Loads {
+        force: [-(a1 + a2), a1, a2],
+        energy,
+        damping_power,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tri() -> [Vec3; 3] {
+        [
+            Vec3::new(0.1, -0.2, 0.05),
+            Vec3::new(1.1, 0.1, 0.0),
+            Vec3::new(0.3, 0.9, 0.2),
+        ]
+    }
+
+    #[test]
+    fn rest_and_rigid_motion_are_free_of_force() {
+        let x = tri();
+        let r = Reference::of(x[0], x[1], x[2]).unwrap();
+        let c = Elastic::new(1e6, 0.3);
+        let q = crate::real::Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 1.1);
+        let y = x.map(|p| q * p + Vec3::new(3.0, 1.0, -2.0));
+        let l = loads(y, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0);
+        for f in l.force {
+            assert!(f.length() < 1e-6, "{f:?}");
+        }
+        assert!(l.energy.abs() < 1e-9);
+    }
+
+    #[test]
+    fn forces_are_the_energy_gradient() {
+        let x = tri();
+        let r = Reference::of(x[0], x[1], x[2]).unwrap();
+        let c = Elastic::new(1e6, 0.3);
+        let mut y = x;
+        y[1] += Vec3::new(0.03, -0.01, 0.02);
+        y[2] += Vec3::new(-0.02, 0.04, 0.01);
+        let l = loads(y, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0);
+        let eps = 1e-6;
+        for k in 0..3 {
+            for d in 0..3 {
+                let mut p = y;
+                let mut q = y;
+                p[k][d] += eps;
+                q[k][d] -= eps;
+                let ep = loads(p, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0).energy;
+                let eq = loads(q, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0).energy;
+                let g = -(ep - eq) / (2.0 * eps);
+                assert!(
+                    (g - l.force[k][d]).abs() < 1e-3 * (1.0 + g.abs()),
+                    "{k} {d}: {g} vs {}",
+                    l.force[k][d]
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn damping_dissipates() {
+        let x = tri();
+        let r = Reference::of(x[0], x[1], x[2]).unwrap();
+        let c = Elastic::new(1e6, 0.3);
+        let v = [
+            Vec3::ZERO,
+            Vec3::new(0.5, 0.1, 0.0),
+            Vec3::new(0.0, -0.3, 0.2),
+        ];
+        let l = loads(x, v, &r, &c, 0.01, 1e-3);
+        let p: Real = (0..3).map(|k| -l.force[k].dot(v[k])).sum();
+        assert!(l.damping_power > 0.0);
+        assert!((p - l.damping_power).abs() < 1e-9 * (1.0 + p.abs()));
+    }
+}
