@@ -7,6 +7,7 @@
 
 pub mod coarse;
 pub mod flume;
+pub mod membrane;
 pub mod mesh;
 pub mod mesh_rigs;
 pub mod net;

@@ -50,6 +50,24 @@ impl World<'_> {
         Ok(i as u32)
     }
 
+    /// Sets node `i`'s applied force (a load that changes as the run goes, e.g. a follower
+    /// pressure), without preparing the model again; its work is boundary work.
+    pub fn set_applied_force(&mut self, i: usize, force: Vec3) -> Result<()> {
+        if i >= self.n_nodes || !force.is_finite() {
+            return Err(Error::InvalidIndex {
+                what: "node (or non-finite force)",
+                index: i as u32,
+            });
+        }
+        let n = &mut self.info[i];
+        n.applied_force = force;
+        n.pass |= crate::node::pass::BOUNDARY;
+        // A boundary node takes the single path of the node pass.
+        self.nodes
+            .set(crate::node::col::CHAIN, i, crate::node::col::IRREGULAR as Real);
+        Ok(())
+    }
+
     /// Adds a wall; returns its index.
     pub fn add_wall(&mut self, wall: Wall) -> Result<u32> {
         if !wall.normal.is_finite() || !wall.point.is_finite() {

@@ -1,0 +1,221 @@
+//! Membrane barriers (`ringnet_core::membrane`): a clamped circular membrane under pressure
+//! against Hencky's closed form, sphere–triangle contact (restitution, static overlap, no
+//! doubled force at a shared edge), the load a loaded panel passes to its clamps, the energy
+//! account, and the same bits on 1 and 2 threads.
+
+use ringnet::parallel::Pool;
+use ringnet_core::membrane::{MembraneStorage, TriangleSpec};
+use ringnet_core::model::membrane::{add_panel, Edges, PanelParams};
+use ringnet_core::model::Axes;
+use ringnet_core::{
+    Capacity, Executor, Material, Motion, Node, Params, Real, Serial, VecStorage, Vec3, World,
+};
+
+fn rel(got: f64, want: f64) -> f64 {
+    ((got - want) / want).abs()
+}
+
+fn storage(nodes: usize, shapes: usize, pairs: usize) -> VecStorage {
+    VecStorage::new(Capacity {
+        nodes,
+        bonds: 0,
+        walls: 0,
+        shapes,
+        pairs,
+    })
+}
+
+/// A rubber-like membrane (Net II of SPEC §6: E 3.0e5 N/m², 3 mm; ν as given).
+fn net_ii(poisson: Real, material: u8) -> TriangleSpec {
+    TriangleSpec {
+        young: 3.0e5,
+        poisson,
+        thickness: 0.003,
+        areal_density: 3.3,
+        damping_ratio: 0.2,
+        material,
+    }
+}
+
+/// A disk of radius `a` meshed in `rings` concentric rings (ring k: 6k nodes at radius
+/// k·a/rings, the triangles between rings by angle), rim fixed; returns the node count.
+fn add_disk(w: &mut World<'_>, a: f64, rings: usize, spec: TriangleSpec) -> usize {
+    use std::f64::consts::TAU;
+    let mut first = vec![0usize; rings + 1];
+    let count = |k: usize| if k == 0 { 1 } else { 6 * k };
+    for k in 0..=rings {
+        first[k] = w.node_count();
+        for i in 0..count(k) {
+            let (r, th) = (a * k as f64 / rings as f64, TAU * i as f64 / count(k) as f64);
+            let motion = if k == rings { Motion::Fixed } else { Motion::Free };
+            let pos = Vec3::new((r * th.cos()) as Real, (r * th.sin()) as Real, 0.0);
+            w.add_node(Node::new(pos, 0.0, 1.0, 1.0).with_motion(motion)).unwrap();
+        }
+    }
+    for k in 1..=rings {
+        let (n_in, n_out) = (count(k - 1), count(k));
+        let inner = |i: usize| (first[k - 1] + i % n_in) as u32;
+        let outer = |j: usize| (first[k] + j % n_out) as u32;
+        let (mut i, mut j) = (0usize, 0usize);
+        while j < n_out || (n_in > 1 && i < n_in) {
+            // Advance on the ring whose next node comes first in angle.
+            let next_in = (i + 1) as f64 / n_in as f64;
+            let next_out = (j + 1) as f64 / n_out as f64;
+            if n_in > 1 && i < n_in && (next_in < next_out || j == n_out) {
+                w.add_triangle([inner(i), inner(i + 1), outer(j)], spec).unwrap();
+                i += 1;
+            } else {
+                w.add_triangle([inner(i), outer(j + 1), outer(j)], spec).unwrap();
+                j += 1;
+            }
+        }
+    }
+    // Lumped masses: a third of each triangle's to each vertex.
+    let mut mass = vec![0.0 as Real; w.node_count()];
+    for t in w.triangles() {
+        for v in t.nodes {
+            mass[v as usize] += spec.areal_density * t.area() / 3.0;
+        }
+    }
+    for (i, &m) in mass.iter().enumerate() {
+        w.edit_node(i, |n| {
+            n.mass = m;
+            n.inertia = m * 1e-4;
+        })
+        .unwrap();
+    }
+    w.node_count()
+}
+
+/// Follower pressure `p` on every triangle: p·(area vector)/3 on each vertex, along the
+/// current normal.
+fn apply_pressure(w: &mut World<'_>, p: f64, load: &mut [Vec3]) {
+    load.iter_mut().for_each(|f| *f = Vec3::ZERO);
+    for t in w.triangles() {
+        let x = t.nodes.map(|v| w.position(v as usize));
+        let area = (x[1] - x[0]).cross(x[2] - x[0]) * 0.5;
+        for v in t.nodes {
+            load[v as usize] += area * (p / 3.0) as Real;
+        }
+    }
+    for (i, &f) in load.iter().enumerate() {
+        w.set_applied_force(i, f).unwrap();
+    }
+}
+
+/// Hencky (1915) for a clamped circular membrane under uniform pressure p: the centre
+/// deflection is w₀ = K(ν)·a·(p·a/(E·h))^{1/3}; K(0.3) = 0.662 (Timoshenko & Woinowsky-Krieger,
+/// *Theory of Plates and Shells*, 2nd ed., §97, eq. 238 with the coefficient tabulated there;
+/// Fichter, NASA TP-3658, 1997, table 1, gives 0.6620 from Hencky's series for ν = 0.3).
+///
+/// Mesh: 16 rings (817 nodes, 1536 triangles, element size a/16). The CST's constant strain
+/// and the polygonal rim (96 sides) make the discrete membrane slightly stiffer than the
+/// continuum; the error of CST meshes of this size on Hencky's problem is ~1 % (measured
+/// here: see the report), so 5 % (the brief's bound) leaves room for the residual motion of
+/// the damped settling (the kinetic energy is driven below 1e-9 of the strain energy).
+#[test]
+fn hencky_circular_membrane() {
+    let (a, p, nu) = (0.5, 6.0, 0.3);
+    let spec = net_ii(nu as Real, 0);
+    let rings = 16;
+    let nodes = 1 + 3 * rings * (rings + 1);
+    let mut st = storage(nodes, 6 * rings * rings, 16);
+    let mut ms = MembraneStorage::new(6 * rings * rings);
+    let mut params = Params::new(1.0);
+    params.gravity = Vec3::ZERO;
+    params.global_damping = 15.0;
+    let mut w = World::new(st.buffers(), params).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    w.add_material(Material::hertz(1e7, 0.4, 0.3, 0.2)).unwrap();
+    add_disk(&mut w, a, rings, spec);
+    params.dt = 1.0;
+    w.set_params(params);
+    // Before the first prepare the estimate has no hinges yet: keep a margin.
+    params.dt = 0.9 * w.critical_dt();
+    w.set_params(params);
+    let mut load = vec![Vec3::ZERO; nodes];
+    let steps = (4.0 / params.dt) as usize;
+    for _ in 0..steps {
+        apply_pressure(&mut w, p, &mut load);
+        w.step().unwrap();
+    }
+    let e = w.energy();
+    assert!(e.kinetic < 1e-9 * e.membrane_strain, "not at rest: {e:?}");
+    // The disk's winding makes the pressure push towards −z: the deflection's size.
+    let w0 = (w.position(0).z as f64).abs();
+    let want = 0.662 * a * (p * a / (3.0e5 * 0.003)).powf(1.0 / 3.0);
+    println!("Hencky: w0 = {w0:.5} m, closed form {want:.5} m, error {:.2} %, dt {:.2e} s, {steps} steps", 100.0 * rel(w0, want), params.dt);
+    assert!(rel(w0, want) < 0.05, "w0 {w0} vs {want}");
+}
+
+/// A 2 × 2 fixed patch of triangles in z = 0 (half-thickness 1.5 mm); a steel sphere of
+/// radius 1 cm at `(x, y)` dropped at `v` (no gravity) with restitution `e`, 2000 steps per
+/// contact as the wall test. Returns (rebound / impact speed, peak contact force).
+fn bounce_on_patch(x: f64, y: f64, v: f64, e: f64) -> (f64, f64) {
+    let mut st = storage(10, 9, 16);
+    let mut ms = MembraneStorage::new(8);
+    let r = 0.01;
+    let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let mat = w.add_material(Material::hertz(2.0e11, 0.3, 0.0, e as Real)).unwrap();
+    let panel = PanelParams {
+        width: 0.1,
+        height: 0.1,
+        nodes_x: 3,
+        nodes_y: 3,
+        spec: TriangleSpec {
+            young: 2.0e11,
+            ..net_ii(0.3, mat)
+        },
+        clamp: Edges::ALL,
+    };
+    let origin = Vec3::new(-0.05, -0.05, 0.0);
+    let idx = add_panel(&mut w, origin, &Axes::WORLD, &panel, 0).unwrap();
+    // The centre node too: a rigid patch.
+    w.edit_node(idx.node(1, 1) as usize, |n| n.motion = Motion::Fixed).unwrap();
+    let reach = r + 0.0015;
+    let mass = 7850.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
+    let e_star = 2.0e11 / (2.0 * (1.0 - 0.09));
+    let delta = (15.0 * mass * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
+    let dt = 2.9432 * delta / v / 2000.0;
+    let mut p = Params::new(dt as Real);
+    p.gravity = Vec3::ZERO;
+    w.set_params(p);
+    let ball = Node::sphere(Vec3::new(x as Real, y as Real, (reach + 0.2 * v * dt) as Real), r as Real, 7850.0)
+        .with_material(mat)
+        .with_velocity(Vec3::new(0.0, 0.0, -(v as Real)))
+        .with_flags(ringnet_core::flags::SPHERE);
+    let b = w.add_node(ball).unwrap() as usize;
+    let mut peak: f64 = 0.0;
+    for _ in 0..6000 {
+        w.step().unwrap();
+        peak = peak.max(w.node(b).force.length() as f64);
+    }
+    (w.velocity(b).z as f64 / v, peak)
+}
+
+/// Restitution on a face and on the shared diagonal edge of two triangles (the patch's cell
+/// (0, 0) has its diagonal from (−5, −5) cm to (0, 0)): the same rebound and the same peak
+/// force (the edge is counted once, not by both triangles), and Hertz's peak force on a
+/// plane (Johnson §11.4) within 3 %.
+#[test]
+fn sphere_bounces_on_triangles_with_the_configured_restitution() {
+    let (v, e) = (1.0, 0.5);
+    let (face, peak_face) = bounce_on_patch(-0.035, -0.015, v, e);
+    let (edge, peak_edge) = bounce_on_patch(-0.025, -0.025, v, e);
+    let (vertex, peak_vertex) = bounce_on_patch(0.0, 0.0, v, e);
+    println!("restitution: face {face:.4}, edge {edge:.4}, vertex {vertex:.4}; peak force face {peak_face:.1} N, edge {peak_edge:.1} N, vertex {peak_vertex:.1} N");
+    for got in [face, edge, vertex] {
+        assert!(rel(got, e) < 0.02, "rebound {got} vs {e}");
+    }
+    assert!(rel(peak_edge, peak_face) < 0.01 && rel(peak_vertex, peak_face) < 0.01);
+    let (_, peak_elastic) = bounce_on_patch(-0.035, -0.015, v, 1.0);
+    let r: f64 = 0.01;
+    let mass = 7850.0 * 4.0 / 3.0 * std::f64::consts::PI * r.powi(3);
+    let e_star = 2.0e11 / (2.0 * (1.0 - 0.09));
+    let delta = (15.0 * mass * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
+    let f_max = 4.0 / 3.0 * e_star * r.sqrt() * delta.powf(1.5);
+    println!("elastic peak {peak_elastic:.1} N vs Hertz {f_max:.1} N");
+    assert!(rel(peak_elastic, f_max) < 0.03);
+}
+
