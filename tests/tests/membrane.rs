@@ -5,10 +5,11 @@
 
 use ringnet::parallel::Pool;
 use ringnet_core::membrane::{MembraneStorage, TriangleSpec};
+use ringnet_core::model::membrane::PanelIndex;
 use ringnet_core::model::membrane::{add_panel, Edges, PanelParams};
 use ringnet_core::model::Axes;
 use ringnet_core::{
-    Capacity, Executor, Material, Motion, Node, Params, Real, Serial, VecStorage, Vec3, World,
+    Capacity, Executor, Material, Motion, Node, Params, Real, Serial, Vec3, VecStorage, World,
 };
 
 fn rel(got: f64, want: f64) -> f64 {
@@ -46,10 +47,18 @@ fn add_disk(w: &mut World<'_>, a: f64, rings: usize, spec: TriangleSpec) -> usiz
     for k in 0..=rings {
         first[k] = w.node_count();
         for i in 0..count(k) {
-            let (r, th) = (a * k as f64 / rings as f64, TAU * i as f64 / count(k) as f64);
-            let motion = if k == rings { Motion::Fixed } else { Motion::Free };
+            let (r, th) = (
+                a * k as f64 / rings as f64,
+                TAU * i as f64 / count(k) as f64,
+            );
+            let motion = if k == rings {
+                Motion::Fixed
+            } else {
+                Motion::Free
+            };
             let pos = Vec3::new((r * th.cos()) as Real, (r * th.sin()) as Real, 0.0);
-            w.add_node(Node::new(pos, 0.0, 1.0, 1.0).with_motion(motion)).unwrap();
+            w.add_node(Node::new(pos, 0.0, 1.0, 1.0).with_motion(motion))
+                .unwrap();
         }
     }
     for k in 1..=rings {
@@ -62,10 +71,12 @@ fn add_disk(w: &mut World<'_>, a: f64, rings: usize, spec: TriangleSpec) -> usiz
             let next_in = (i + 1) as f64 / n_in as f64;
             let next_out = (j + 1) as f64 / n_out as f64;
             if n_in > 1 && i < n_in && (next_in < next_out || j == n_out) {
-                w.add_triangle([inner(i), inner(i + 1), outer(j)], spec).unwrap();
+                w.add_triangle([inner(i), inner(i + 1), outer(j)], spec)
+                    .unwrap();
                 i += 1;
             } else {
-                w.add_triangle([inner(i), outer(j + 1), outer(j)], spec).unwrap();
+                w.add_triangle([inner(i), outer(j + 1), outer(j)], spec)
+                    .unwrap();
                 j += 1;
             }
         }
@@ -157,7 +168,9 @@ fn bounce_on_patch(x: f64, y: f64, v: f64, e: f64) -> (f64, f64) {
     let r = 0.01;
     let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
     w.attach_membranes(ms.buffers()).unwrap();
-    let mat = w.add_material(Material::hertz(2.0e11, 0.3, 0.0, e as Real)).unwrap();
+    let mat = w
+        .add_material(Material::hertz(2.0e11, 0.3, 0.0, e as Real))
+        .unwrap();
     let panel = PanelParams {
         width: 0.1,
         height: 0.1,
@@ -172,7 +185,8 @@ fn bounce_on_patch(x: f64, y: f64, v: f64, e: f64) -> (f64, f64) {
     let origin = Vec3::new(-0.05, -0.05, 0.0);
     let idx = add_panel(&mut w, origin, &Axes::WORLD, &panel, 0).unwrap();
     // The centre node too: a rigid patch.
-    w.edit_node(idx.node(1, 1) as usize, |n| n.motion = Motion::Fixed).unwrap();
+    w.edit_node(idx.node(1, 1) as usize, |n| n.motion = Motion::Fixed)
+        .unwrap();
     let reach = r + 0.0015;
     let mass = 7850.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let e_star = 2.0e11 / (2.0 * (1.0 - 0.09));
@@ -181,10 +195,14 @@ fn bounce_on_patch(x: f64, y: f64, v: f64, e: f64) -> (f64, f64) {
     let mut p = Params::new(dt as Real);
     p.gravity = Vec3::ZERO;
     w.set_params(p);
-    let ball = Node::sphere(Vec3::new(x as Real, y as Real, (reach + 0.2 * v * dt) as Real), r as Real, 7850.0)
-        .with_material(mat)
-        .with_velocity(Vec3::new(0.0, 0.0, -(v as Real)))
-        .with_flags(ringnet_core::flags::SPHERE);
+    let ball = Node::sphere(
+        Vec3::new(x as Real, y as Real, (reach + 0.2 * v * dt) as Real),
+        r as Real,
+        7850.0,
+    )
+    .with_material(mat)
+    .with_velocity(Vec3::new(0.0, 0.0, -(v as Real)))
+    .with_flags(ringnet_core::flags::SPHERE);
     let b = w.add_node(ball).unwrap() as usize;
     let mut peak: f64 = 0.0;
     for _ in 0..6000 {
@@ -219,3 +237,229 @@ fn sphere_bounces_on_triangles_with_the_configured_restitution() {
     assert!(rel(peak_elastic, f_max) < 0.03);
 }
 
+/// A steel sphere (radius 1 cm) resting under gravity on a rigid triangle patch of a soft
+/// contact material (E 10 MPa, Hertz): it comes to rest at Hertz's static overlap
+/// δ = (3·m·g/(4·E*·√R))^{2/3} (Johnson §4.2) within 2 %.
+#[test]
+fn sphere_rests_on_triangles_at_the_static_overlap() {
+    let mut st = storage(10, 9, 16);
+    let mut ms = MembraneStorage::new(8);
+    let (r, young): (f64, f64) = (0.01, 1.0e7);
+    let mut p = Params::new(1e-5);
+    p.global_damping = 20.0;
+    let mut w = World::new(st.buffers(), p).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let mat = w
+        .add_material(Material::hertz(young as Real, 0.3, 0.3, 0.5))
+        .unwrap();
+    let panel = PanelParams {
+        width: 0.1,
+        height: 0.1,
+        nodes_x: 3,
+        nodes_y: 3,
+        spec: net_ii(0.3, mat),
+        clamp: Edges::ALL,
+    };
+    let idx = add_panel(
+        &mut w,
+        Vec3::new(-0.05, -0.05, 0.0),
+        &Axes::WORLD,
+        &panel,
+        0,
+    )
+    .unwrap();
+    w.edit_node(idx.node(1, 1) as usize, |n| n.motion = Motion::Fixed)
+        .unwrap();
+    let ball = Node::sphere(
+        Vec3::new(-0.02, -0.03, (r + 0.0015 + 1e-4) as Real),
+        r as Real,
+        7850.0,
+    )
+    .with_material(mat);
+    let b = w.add_node(ball).unwrap() as usize;
+    w.run(60_000).unwrap();
+    let mass = w.node(b).mass as f64;
+    let e_star = young / (2.0 * (1.0 - 0.09));
+    let want = (3.0 * mass * 9.81 / (4.0 * e_star * r.sqrt())).powf(2.0 / 3.0);
+    let got = r + 0.0015 - w.position(b).z as f64;
+    println!(
+        "static overlap {got:.4e} m, Hertz {want:.4e} m, error {:.3} %, speed {:.1e} m/s",
+        100.0 * rel(got, want),
+        w.velocity(b).length()
+    );
+    assert!(rel(got, want) < 0.02, "overlap {got} vs {want}");
+}
+
+/// A sphere of 0.3 kg on a horizontal Net II panel (0.4 m square, 17 × 17 nodes, clamped all
+/// round), settled with global damping: the load on the clamps is the weight of the sphere
+/// and of the panel's free nodes (0.5 %: the residual motion after settling).
+#[test]
+fn clamped_membrane_carries_a_resting_sphere() {
+    let (mut w_store, mut ms) = (
+        storage(17 * 17 + 1, 512 + 1, 1024),
+        MembraneStorage::new(512),
+    );
+    let mut p = Params::new(1.0);
+    p.global_damping = 10.0;
+    let mut w = World::new(w_store.buffers(), p).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let mat = w
+        .add_material(Material::hertz(1.0e7, 0.3, 0.3, 0.2))
+        .unwrap();
+    let panel = PanelParams {
+        width: 0.4,
+        height: 0.4,
+        nodes_x: 17,
+        nodes_y: 17,
+        spec: net_ii(0.4, mat),
+        clamp: Edges::ALL,
+    };
+    assert_eq!(panel.capacity().triangles, 512);
+    let idx = add_panel(&mut w, Vec3::new(-0.2, -0.2, 0.0), &Axes::WORLD, &panel, 0).unwrap();
+    let r = 0.03;
+    let ball = Node::sphere(
+        Vec3::new(0.003, -0.002, (r + 0.0016) as Real),
+        r as Real,
+        2650.0,
+    )
+    .with_material(mat);
+    let b = w.add_node(ball).unwrap() as usize;
+    p.dt = 0.9 * w.critical_dt();
+    w.set_params(p);
+    let steps = (6.0 / p.dt) as u32;
+    w.run(steps).unwrap();
+    let free: f64 = (0..idx.node_count())
+        .map(|k| w.node((idx.first_node + k) as usize))
+        .filter(|n| n.motion == Motion::Free)
+        .map(|n| n.mass as f64)
+        .sum();
+    let weight = (w.node(b).mass as f64 + free) * 9.81;
+    let load = idx.support_load(&w);
+    let (sag, at) = idx.max_deflection(&w);
+    println!("support load {:.4} N (x {:.1e}, y {:.1e}) vs weight {weight:.4} N, error {:.3} %; sag {sag:.4} m at {at:?}; dt {:.2e} s, {steps} steps, ball speed {:.1e}",
+        -load.z, load.x, load.y, 100.0 * rel(-load.z as f64, weight), p.dt, w.velocity(b).length());
+    assert!(rel(-load.z as f64, weight) < 0.005);
+    assert!(sag < -0.01, "sag {sag}");
+}
+
+/// The energy account balances with membranes: a sphere dropped at 2 m/s on a clamped
+/// panel (membrane damping, no global damping): the balance drifts by less than 1 % of the
+/// energy the membrane and the contact dissipated.
+#[test]
+fn membrane_energy_balances() {
+    let (mut w_store, mut ms) = (
+        storage(13 * 13 + 1, 288 + 1, 1024),
+        MembraneStorage::new(288),
+    );
+    let mut w = World::new(w_store.buffers(), Params::new(1.0)).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let mat = w
+        .add_material(Material::hertz(1.0e7, 0.3, 0.3, 0.2))
+        .unwrap();
+    let panel = PanelParams {
+        width: 0.3,
+        height: 0.3,
+        nodes_x: 13,
+        nodes_y: 13,
+        spec: net_ii(0.4, mat),
+        clamp: Edges::SIDES_AND_BOTTOM,
+    };
+    add_panel(
+        &mut w,
+        Vec3::new(-0.15, -0.15, 0.0),
+        &Axes::WORLD,
+        &panel,
+        0,
+    )
+    .unwrap();
+    let ball = Node::sphere(Vec3::new(0.01, 0.02, 0.025), 0.02, 2650.0)
+        .with_material(mat)
+        .with_velocity(Vec3::new(0.0, 0.0, -2.0));
+    w.add_node(ball).unwrap();
+    let mut p = *w.params();
+    p.dt = 0.5 * w.critical_dt();
+    w.set_params(p);
+    w.prepare().unwrap();
+    let e0 = w.energy();
+    w.run((0.3 / p.dt) as u32).unwrap();
+    let e = w.energy();
+    let drift = (e.balance() - e0.balance()) as f64;
+    let lost = (e.dissipated() - e0.dissipated()) as f64;
+    println!("energy: drift {drift:.3e} J, dissipated {lost:.3e} J (membrane {:.3e}, contact {:.3e}), strain {:.3e} J", e.dissipated_membrane, e.dissipated_contact, e.membrane_strain);
+    assert!(e.dissipated_membrane > 0.0 && lost > 0.0);
+    assert!(drift.abs() < 0.01 * lost, "drift {drift} of {lost}");
+}
+
+/// A 20 × 20 panel (clamped at its sides and bottom, tilted) under 150 falling grains.
+fn panel_and_grains(w: &mut World<'_>) -> PanelIndex {
+    let mat = w
+        .add_material(Material::hertz(1.0e7, 0.3, 0.4, 0.2))
+        .unwrap();
+    let panel = PanelParams {
+        width: 0.4,
+        height: 0.4,
+        nodes_x: 20,
+        nodes_y: 20,
+        spec: TriangleSpec {
+            young: 2.75e6,
+            ..net_ii(0.4, mat)
+        },
+        clamp: Edges::SIDES_AND_BOTTOM,
+    };
+    let tilt = 0.3 as Real;
+    let axes = Axes {
+        x: Vec3::X,
+        y: Vec3::new(0.0, tilt.cos(), tilt.sin()),
+        z: Vec3::new(0.0, -tilt.sin(), tilt.cos()),
+    };
+    let idx = add_panel(w, Vec3::new(-0.2, -0.2, 0.0), &axes, &panel, 0).unwrap();
+    for k in 0..150 {
+        let (i, j) = (k % 15, k / 15);
+        let pos = Vec3::new(-0.16 + 0.022 * i as Real, -0.12 + 0.022 * j as Real, 0.09);
+        w.add_node(
+            Node::sphere(pos, 0.008, 2650.0)
+                .with_material(mat)
+                .with_velocity(Vec3::new(0.0, 0.0, -1.0)),
+        )
+        .unwrap();
+    }
+    let mut p = *w.params();
+    p.dt = 0.9 * w.critical_dt();
+    w.set_params(p);
+    idx
+}
+
+fn membrane_digests<E: Executor>(ex: &E) -> (Vec<u64>, u32, usize) {
+    let (mut st, mut ms) = (
+        storage(400 + 150, 722 + 150, 8192),
+        MembraneStorage::new(722),
+    );
+    let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    panel_and_grains(&mut w);
+    let (mut out, mut touching, mut pairs) = (Vec::new(), 0, 0);
+    for _ in 0..6 {
+        for _ in 0..300 {
+            let s = w.step_with(ex).unwrap();
+            touching = touching.max(s.active_contacts);
+            pairs = pairs.max(w.pairs().len());
+        }
+        out.push(w.digest());
+    }
+    (out, touching, pairs)
+}
+
+/// The same bits on the serial executor and on 1 and 2 threads (550 nodes: two node blocks;
+/// grain–triangle and grain–grain contacts, rebuilds).
+#[test]
+fn membrane_same_digest_on_1_and_2_threads() {
+    let (serial, touching, pairs) = membrane_digests(&Serial);
+    println!("membrane digests {serial:x?}, most touching {touching}, most pairs {pairs}");
+    assert!(touching > 50 && pairs >= 128);
+    assert_eq!(serial, membrane_digests(&Pool::new(1).unwrap()).0);
+    assert_eq!(
+        serial,
+        membrane_digests(&Pool::new(2).unwrap()).0,
+        "2 threads changed the bits"
+    );
+}

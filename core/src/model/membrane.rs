@@ -194,7 +194,12 @@ pub fn add_panel(
         for i in 0..nx {
             // Each cell's two triangles give a third of their mass to each vertex: a corner
             // of a cell takes a sixth of it through one triangle or a third through two.
-            let cells = [(i > 0, j > 0), (i + 1 < nx, j > 0), (i > 0, j + 1 < ny), (i + 1 < nx, j + 1 < ny)];
+            let cells = [
+                (i > 0, j > 0),
+                (i + 1 < nx, j > 0),
+                (i > 0, j + 1 < ny),
+                (i + 1 < nx, j + 1 < ny),
+            ];
             let mut mass = 0.0;
             for (c, &(inx, iny)) in cells.iter().enumerate() {
                 if inx && iny {

@@ -63,8 +63,11 @@ impl World<'_> {
         n.applied_force = force;
         n.pass |= crate::node::pass::BOUNDARY;
         // A boundary node takes the single path of the node pass.
-        self.nodes
-            .set(crate::node::col::CHAIN, i, crate::node::col::IRREGULAR as Real);
+        self.nodes.set(
+            crate::node::col::CHAIN,
+            i,
+            crate::node::col::IRREGULAR as Real,
+        );
         Ok(())
     }
 
