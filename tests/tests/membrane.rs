@@ -3,6 +3,9 @@
 //! doubled force at a shared edge), the load a loaded panel passes to its clamps, the energy
 //! account, and the same bits on 1 and 2 threads.
 
+// `as f64` on `Real` reads the same in an f32 build of these cases.
+#![allow(clippy::unnecessary_cast)]
+
 use ringnet::parallel::Pool;
 use ringnet_core::membrane::{MembraneStorage, TriangleSpec};
 use ringnet_core::model::membrane::PanelIndex;
@@ -44,8 +47,8 @@ fn add_disk(w: &mut World<'_>, a: f64, rings: usize, spec: TriangleSpec) -> usiz
     use std::f64::consts::TAU;
     let mut first = vec![0usize; rings + 1];
     let count = |k: usize| if k == 0 { 1 } else { 6 * k };
-    for k in 0..=rings {
-        first[k] = w.node_count();
+    for (k, start) in first.iter_mut().enumerate() {
+        *start = w.node_count();
         for i in 0..count(k) {
             let (r, th) = (
                 a * k as f64 / rings as f64,

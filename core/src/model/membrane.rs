@@ -203,7 +203,7 @@ pub fn add_panel(
             let mut mass = 0.0;
             for (c, &(inx, iny)) in cells.iter().enumerate() {
                 if inx && iny {
-                    let (ci, cj) = (i - (c % 2 == 0) as u32, j - (c < 2) as u32);
+                    let (ci, cj) = (i - c.is_multiple_of(2) as u32, j - (c < 2) as u32);
                     mass += cell_mass / 6.0 * corner_triangles(ci, cj, c) as Real;
                 }
             }
@@ -227,7 +227,7 @@ pub fn add_panel(
                 index.node(i, j + 1),
                 index.node(i + 1, j + 1),
             );
-            if (i + j) % 2 == 0 {
+            if (i + j).is_multiple_of(2) {
                 world.add_triangle([a, b, d], p.spec)?;
                 world.add_triangle([a, d, c], p.spec)?;
             } else {
@@ -245,7 +245,7 @@ pub fn add_panel(
 fn corner_triangles(ci: u32, cj: u32, c: usize) -> u32 {
     // Corner of the cell the node is: a (0,0), b (1,0), c (0,1), d (1,1).
     let corner = 3 - c;
-    let diagonal_ad = (ci + cj) % 2 == 0;
+    let diagonal_ad = (ci + cj).is_multiple_of(2);
     match (diagonal_ad, corner) {
         (true, 0) | (true, 3) => 2,
         (false, 1) | (false, 2) => 2,
