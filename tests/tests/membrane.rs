@@ -144,8 +144,7 @@ fn hencky_circular_membrane() {
     add_disk(&mut w, a, rings, spec);
     params.dt = 1.0;
     w.set_params(params);
-    // Before the first prepare the estimate has no hinges yet: keep a margin.
-    params.dt = 0.9 * w.critical_dt();
+    params.dt = w.critical_dt();
     w.set_params(params);
     let mut load = vec![Vec3::ZERO; nodes];
     let steps = (4.0 / params.dt) as usize;

@@ -67,6 +67,8 @@ pub struct Triangle {
     /// What it is made of.
     pub spec: TriangleSpec,
     pub(crate) reference: Reference,
+    /// Vertex positions when it was added (the hinges' rest angles), m.
+    pub(crate) built: [Vec3; 3],
     /// Damping time constant `2η√(m/K)`, s.
     pub(crate) tau: Real,
     /// The triangle across the edge opposite each vertex, or `u32::MAX` (set by prepare).
@@ -95,6 +97,7 @@ impl Triangle {
             dm_inv: [0.0; 4],
             area: 0.0,
         },
+        built: [Vec3::ZERO; 3],
         tau: 0.0,
         across: [u32::MAX; 3],
         force: [Vec3::ZERO; 3],

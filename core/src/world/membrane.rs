@@ -4,8 +4,10 @@
 
 use super::build::{check_positive, check_range};
 use super::{full, World};
+use crate::columns::{ColumnsRef, MAX_BLOCKS};
 use crate::contact::Shape;
 use crate::error::{Error, Result, Store};
+use crate::executor::Executor;
 use crate::membrane::element::{self, Elastic, Reference};
 use crate::membrane::{entry, hinge, Hinge, MembraneBuffers, Triangle, TriangleSpec};
 use crate::node::col;
@@ -57,12 +59,8 @@ impl World<'_> {
         if a == b || b == c || a == c {
             return Err(bad);
         }
-        let reference = Reference::of(
-            self.position(a as usize),
-            self.position(b as usize),
-            self.position(c as usize),
-        )
-        .ok_or(bad)?;
+        let built = nodes.map(|v| self.position(v as usize));
+        let reference = Reference::of(built[0], built[1], built[2]).ok_or(bad)?;
         let k = spec.young * spec.thickness / (1.0 - spec.poisson * spec.poisson);
         let mass = spec.areal_density * reference.area / 3.0;
         let st = &mut self.membrane;
@@ -75,6 +73,7 @@ impl World<'_> {
             nodes,
             spec,
             reference,
+            built,
             tau: 2.0 * spec.damping_ratio * m::sqrt(mass / k),
             ..Triangle::EMPTY
         };
@@ -143,7 +142,8 @@ impl World<'_> {
     }
 
     /// Finds each triangle's neighbours across its edges, makes the hinges of the triangles
-    /// added since the last prepare (rest angles from the positions now), and builds the
+    /// added since the last prepare (rest angles from the positions the triangles were built
+    /// at; the hinges made before are kept, with what they dissipated), and builds the
     /// membrane incidence list.
     pub(super) fn prepare_membranes(&mut self) -> Result<()> {
         let nt = self.membrane.n_triangles;
@@ -174,8 +174,6 @@ impl World<'_> {
         }
         let mut nh = n_old;
         let cap = st.hinges.len();
-        let c = &self.nodes;
-        let pos = |v: u32| Vec3::from_array(c.get3(col::POS, v as usize));
         for t in 0..nt {
             for k in 0..3 {
                 let o = st.triangles[t].across[k];
@@ -184,8 +182,14 @@ impl World<'_> {
                 }
                 let (ta, tb) = (st.triangles[t], st.triangles[o as usize]);
                 let [p, q] = [ta.nodes[(k + 1) % 3], ta.nodes[(k + 2) % 3]];
-                let wing = *tb.nodes.iter().find(|&&v| v != p && v != q).unwrap_or(&p);
-                let x = [p, q, ta.nodes[k], wing].map(pos);
+                let j = tb.nodes.iter().position(|&v| v != p && v != q).unwrap_or(0);
+                let wing = tb.nodes[j];
+                let x = [
+                    ta.built[(k + 1) % 3],
+                    ta.built[(k + 2) % 3],
+                    ta.built[k],
+                    tb.built[j],
+                ];
                 let Some((theta, grad)) = hinge::angle(x) else {
                     continue;
                 };
@@ -216,40 +220,33 @@ impl World<'_> {
     }
 
     /// Every membrane element's forces from the positions and velocities now (damping only
-    /// if `rates`), its energy, and over `dt` its damping's dissipation.
-    pub(super) fn membrane_pass(&mut self, dt: Real, rates: bool) {
+    /// if `rates`), its energy, and over `dt` its damping's dissipation; in blocks on
+    /// `executor` (each element writes only its own record).
+    pub(super) fn membrane_pass<E: Executor>(&mut self, dt: Real, rates: bool, executor: &E) {
+        // Blocks of fewer elements cost more to hand out than they save.
+        const MIN_PER_BLOCK: usize = 256;
         let st = &mut self.membrane;
-        let c = &self.nodes;
-        let at = |v: u32, k: usize| Vec3::from_array(c.get3(k, v as usize));
-        for t in st.triangles[..st.n_triangles].iter_mut() {
-            let x = t.nodes.map(|v| at(v, col::POS));
-            let v = t.nodes.map(|v| at(v, col::VEL));
-            let s = &t.spec;
-            let el = Elastic::new(s.young, s.poisson);
-            let tau = if rates { t.tau } else { 0.0 };
-            let l = element::loads(x, v, &t.reference, &el, s.thickness, tau);
-            t.force = l.force;
-            t.energy = l.energy;
-            t.dissipated += l.damping_power * dt;
+        let c = self.nodes.view();
+        let (nt, nh) = (st.n_triangles, st.n_hinges);
+        let parts = |n: usize| {
+            executor
+                .threads()
+                .min(n / MIN_PER_BLOCK)
+                .clamp(1, MAX_BLOCKS)
+        };
+        let mut tris: heapless::Vec<&mut [Triangle], MAX_BLOCKS> = heapless::Vec::new();
+        let size = nt.div_ceil(parts(nt)).max(1);
+        for b in st.triangles[..nt].chunks_mut(size) {
+            let _ = tris.push(b);
         }
-        for h in st.hinges[..st.n_hinges].iter_mut() {
-            let x = h.nodes.map(|v| at(v, col::POS));
-            let Some((theta, g)) = hinge::angle(x) else {
-                h.force = [Vec3::ZERO; 4];
-                continue;
-            };
-            let d = theta - h.rest;
-            let mut moment = h.stiffness * d;
-            h.energy = 0.5 * h.stiffness * d * d;
-            if rates {
-                let rate: Real = (0..4).map(|k| g[k].dot(at(h.nodes[k], col::VEL))).sum();
-                moment += h.damping * rate;
-                h.dissipated += h.damping * rate * rate * dt;
-            }
-            h.force = g.map(|gk| gk * -moment);
+        executor.for_each(&mut tris, &|b| triangle_block(b, &c, dt, rates));
+        let mut hinges: heapless::Vec<&mut [Hinge], MAX_BLOCKS> = heapless::Vec::new();
+        let size = nh.div_ceil(parts(nh)).max(1);
+        for b in st.hinges[..nh].chunks_mut(size) {
+            let _ = hinges.push(b);
         }
+        executor.for_each(&mut hinges, &|b| hinge_block(b, &c, dt, rates));
     }
-
     /// Strain energy of the membranes and what their damping dissipated, J.
     pub(super) fn membrane_energy(&self) -> (Real, Real) {
         let (mut strain, mut dissipated) = (0.0, 0.0);
@@ -302,5 +299,47 @@ impl World<'_> {
                 }
             }
         }
+    }
+}
+
+/// The forces of a block of triangles.
+fn triangle_block(
+    block: &mut [Triangle],
+    c: &ColumnsRef<'_, { col::COUNT }>,
+    dt: Real,
+    rates: bool,
+) {
+    let at = |v: u32, k: usize| Vec3::from_array(c.get3(k, v as usize));
+    for t in block.iter_mut() {
+        let x = t.nodes.map(|v| at(v, col::POS));
+        let v = t.nodes.map(|v| at(v, col::VEL));
+        let s = &t.spec;
+        let el = Elastic::new(s.young, s.poisson);
+        let tau = if rates { t.tau } else { 0.0 };
+        let l = element::loads(x, v, &t.reference, &el, s.thickness, tau);
+        t.force = l.force;
+        t.energy = l.energy;
+        t.dissipated += l.damping_power * dt;
+    }
+}
+
+/// The forces of a block of hinges.
+fn hinge_block(block: &mut [Hinge], c: &ColumnsRef<'_, { col::COUNT }>, dt: Real, rates: bool) {
+    let at = |v: u32, k: usize| Vec3::from_array(c.get3(k, v as usize));
+    for h in block.iter_mut() {
+        let x = h.nodes.map(|v| at(v, col::POS));
+        let Some((theta, g)) = hinge::angle(x) else {
+            h.force = [Vec3::ZERO; 4];
+            continue;
+        };
+        let d = theta - h.rest;
+        let mut moment = h.stiffness * d;
+        h.energy = 0.5 * h.stiffness * d * d;
+        if rates {
+            let rate: Real = (0..4).map(|k| g[k].dot(at(h.nodes[k], col::VEL))).sum();
+            moment += h.damping * rate;
+            h.dissipated += h.damping * rate * rate * dt;
+        }
+        h.force = g.map(|gk| gk * -moment);
     }
 }

@@ -18,6 +18,8 @@ impl World<'_> {
             // Vertex owners tell which nodes make wire contact; a full capacity is reported by
             // `prepare`, here it only leaves the estimate without those nodes' contacts.
             let _ = self.build_shapes();
+            // The hinges too (made once, from the build positions, as prepare makes them).
+            let _ = self.prepare_membranes();
         }
         let info = &mut self.info[..self.n_nodes];
         for n in info.iter_mut() {

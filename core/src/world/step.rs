@@ -180,7 +180,7 @@ impl World<'_> {
         if breaks {
             self.apply_breaks();
         }
-        self.membrane_pass(dt, kick);
+        self.membrane_pass(dt, kick, executor);
         // Contacts: narrow phase and laws per pair (a segment whose bond broke above is gone).
         {
             let narrow = Narrow {
