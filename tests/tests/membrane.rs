@@ -465,3 +465,78 @@ fn membrane_same_digest_on_1_and_2_threads() {
         "2 threads changed the bits"
     );
 }
+
+/// Cost of the membrane (not a check): a 101 × 101 panel (20 000 triangles, ~30 000 hinges)
+/// alone, then under a layer of 2 000 grains touching it, on the serial executor.
+#[test]
+#[ignore = "timing; run with --ignored --nocapture"]
+fn membrane_cost() {
+    let n = 101u32;
+    let tris = 2 * (n as usize - 1) * (n as usize - 1);
+    let (mut st, mut ms) = (
+        storage((n * n) as usize + 2000, tris + 2000, 40_000),
+        MembraneStorage::new(tris),
+    );
+    let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let mat = w
+        .add_material(Material::hertz(1.0e7, 0.3, 0.4, 0.2))
+        .unwrap();
+    let panel = PanelParams {
+        width: 2.0,
+        height: 2.0,
+        nodes_x: n,
+        nodes_y: n,
+        spec: net_ii(0.4, mat),
+        clamp: Edges::ALL,
+    };
+    add_panel(&mut w, Vec3::new(-1.0, -1.0, 0.0), &Axes::WORLD, &panel, 0).unwrap();
+    let mut p = *w.params();
+    p.dt = 0.9 * w.critical_dt();
+    w.set_params(p);
+    w.prepare().unwrap();
+    let t0 = std::time::Instant::now();
+    w.run(200).unwrap();
+    let per = t0.elapsed().as_secs_f64() / 200.0;
+    println!(
+        "panel alone: {:.2} ms/step, {:.1} ns per triangle (hinges included), {} hinges",
+        per * 1e3,
+        per * 1e9 / tris as f64,
+        w.hinges().len()
+    );
+    for k in 0..2000 {
+        let (i, j) = (k % 50, k / 50);
+        // Over node (2i + 1, 2j + 1) of the panel as it has sagged.
+        let under = w.position(((2 * j + 1) * n as usize + 2 * i + 1) as usize);
+        let pos = under + Vec3::new(0.0, 0.0, 0.0149);
+        w.add_node(Node::sphere(pos, 0.0135, 2650.0).with_material(mat))
+            .unwrap();
+    }
+    p.dt = 0.9 * w.critical_dt();
+    w.set_params(p);
+    w.prepare().unwrap();
+    let shapes = w.shapes();
+    let tri_pairs = w
+        .pairs()
+        .iter()
+        .filter(|q| shapes[q.j as usize].is_triangle())
+        .count();
+
+    println!(
+        "after prepare: {} pairs, {tri_pairs} sphere-triangle, {} shapes, dt {:e}",
+        w.pairs().len(),
+        shapes.len(),
+        p.dt
+    );
+    let t0 = std::time::Instant::now();
+    let mut touching = 0;
+    for _ in 0..200 {
+        touching = touching.max(w.step().unwrap().active_contacts);
+    }
+    let per2 = t0.elapsed().as_secs_f64() / 200.0;
+    println!(
+        "with 2000 grains: {:.2} ms/step, {touching} touching, {} candidate pairs",
+        per2 * 1e3,
+        w.pairs().len()
+    );
+}

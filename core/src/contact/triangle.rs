@@ -12,7 +12,8 @@
 //! triangles; a contact at an edge or a vertex counts once, and only if no neighbouring
 //! triangle has a nearer feature (its face, or an edge the point projects on):
 //! * an edge contact is dropped if the triangle across the edge finds its closest point off
-//!   that edge, and otherwise kept by the lower-indexed of the two;
+//!   that edge; it is kept if that triangle finds an end of the edge (a vertex contact, which
+//!   it drops), and otherwise (both find the edge) by the lower-indexed of the two;
 //! * a vertex contact is dropped if any triangle at the vertex finds its closest point other
 //!   than the vertex, and otherwise kept by the vertex's owner (its first triangle).
 //!
@@ -158,7 +159,10 @@ impl Narrow<'_> {
                 let edge = [tri.nodes[(k + 1) % 3], tri.nodes[(k + 2) % 3]];
                 let wo = self.weights(o as usize, p);
                 let off = (0..3).any(|j| !edge.contains(&other.nodes[j]) && wo[j] != 0.0);
-                !off && (t as u32) < o
+                // The neighbour at an end of the edge leaves the contact to this triangle (a
+                // vertex contact is dropped where a triangle finds another feature).
+                let at_vertex = matches!(feature(wo), Feature::Vertex(_));
+                !off && (at_vertex || (t as u32) < o)
             }
             Feature::Vertex(k) => {
                 let v = tri.nodes[k];
