@@ -117,21 +117,92 @@ fn apply_pressure(w: &mut World<'_>, p: f64, load: &mut [Vec3]) {
     }
 }
 
-/// Hencky (1915) for a clamped circular membrane under uniform pressure p: the centre
-/// deflection is w₀ = K(ν)·a·(p·a/(E·h))^{1/3}; K(0.3) = 0.662 (Timoshenko & Woinowsky-Krieger,
-/// *Theory of Plates and Shells*, 2nd ed., §97, eq. 238 with the coefficient tabulated there;
-/// Fichter, NASA TP-3658, 1997, table 1, gives 0.6620 from Hencky's series for ν = 0.3).
+/// Hencky's solution of a clamped circular membrane under uniform pressure,
+/// w₀ = K(ν)·a·(p·a/(E·h))^{1/3} (Hencky 1915; Chien 1948; Fichter, NASA TP-3658, 1997):
+/// returns `(b₀, K)`, b₀ in Hencky's scaling.
 ///
-/// Mesh: 16 rings (817 nodes, 1536 triangles, element size a/16). The CST's constant strain
-/// and the polygonal rim (96 sides) make the discrete membrane slightly stiffer than the
-/// continuum; the error of CST meshes of this size on Hencky's problem is ~1 % (measured
-/// here: see the report), so 5 % (the brief's bound) leaves room for the residual motion of
-/// the damped settling (the kinetic energy is driven below 1e-9 of the strain energy).
+/// With the radial force N_r = ½(E·h·p²·a²)^{1/3}·S(ρ), ρ = r/a, Föppl's membrane equations
+/// (vertical equilibrium N_r·w' = −p·r/2 and compatibility) become ρ·S'' + 3·S' + ρ/S² = 0,
+/// S'(0) = 0; the clamped edge (no hoop strain, ε_θ = (N_θ − ν·N_r)/(E·h) = 0 with
+/// N_θ = (r·N_r)') is (1 − ν)·S(1) + S'(1) = 0, and K = ∫₀¹ ρ/S dρ. Hencky writes
+/// N_r = ¼(E·h·p²·a²)^{1/3}·Σ b₂ₙρ²ⁿ, so b₀ = 2·S(0). Solved here by shooting on S(0):
+/// Hencky's power series S = S(0) − ρ²/(8·S(0)²) + … to start at ρ = 10⁻³, RK4 in 20 000
+/// steps (trapezoid for K), bisection on S(0).
+fn hencky(nu: f64) -> (f64, f64) {
+    // (edge residual, K) for a given S(0).
+    let shoot = |s0: f64| -> (f64, f64) {
+        let (rho0, n) = (1e-3, 20_000);
+        let h = (1.0 - rho0) / n as f64;
+        let b2 = -1.0 / (8.0 * s0 * s0);
+        let (mut r, mut s, mut ds) = (rho0, s0 + b2 * rho0 * rho0, 2.0 * b2 * rho0);
+        let mut k = rho0 * rho0 / (2.0 * s0);
+        let f = |r: f64, s: f64, ds: f64| (ds, -(3.0 * ds + r / (s * s)) / r);
+        for _ in 0..n {
+            let k1 = f(r, s, ds);
+            let k2 = f(r + 0.5 * h, s + 0.5 * h * k1.0, ds + 0.5 * h * k1.1);
+            let k3 = f(r + 0.5 * h, s + 0.5 * h * k2.0, ds + 0.5 * h * k2.1);
+            let k4 = f(r + h, s + h * k3.0, ds + h * k3.1);
+            let s1 = s + h / 6.0 * (k1.0 + 2.0 * k2.0 + 2.0 * k3.0 + k4.0);
+            k += 0.5 * h * (r / s + (r + h) / s1);
+            ds += h / 6.0 * (k1.1 + 2.0 * k2.1 + 2.0 * k3.1 + k4.1);
+            s = s1;
+            r += h;
+        }
+        ((1.0 - nu) * s + ds, k)
+    };
+    let (mut lo, mut hi) = (0.75, 3.0);
+    assert!(shoot(lo).0 < 0.0 && shoot(hi).0 > 0.0);
+    for _ in 0..50 {
+        let mid = 0.5 * (lo + hi);
+        if shoot(mid).0 < 0.0 {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    let s0 = 0.5 * (lo + hi);
+    (2.0 * s0, shoot(s0).1)
+}
+
+/// The Hencky solution as computed reproduces the tabulated one for ν = 0.3: b₀ = 1.7244
+/// and K = 0.653 (Hencky's series as corrected by Chien 1948; Fichter, NASA TP-3658, 1997).
+/// The 0.662 sometimes quoted for ν = 0.3 (Timoshenko & Woinowsky-Krieger, *Theory of
+/// Plates and Shells*, 2nd ed., 1959, ch. 13) is, as far as this test can tell, the
+/// approximate energy-method value, 1.3 % above Hencky's.
+#[test]
+fn hencky_coefficient_matches_the_tables() {
+    let (b0, k) = hencky(0.3);
+    let (b04, k4) = hencky(0.4);
+    println!("Hencky: nu 0.3: b0 {b0:.5}, K {k:.5}; nu 0.4: b0 {b04:.5}, K {k4:.5}");
+    assert!((b0 - 1.7244).abs() < 5e-4, "b0 = {b0}");
+    assert!((k - 0.653).abs() < 1e-3, "K(0.3) = {k}");
+}
+
+/// A clamped circular membrane (Net II: E 3.0e5 N/m², h 3 mm, ν 0.4 as the flume's nets)
+/// under a uniform follower pressure, damped to rest: its centre deflection against
+/// Hencky's, K(0.4) from [`hencky`].
+///
+/// Meshes: 8 rings (217 nodes, 384 triangles, element size a/8) and 16 rings (817 nodes,
+/// 1536 triangles, a/16; a 96-sided rim). Measured errors: 0.20 % and 0.18 % (the mesh has
+/// converged; what is left is of the order of the follower load's difference: the pressure
+/// here follows the surface's normal, Hencky's stays vertical, which differs at order
+/// slope², the slope being below 0.3). The bound is the brief's 5 %: it is not needed by
+/// these meshes, and settling is not part of the error (the kinetic energy is driven below
+/// 1e-9 of the strain energy; the bending hinges, D/(N·a²) ~ 1e-4 here, are negligible).
 #[test]
 fn hencky_circular_membrane() {
-    let (a, p, nu) = (0.5, 6.0, 0.3);
+    let (a, p, nu) = (0.5, 6.0, 0.4);
+    let want = hencky(nu).1 * a * (p * a / (3.0e5 * 0.003)).powf(1.0 / 3.0);
+    for rings in [8, 16] {
+        let w0 = hencky_disk(a, p, nu, rings);
+        println!("Hencky, {rings} rings ({} triangles): w0 = {w0:.5} m, closed form {want:.5} m, error {:.2} %", 6 * rings * rings, 100.0 * rel(w0, want));
+        assert!(rel(w0, want) < 0.05, "{rings} rings: w0 {w0} vs {want}");
+    }
+}
+
+/// The centre deflection of the disk of [`hencky_circular_membrane`] in `rings` rings.
+fn hencky_disk(a: f64, p: f64, nu: f64, rings: usize) -> f64 {
     let spec = net_ii(nu as Real, 0);
-    let rings = 16;
     let nodes = 1 + 3 * rings * (rings + 1);
     let mut st = storage(nodes, 6 * rings * rings, 16);
     let mut ms = MembraneStorage::new(6 * rings * rings);
@@ -155,10 +226,7 @@ fn hencky_circular_membrane() {
     let e = w.energy();
     assert!(e.kinetic < 1e-9 * e.membrane_strain, "not at rest: {e:?}");
     // The disk's winding makes the pressure push towards −z: the deflection's size.
-    let w0 = (w.position(0).z as f64).abs();
-    let want = 0.662 * a * (p * a / (3.0e5 * 0.003)).powf(1.0 / 3.0);
-    println!("Hencky: w0 = {w0:.5} m, closed form {want:.5} m, error {:.2} %, dt {:.2e} s, {steps} steps", 100.0 * rel(w0, want), params.dt);
-    assert!(rel(w0, want) < 0.05, "w0 {w0} vs {want}");
+    (w.position(0).z as f64).abs()
 }
 
 /// A 2 × 2 fixed patch of triangles in z = 0 (half-thickness 1.5 mm); a steel sphere of
