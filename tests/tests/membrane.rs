@@ -608,3 +608,115 @@ fn membrane_cost() {
         w.pairs().len()
     );
 }
+
+/// The force on a sphere (radius 1 cm, steel on a soft material) held with its centre at `c`
+/// over a rigid patch of 3 × 3 cells (18 triangles, 9 cm square, 1.5 mm half-thickness);
+/// `lift` raises the patch's four inner nodes (a tent: convex edges and vertices).
+fn held_force(c: Vec3, lift: f64) -> Vec3 {
+    let mut st = storage(17, 19, 64);
+    let mut ms = MembraneStorage::new(18);
+    let mut p = Params::new(1e-6);
+    p.gravity = Vec3::ZERO;
+    let mut w = World::new(st.buffers(), p).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let mat = w
+        .add_material(Material::hertz(1.0e7, 0.3, 0.3, 0.5))
+        .unwrap();
+    let panel = PanelParams {
+        width: 0.09,
+        height: 0.09,
+        nodes_x: 4,
+        nodes_y: 4,
+        spec: net_ii(0.3, mat),
+        clamp: Edges::ALL,
+    };
+    let idx = add_panel(
+        &mut w,
+        Vec3::new(-0.045, -0.045, 0.0),
+        &Axes::WORLD,
+        &panel,
+        0,
+    )
+    .unwrap();
+    for (i, j) in [(1, 1), (1, 2), (2, 1), (2, 2)] {
+        w.edit_node(idx.node(i, j) as usize, |n| {
+            n.motion = Motion::Fixed;
+            n.pos.z += lift as Real;
+        })
+        .unwrap();
+    }
+    let ball = Node::sphere(c, 0.01, 7850.0).with_material(mat);
+    let b = w.add_node(ball).unwrap() as usize;
+    w.prepare().unwrap();
+    w.node(b).force
+}
+
+/// Over a flat patch every position (random, and exactly over vertices and edges) feels
+/// exactly one contact: Hertz's force of a plane for its overlap, along the normal (to 1e-9).
+/// Over a tent's apex and ridge (the convex side: the vertex and edge regions are where the
+/// sphere's centre projects outside every face) there is one contact too.
+#[test]
+fn each_contact_with_a_mesh_is_counted_once() {
+    let delta: f64 = 2e-5;
+    let e_star = 1.0e7 / (2.0 * (1.0 - 0.09));
+    let hertz = 4.0 / 3.0 * e_star * 0.01f64.sqrt() * delta.powf(1.5);
+    let mut seed: u64 = 7;
+    let mut rnd = || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut spots: Vec<(f64, f64)> = (0..200)
+        .map(|_| (0.06 * rnd() - 0.03, 0.06 * rnd() - 0.03))
+        .collect();
+    for i in 0..4 {
+        for j in 0..4 {
+            let (x, y) = (-0.045 + 0.03 * i as f64, -0.045 + 0.03 * j as f64);
+            spots.push((x, y)); // vertices
+            spots.push((x + 0.015, y)); // edges along x
+            spots.push((x, y + 0.015)); // edges along y
+            spots.push((x + 0.015, y + 0.015)); // diagonals
+        }
+    }
+    let mut worst: f64 = 0.0;
+    for &(x, y) in &spots {
+        // Stay over the patch: a sphere past its outer edge touches the rim's edges.
+        if x.abs() > 0.04 || y.abs() > 0.04 {
+            continue;
+        }
+        let f = held_force(
+            Vec3::new(x as Real, y as Real, (0.0115 - delta) as Real),
+            0.0,
+        );
+        worst = worst
+            .max(rel(f.z as f64, hertz))
+            .max((f.x.abs() + f.y.abs()) as f64 / hertz);
+    }
+    println!(
+        "flat patch: {} spots, worst relative force error {worst:.2e} (Hertz {hertz:.4} N)",
+        spots.len()
+    );
+    assert!(worst < 1e-9, "worst {worst}");
+    // Tent: inner nodes 1 cm up, slopes of α = atan(1/3) down to the rim. A sphere over the
+    // flat top (a face), in the wedge of a ridge (an edge: between the normals of the top and
+    // of the slope) and in the cone of a top corner (a vertex), at overlap δ from it.
+    let (alpha, reach) = ((1.0f64 / 3.0).atan(), 0.0115 - delta);
+    let ridge = Vec3::new(0.015, 0.0, 0.01);
+    let corner = Vec3::new(0.015, 0.015, 0.01);
+    let wedge = Vec3::new(
+        (0.5 * alpha).sin() as Real,
+        0.0,
+        (0.5 * alpha).cos() as Real,
+    );
+    let cone = Vec3::new(0.1, 0.1, 1.0).normalize();
+    for (c, what) in [
+        (Vec3::new(0.0, 0.003, (0.01 + reach) as Real), "top face"),
+        (ridge + wedge * reach as Real, "ridge"),
+        (corner + cone * reach as Real, "corner"),
+    ] {
+        let f = held_force(c, 0.01);
+        println!("tent {what}: force {f:?}");
+        assert!(rel(f.length() as f64, hertz) < 1e-9, "{what}: {f:?}");
+    }
+}
