@@ -183,9 +183,11 @@ fn hencky_coefficient_matches_the_tables() {
 /// Hencky's, K(0.4) from [`hencky`].
 ///
 /// Meshes: 8 rings (217 nodes, 384 triangles, element size a/8) and 16 rings (817 nodes,
-/// 1536 triangles, a/16; a 96-sided rim). Measured errors: 0.20 % and 0.18 % (the mesh has
-/// converged; what is left is of the order of the follower load's difference: the pressure
-/// here follows the surface's normal, Hencky's stays vertical, which differs at order
+/// 1536 triangles, a/16; a 96-sided rim). Measured errors: 0.51 % and 0.49 % (the mesh has
+/// converged; what is left is the theory's order: Föppl–Hencky is a small-strain theory,
+/// and the corotated linear strain of the element differs from its membrane strain at order
+/// strain, here ~1 % — a Green-strain element measured 0.2 % —, and the pressure here
+/// follows the surface's normal where Hencky's stays vertical, a difference of order
 /// slope², the slope being below 0.3). The bound is the brief's 5 %: it is not needed by
 /// these meshes, and settling is not part of the error (the kinetic energy is driven below
 /// 1e-9 of the strain energy; the bending hinges, D/(N·a²) ~ 1e-4 here, are negligible).

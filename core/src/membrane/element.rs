@@ -1,22 +1,24 @@
-//! The membrane triangle's mechanics: a 3-node constant-strain plane-stress element (CST) in
-//! its own rotating frame, with Kelvin–Voigt damping of its strain rate.
+//! The membrane triangle's mechanics: a 3-node corotational constant-strain plane-stress
+//! element (CST), with Kelvin–Voigt damping of its strain rate.
 //!
-//! The strain is the Green–Lagrange strain `E = ½(FᵀF − I)` of the in-plane deformation
-//! gradient `F = [x₁ − x₀, x₂ − x₀]·D⁻¹` (3 × 2, `D` the reference edges in a 2-D frame of the
-//! reference triangle). `FᵀF` does not see a rigid rotation of the triangle, so the element is
-//! corotational without a polar decomposition, and for the small strains of a net it is the
-//! linear CST in the triangle's rotated frame. The stress is plane stress
-//! `S = λ·tr(E)·I + 2μ·E` (`λ = Eν/(1 − ν²)`, `μ = E/(2(1 + ν))`), the strain energy
-//! `A·h·(μ·E:E + ½λ·tr(E)²)`, and the nodal forces its exact gradient, so the elastic forces
+//! The in-plane deformation gradient is `F = [x₁ − x₀, x₂ − x₀]·D⁻¹` (3 × 2, `D` the reference
+//! edges in a 2-D frame of the reference triangle). Its polar decomposition `F = R·U` gives the
+//! element's rotation `R` (3 × 2, orthonormal columns) and its stretch `U = √(FᵀF)` (2 × 2,
+//! closed form); the strain is the corotated linear one, `ε = U − I` (Biot), so the element is
+//! the linear CST in its own rotating frame and a rigid rotation costs nothing. The stress is
+//! plane stress `σ = λ·tr(ε)·I + 2μ·ε` (`λ = Eν/(1 − ν²)`, `μ = E/(2(1 + ν))`), the strain
+//! energy `A·h·(μ·ε:ε + ½λ·tr(ε)²)`, and the nodal forces its exact gradient (first
+//! Piola–Kirchhoff stress `P = R·σ`, the stress being coaxial with `U`), so the elastic forces
 //! do no net work over a closed path and the energy account balances.
 //!
-//! Damping: a viscous stress `τ·(λ·tr(Ė)·I + 2μ·Ė)` of the strain rate, `τ = C/K` with
-//! `C = 2η√(m·K)`, i.e. `τ = 2η·√(m/K)`: `m` is the mass one vertex takes from the element
-//! (areal density · area / 3) and `K = E·h/(1 − ν²)` the element's membrane stiffness, N/m
-//! (the force per unit stretch of a square patch of it, whatever its size). The damping power
-//! `A·h·S_v : Ė ≥ 0` is what it dissipates.
+//! Damping: a viscous stress `τ·(λ·tr(Ė)·I + 2μ·Ė)` of the rate of the Green strain
+//! `E = ½(FᵀF − I)` (rotation-free as well; `Ė = ε̇` to first order in the strain),
+//! `τ = C/K` with `C = 2η√(m·K)`, i.e. `τ = 2η·√(m/K)`: `m` is the mass one vertex takes from
+//! the element (areal density · area / 3) and `K = E·h/(1 − ν²)` the element's membrane
+//! stiffness, N/m (the force per unit stretch of a square patch of it, whatever its size).
+//! The damping power `A·h·S_v : Ė ≥ 0` is what it dissipates.
 
-use crate::real::{Real, Vec3};
+use crate::real::{m, Real, Vec3};
 
 /// A triangle's constants, set when it is made (from its reference geometry).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -101,13 +103,30 @@ fn stress(c: &Elastic, e: [Real; 3], s: Real) -> [Real; 3] {
 #[inline]
 pub fn loads(x: [Vec3; 3], v: [Vec3; 3], r: &Reference, c: &Elastic, h: Real, tau: Real) -> Loads {
     let (f0, f1) = times(x[1] - x[0], x[2] - x[0], &r.dm_inv);
-    // Green strain (xx, xy, yy).
-    let e = [
-        0.5 * (f0.dot(f0) - 1.0),
-        0.5 * f0.dot(f1),
-        0.5 * (f1.dot(f1) - 1.0),
+    // C = FᵀF (xx, xy, yy) and its square root U = (C + s·I)/t, s = √det C, t = √(tr C + 2s).
+    let cm = [f0.dot(f0), f0.dot(f1), f1.dot(f1)];
+    let det = cm[0] * cm[2] - cm[1] * cm[1];
+    let sq = m::sqrt(det.max(0.0));
+    let t = m::sqrt(cm[0] + cm[2] + 2.0 * sq);
+    if !(sq > 0.0) || !(t > 0.0) {
+        // Collapsed to a line: no stress can be told (the step is far past stability).
+        return Loads {
+            force: [Vec3::ZERO; 3],
+            energy: 0.0,
+            damping_power: 0.0,
+        };
+    }
+    let u = [(cm[0] + sq) / t, cm[1] / t, (cm[2] + sq) / t];
+    // Biot strain ε = U − I and its stress σ; S = U⁻¹·σ (det U = sq).
+    let e = [u[0] - 1.0, u[1], u[2] - 1.0];
+    let sb = stress(c, e, 1.0);
+    let ui = [u[2] / sq, -u[1] / sq, u[0] / sq];
+    // S = U⁻¹·σ: symmetric, σ and U being coaxial.
+    let mut sm = [
+        ui[0] * sb[0] + ui[1] * sb[1],
+        ui[0] * sb[1] + ui[1] * sb[2],
+        ui[1] * sb[1] + ui[2] * sb[2],
     ];
-    let mut s = stress(c, e, 1.0);
     let energy = r.area
         * h
         * (c.mu * (e[0] * e[0] + 2.0 * e[1] * e[1] + e[2] * e[2])
@@ -118,11 +137,11 @@ pub fn loads(x: [Vec3; 3], v: [Vec3; 3], r: &Reference, c: &Elastic, h: Real, ta
         let rate = [f0.dot(g0), 0.5 * (f0.dot(g1) + f1.dot(g0)), f1.dot(g1)];
         let sv = stress(c, rate, tau);
         damping_power = r.area * h * (sv[0] * rate[0] + 2.0 * sv[1] * rate[1] + sv[2] * rate[2]);
-        s = [s[0] + sv[0], s[1] + sv[1], s[2] + sv[2]];
+        sm = [sm[0] + sv[0], sm[1] + sv[1], sm[2] + sv[2]];
     }
-    // P = F·S (3 × 2), forces on vertices 1, 2: −A·h·P·D⁻ᵀ; vertex 0 balances them.
-    let p0 = f0 * s[0] + f1 * s[1];
-    let p1 = f0 * s[1] + f1 * s[2];
+    // P = F·S (3 × 2); forces on vertices 1, 2: −A·h·P·D⁻ᵀ; vertex 0 balances them.
+    let p0 = f0 * sm[0] + f1 * sm[1];
+    let p1 = f0 * sm[1] + f1 * sm[2];
     let m = &r.dm_inv;
     let k = -r.area * h;
     let a1 = (p0 * m[0] + p1 * m[1]) * k;
@@ -186,6 +205,34 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// Corotational: a uniaxial stretch by 20 % of a right triangle (contracted by ν·ε across,
+    /// as plane stress lets it) gives the linear stress E·ε, not the Green strain's
+    /// E·(ε + ε²/2)·(1 + ε).
+    #[test]
+    fn stretch_is_linear_in_the_corotated_frame() {
+        let x = [Vec3::ZERO, Vec3::X, Vec3::Y];
+        let r = Reference::of(x[0], x[1], x[2]).unwrap();
+        let (young, nu) = (1e6, 0.3);
+        let c = Elastic::new(young, nu);
+        let eps = 0.2;
+        // Stretched along x, contracted by ν·ε along y (uniaxial plane stress).
+        let y = [
+            Vec3::ZERO,
+            Vec3::X * (1.0 + eps),
+            Vec3::Y * (1.0 - nu * eps),
+        ];
+        let l = loads(y, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0);
+        // σ_xx = E·ε (Biot stress, per reference area): the element pulls vertex 1 back with
+        // σ_xx·h times half the reference height of the edge opposite vertex 0, E·ε·h/2.
+        let want = -young * eps * 0.01 / 2.0;
+        assert!(
+            (l.force[1].x - want).abs() < 1e-9 * want.abs(),
+            "{} vs {want}",
+            l.force[1].x
+        );
+        assert!(l.force[2].y.abs() < 1e-9 * want.abs(), "{}", l.force[2].y);
     }
 
     #[test]
