@@ -332,7 +332,14 @@ fn hinge_block(block: &mut [Hinge], c: &ColumnsRef<'_, { col::COUNT }>, dt: Real
             h.force = [Vec3::ZERO; 4];
             continue;
         };
-        let d = theta - h.rest;
+        // The angle's change, wrapped to (−π, π] (a rest angle near ±π, a mesh of opposite
+        // orientations, must not see a jump of 2π).
+        let mut d = theta - h.rest;
+        if d > crate::real::PI {
+            d -= 2.0 * crate::real::PI;
+        } else if d <= -crate::real::PI {
+            d += 2.0 * crate::real::PI;
+        }
         let mut moment = h.stiffness * d;
         h.energy = 0.5 * h.stiffness * d * d;
         if rates {
