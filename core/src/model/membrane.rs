@@ -162,8 +162,8 @@ impl PanelIndex {
     }
 }
 
-/// Adds a panel at `origin` spanned by `axes.x`, `axes.y` (unit, orthogonal; `axes.z` the
-/// normal the deflection is read along), tagging its nodes `tag`. The world needs membrane
+/// Adds a panel at `origin` spanned by `axes.x`, `axes.y` (unit, orthogonal; `axes.z` their
+/// cross product, the normal the deflection is read along), tagging its nodes `tag`. The world needs membrane
 /// memory ([`World::attach_membranes`]) for [`PanelParams::capacity`]'s triangles.
 pub fn add_panel(
     world: &mut World<'_>,
@@ -176,6 +176,18 @@ pub fn add_panel(
         return Err(Error::InvalidParameter {
             name: "panel (≥ 2 × 2 nodes, positive size)",
             value: p.nodes_x.min(p.nodes_y) as Real,
+        });
+    }
+    let unit = |v: Vec3| (v.length_squared() - 1.0).abs() < 1e-6;
+    if !unit(axes.x)
+        || !unit(axes.y)
+        || axes.x.dot(axes.y).abs() > 1e-6
+        || !unit(axes.z)
+        || (axes.x.cross(axes.y).dot(axes.z) - 1.0).abs() > 1e-6
+    {
+        return Err(Error::InvalidParameter {
+            name: "panel axes (orthonormal, z = x × y)",
+            value: axes.x.dot(axes.y),
         });
     }
     let (nx, ny) = (p.nodes_x, p.nodes_y);

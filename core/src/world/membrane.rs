@@ -36,7 +36,9 @@ impl<'a> World<'a> {
 
 impl World<'_> {
     /// Adds a membrane triangle on nodes `nodes` (distinct), its reference (unstressed) shape
-    /// their positions now; returns its index.
+    /// their positions now; returns its index. A full triangle buffer
+    /// ([`World::attach_membranes`]) is `CapacityFull { store: Shapes, .. }` with the triangle
+    /// capacity; the world's shape buffer needs a slot per triangle too (at prepare).
     pub fn add_triangle(&mut self, nodes: [u32; 3], spec: TriangleSpec) -> Result<u32> {
         check_positive("triangle.young", spec.young)?;
         check_range("triangle.poisson", spec.poisson, -0.999, 0.499)?;
