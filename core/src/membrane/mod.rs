@@ -7,7 +7,7 @@
 //! * [`Hinge`]: the bending of two triangles that share an edge ([`hinge`]), made by
 //!   [`crate::World::prepare`] for every such edge;
 //! * [`MembraneBuffers`]: the caller's memory for them, handed to a world with
-//!   [`crate::World::attach_membranes`] ([`MembraneStorage`] on the host).
+//!   [`crate::World::attach_membranes`] (`MembraneStorage` on the host, feature `alloc`).
 //!
 //! The nodes are ordinary nodes: their masses are the caller's (lumped from an areal density
 //! by [`crate::model::membrane`]). Each element writes its nodal forces into its own record

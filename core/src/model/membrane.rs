@@ -67,7 +67,7 @@ pub struct PanelParams {
 pub struct PanelCapacity {
     /// Nodes.
     pub nodes: usize,
-    /// Triangles (of the membrane storage, [`crate::membrane::MembraneStorage::new`]).
+    /// Triangles (of the membrane storage, `MembraneStorage::new`).
     pub triangles: usize,
     /// Contact shapes (one per triangle).
     pub shapes: usize,

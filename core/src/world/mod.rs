@@ -6,7 +6,7 @@
 //! 2. **neighbour list**: rebuilt by the broad phase when a node moved past its margin
 //!    ([`neighbours`]);
 //! 3. **bonds**: each bond's loads from its two nodes; breaks are applied in bond order;
-//!    then the membrane elements' loads from their nodes ([`membrane`]);
+//!    then the membrane elements' loads from their nodes ([`crate::membrane`]);
 //! 4. **contacts**: narrow phase and law of each candidate pair;
 //! 5. **nodes**: each node gathers gravity, global damping, its bonds' loads (in bond order),
 //!    its membrane elements' loads (in element order) and its contacts' loads (in pair order)
