@@ -722,3 +722,96 @@ fn each_contact_with_a_mesh_is_counted_once() {
         assert!(rel(f.length() as f64, hertz) < 1e-9, "{what}: {f:?}");
     }
 }
+
+/// A flume-like impact: 300 grains (radius 3 mm, 2650 kg/m³, a stiff contact of 1 GPa) at
+/// 3.4 m/s against a vertical Net I panel (0.2 × 0.15 m, 3 mm, clamped at its sides and
+/// bottom; grain–net restitution 0.2): none passes through the membrane, the panel stays
+/// finite, it bulges downstream and the load on the clamps along the flow peaks at a positive
+/// value (a smoke test of the flume's case, no reference value).
+#[test]
+fn grains_do_not_pass_through_a_net() {
+    let (nx, ny) = (21u32, 16u32);
+    let tris = 2 * (nx as usize - 1) * (ny as usize - 1);
+    let (mut st, mut ms) = (
+        storage((nx * ny) as usize + 300, tris + 300, 20_000),
+        MembraneStorage::new(tris),
+    );
+    let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    let grain = w
+        .add_material(Material::hertz(1.0e9, 0.25, 0.5, 0.5))
+        .unwrap();
+    let net = w
+        .add_material(Material::hertz(1.0e9, 0.4, 0.5, 0.5))
+        .unwrap();
+    w.set_pair(ringnet_core::PairOverride {
+        a: grain,
+        b: net,
+        friction: 0.4,
+        restitution: 0.2,
+        rolling: 0.0,
+    })
+    .unwrap();
+    let panel = PanelParams {
+        width: 0.2,
+        height: 0.15,
+        nodes_x: nx,
+        nodes_y: ny,
+        spec: TriangleSpec {
+            young: 2.75e6,
+            ..net_ii(0.4, net)
+        },
+        clamp: Edges::SIDES_AND_BOTTOM,
+    };
+    // The panel in the plane x = 0, facing the flow along +x.
+    let axes = Axes {
+        x: Vec3::Y,
+        y: Vec3::Z,
+        z: Vec3::X,
+    };
+    let idx = add_panel(&mut w, Vec3::new(0.0, -0.1, 0.0), &axes, &panel, 0).unwrap();
+    let first = w.node_count();
+    for k in 0..300 {
+        let (i, j, l) = (k % 10, (k / 10) % 6, k / 60);
+        let pos = Vec3::new(
+            -0.01 - 0.008 * l as Real,
+            -0.045 + 0.01 * i as Real,
+            0.02 + 0.01 * j as Real,
+        );
+        w.add_node(
+            Node::sphere(pos, 0.003, 2650.0)
+                .with_material(grain)
+                .with_velocity(Vec3::new(3.4, 0.0, 0.0)),
+        )
+        .unwrap();
+    }
+    let mut p = *w.params();
+    p.max_contact_speed = 4.0;
+    p.dt = 1.0;
+    w.set_params(p);
+    p.dt = w.critical_dt();
+    w.set_params(p);
+    let (mut peak, mut touching, mut f_max): (f64, u32, f64) = (0.0, 0, 0.0);
+    let steps = (0.05 / p.dt) as u32;
+    for s in 0..steps {
+        touching = touching.max(w.step().unwrap().active_contacts);
+        peak = peak.max(idx.support_load(&w).x as f64);
+        if s % 50 == 0 {
+            f_max = f_max.max(idx.max_deflection(&w).0 as f64);
+        }
+    }
+    // Through the net: a grain centre downstream of the deflected panel where it stands.
+    let through = (first..w.node_count())
+        .filter(|&g| {
+            let c = w.position(g);
+            let (i, j) = (
+                (((c.y + 0.1) / 0.01).round() as i64).clamp(0, nx as i64 - 1) as u32,
+                ((c.z / 0.01).round() as i64).clamp(0, ny as i64 - 1) as u32,
+            );
+            c.z < 0.15 && c.y.abs() < 0.1 && c.x > idx.deflection(&w, i, j) + 0.003
+        })
+        .count();
+    println!("net impact: dt {:.2e} s, {steps} steps, peak clamp load along the flow {peak:.2} N, most touching {touching}, largest downstream deflection {f_max:.4} m, {through} grains through", p.dt);
+    assert!(touching > 0 && peak > 0.0 && f_max > 0.0);
+    assert_eq!(through, 0);
+}
