@@ -230,6 +230,9 @@ impl World<'_> {
         let st = &mut self.membrane;
         let c = self.nodes.view();
         let (nt, nh) = (st.n_triangles, st.n_hinges);
+        if nt == 0 {
+            return;
+        }
         let parts = |n: usize| {
             executor
                 .threads()
