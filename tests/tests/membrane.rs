@@ -183,7 +183,7 @@ fn hencky_coefficient_matches_the_tables() {
 /// Hencky's, K(0.4) from [`hencky`].
 ///
 /// Meshes: 8 rings (217 nodes, 384 triangles, element size a/8) and 16 rings (817 nodes,
-/// 1536 triangles, a/16; a 96-sided rim). Measured errors: 0.51 % and 0.49 % (the mesh has
+/// 1536 triangles, a/16; a 96-sided rim). Measured errors: 0.51 % on both (the mesh has
 /// converged; what is left is the theory's order: Föppl–Hencky is a small-strain theory,
 /// and the corotated linear strain of the element differs from its membrane strain at order
 /// strain, here ~1 % — a Green-strain element measured 0.2 % —, and the pressure here
@@ -814,4 +814,54 @@ fn grains_do_not_pass_through_a_net() {
     println!("net impact: dt {:.2e} s, {steps} steps, peak clamp load along the flow {peak:.2} N, most touching {touching}, largest downstream deflection {f_max:.4} m, {through} grains through", p.dt);
     assert!(touching > 0 && peak > 0.0 && f_max > 0.0);
     assert_eq!(through, 0);
+}
+
+/// Bending: a 21 × 21 panel bent onto a cylinder of curvature κ about its y axis (arc length
+/// kept) stores in its hinges a plate's ½·D·κ² per area of the strips the interior edges
+/// across the bending span: (n − 2)/(n − 1) of the panel (the edges at the rim have one
+/// triangle). Each such edge turns by κ·dx exactly (the faces are chords).
+#[test]
+fn bent_panel_stores_the_plate_bending_energy() {
+    let n = 21u32;
+    let (mut st, mut ms) = (
+        storage((n * n) as usize, 800, 16),
+        MembraneStorage::new(800),
+    );
+    let mut p = Params::new(1e-6);
+    p.gravity = Vec3::ZERO;
+    let mut w = World::new(st.buffers(), p).unwrap();
+    w.attach_membranes(ms.buffers()).unwrap();
+    w.add_material(Material::hertz(1e7, 0.3, 0.3, 0.5)).unwrap();
+    let spec = TriangleSpec {
+        young: 2.75e6,
+        ..net_ii(0.4, 0)
+    };
+    let side = 0.2;
+    let panel = PanelParams {
+        width: side,
+        height: side,
+        nodes_x: n,
+        nodes_y: n,
+        spec,
+        clamp: Edges::default(),
+    };
+    let idx = add_panel(&mut w, Vec3::ZERO, &Axes::WORLD, &panel, 0).unwrap();
+    let kappa = 2.0f64;
+    for k in 0..idx.node_count() {
+        w.edit_node((idx.first_node + k) as usize, |node| {
+            let s = node.pos.x as f64 - 0.5 * side;
+            node.pos.x = (0.5 * side + (kappa * s).sin() / kappa) as Real;
+            node.pos.z = ((1.0 - (kappa * s).cos()) / kappa) as Real;
+        })
+        .unwrap();
+    }
+    w.prepare().unwrap();
+    let bending: f64 = w.hinges().iter().map(|h| h.strain_energy() as f64).sum();
+    let d = 2.75e6 * 0.003f64.powi(3) / (12.0 * (1.0 - 0.16));
+    let want = 0.5 * d * kappa * kappa * side * side * (n - 2) as f64 / (n - 1) as f64;
+    println!(
+        "bent panel: hinge energy {bending:.6e} J, plate {want:.6e} J, ratio {:.6}",
+        bending / want
+    );
+    assert!(rel(bending, want) < 1e-6, "{bending} vs {want}");
 }

@@ -3,9 +3,13 @@
 //!
 //! A hinge joins the edge `x₀ x₁` and the two wing vertices `x₂` (of the first triangle) and
 //! `x₃` (of the second). Its energy is `½·k·(θ − θ₀)²` in the dihedral angle `θ` between the two
-//! triangles, `θ₀` the angle at build, with `k = 3·D·L²/(A₁ + A₂)` (`L` the edge length, `A₁`,
-//! `A₂` the triangle areas, `D = E·h³/(12(1 − ν²))`): the discrete-shell stiffness, which
-//! converges to a plate's bending energy `½·D·κ²` per area on regular meshes. The gradient of
+//! triangles, `θ₀` the angle at build, with `k = D·L²/(A₁ + A₂)` (`L` the edge length, `A₁`,
+//! `A₂` the triangle areas, `D = E·h³/(12(1 − ν²))`): the discrete-shell form, its factor set so
+//! that a panel of [`crate::model::membrane`] bent into a cylinder about one of its grid axes
+//! stores a plate's `½·D·κ²` per area exactly (an edge across the bending turns by
+//! `κ·(distance between the faces' chords)`; a test checks it). About the grid's diagonal the
+//! same mesh stores 1.49 times as much: discrete hinges are not isotropic on a right-triangle
+//! mesh (on an equilateral one the factor would be 2 in every direction). The gradient of
 //! `θ` is the classical one (Bridson et al. 2003): `n₁/h₂` and `n₂/h₃` on the wings (`h` the
 //! wing's height over the edge line), and minus their barycentric split along the edge on the
 //! edge vertices, so the forces have no resultant and no moment.

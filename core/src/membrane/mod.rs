@@ -135,6 +135,10 @@ pub struct Hinge {
 }
 
 impl Hinge {
+    /// Strain energy at the last update, J.
+    pub fn strain_energy(&self) -> Real {
+        self.energy
+    }
     /// An unused storage slot.
     pub const EMPTY: Hinge = Hinge {
         nodes: [0; 4],

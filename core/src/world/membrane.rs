@@ -201,7 +201,7 @@ impl World<'_> {
                         / (12.0 * (1.0 - s.poisson * s.poisson))
                 };
                 let (area, len2) = (ta.area() + tb.area(), (x[1] - x[0]).length_squared());
-                let k_b = 3.0 * 0.5 * (d(sa) + d(&tb.spec)) * len2 / area;
+                let k_b = 0.5 * (d(sa) + d(&tb.spec)) * len2 / area;
                 let g2: Real = grad.iter().map(|g| g.length_squared()).sum();
                 let mass = sa.areal_density * ta.area() / 3.0;
                 let slot = st.hinges.get_mut(nh).ok_or(full(Store::Buffer, cap))?;
