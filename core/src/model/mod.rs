@@ -8,6 +8,7 @@
 pub mod coarse;
 pub mod flume;
 pub mod granular_flume;
+pub mod membrane;
 pub mod mesh;
 pub mod mesh_rigs;
 pub mod net;
