@@ -11,12 +11,12 @@ use ringnet_core::model::granular_flume::{Grains, SmallFlumeParams};
 use std::path::Path;
 use std::sync::atomic::AtomicBool;
 
-/// 1.6 kg of the default mixture (sand × 12, gravel × 1.5) behind a 0.2 m reservoir's gate,
+/// 4 kg of the default mixture (sand × 16, gravel × 2) behind a 0.2 m reservoir's gate,
 /// the rigid barrier 0.25 m past the gate (the front reaches it at about 0.4 s: the logger's
 /// trigger is tested on synthetic truth in `std-host`, `small_flume::instruments`).
 fn smoke() -> SmallFlumeParams {
     let mut p = SmallFlumeParams::default();
-    p.release.mass_kg = 1.6;
+    p.release.mass_kg = 4.0;
     p.flume.length_m = 0.45;
     p.reservoir.length_m = 0.2;
     p.packing.max_s = 0.25;
@@ -58,7 +58,7 @@ fn get<'a>(out: &'a RunOutput, key: &str) -> &'a serde_json::Value {
 
 /// Golden digest of the smoke run (f64, x86-64 and any IEEE-754 host: the core's arithmetic
 /// is deterministic, docs/determinism.md).
-const SMOKE_DIGEST: &str = "0xd63d50742838c599";
+const SMOKE_DIGEST: &str = "0x55c5adc047dfeaf0";
 
 #[test]
 fn smoke_run_conserves_mass_is_thread_independent_and_reuses_its_packing() {
@@ -98,8 +98,11 @@ fn smoke_run_conserves_mass_is_thread_independent_and_reuses_its_packing() {
         (total - mass).abs() < 1e-12 * mass,
         "{total} kg vs {mass} kg drawn"
     );
-    // The drawn mass is the release's to within one grain (the largest is 2.4 g).
-    assert!((mass - p.release.mass_kg).abs() < 2.5e-3, "{mass} kg drawn");
+    // The drawn mass is the release's to within one grain per class (the largest is 5.7 g).
+    assert!(
+        (mass - p.release.mass_kg).abs() < 2.0 * 5.7e-3,
+        "{mass} kg drawn"
+    );
 
     // The gate opened and the flow left the reservoir.
     let released = get(&one, "released_mass_kg").as_f64().unwrap();

@@ -12,10 +12,10 @@
 //!
 //! The logger runs on the items in the order the instruments produced them, at the end of the
 //! run (the stream is the same as a live logger's): it tares the load cell on its readings of
-//! the first `TARE_S` after the gate opens (the flow needs about a second to reach the
-//! barrier, checked: the true force must be 0 there), then passes everything through the
-//! trigger on the tared load cell, which keeps the last 0.5 s before it fires and records to
-//! the end of the run.
+//! the first `TARE_S` after the gate opens (the barrier's own weight, the net's sag; the flow
+//! needs about a second to reach the barrier, and the experiment checks that it did not reach
+//! it in that time), then passes everything through the trigger on the tared load cell, which
+//! keeps the last 0.5 s before it fires and records to the end of the run.
 
 use crate::experiments::core_err;
 use crate::record::{Recording, Table};
@@ -226,25 +226,17 @@ impl FlumeInstruments {
     pub fn finish(self, scenario_digest: u64, state_digest: u64) -> Result<Logged> {
         let nominal = self.load_cell.config().calibration();
         let tare_us = (TARE_S * 1e6) as u64;
-        let (mut sum, mut n, mut true_max) = (0.0, 0u64, 0.0f64);
+        let (mut sum, mut n) = (0.0, 0u64);
         for it in &self.items {
-            if let Item::Sample { s, truth } = it {
+            if let Item::Sample { s, .. } = it {
                 if s.sensor == LOAD_CELL_ID && s.t_us < tare_us {
                     sum += nominal.gain as f64 * s.raw as f64 + nominal.offset as f64;
                     n += 1;
-                    true_max = true_max.max(truth.abs());
                 }
             }
         }
         if n == 0 {
             bail!("the run is shorter than the load cell's zero balance ({TARE_S} s)");
-        }
-        if true_max > 0.0 {
-            bail!(
-                "the barrier was loaded ({true_max:.3} N) during the load cell's zero balance, \
-                 the first {TARE_S} s after the gate opened: lengthen the flume or shorten the \
-                 reservoir"
-            );
         }
         let mut tared = nominal;
         tared.offset = (nominal.offset as f64 - sum / n as f64) as f32;
@@ -498,13 +490,20 @@ mod tests {
         assert!(matches!(frames.last(), Some(Frame::End(_))));
     }
 
+    /// A constant preload (a net's own weight) is tared out: the tared reading is the load
+    /// added after the zero balance.
     #[test]
-    fn a_loaded_barrier_during_the_zero_balance_is_an_error() {
+    fn the_zero_balance_takes_out_a_preload() {
         let mut inst = FlumeInstruments::new(3.2, 0.325, 7).unwrap();
-        for k in 1..=30_000u32 {
-            inst.step(k as f64 * 1e-5, 10.0, [0.0, 0.0]).unwrap();
+        for k in 1..=50_000u32 {
+            let t = k as f64 * 1e-5;
+            let force = if t > 0.3 { 40.0 } else { 10.0 };
+            inst.step(t, force, [0.0, 0.0]).unwrap();
         }
-        let e = inst.finish(0, 0).err().expect("refused");
-        assert!(format!("{e:#}").contains("zero balance"), "{e:#}");
+        let logged = inst.finish(0, 0).unwrap();
+        let load = &logged.tables[0];
+        let last = load.rows.last().unwrap();
+        assert!((last[1] - 30.0).abs() < 0.5, "tared reading {} N", last[1]);
+        assert!(logged.trigger_s.is_some());
     }
 }

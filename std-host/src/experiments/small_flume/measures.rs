@@ -23,9 +23,9 @@ pub struct Sizes {
 }
 
 impl Sizes {
-    /// The sizes of `w`'s grains (every node is a grain).
-    pub fn of(w: &World<'_>) -> Self {
-        let nodes: Vec<_> = w.nodes().collect();
+    /// The sizes of `w`'s grains, its first `grains` nodes.
+    pub fn of(w: &World<'_>, grains: usize) -> Self {
+        let nodes: Vec<_> = w.nodes().take(grains).collect();
         Sizes {
             radius: nodes.iter().map(|n| n.radius).collect(),
             mass: nodes.iter().map(|n| n.mass).collect(),
@@ -48,7 +48,7 @@ impl<'a, 'b> Grains<'a, 'b> {
     /// Surface height under the ray normal to the base at (x, y), m.
     pub fn surface_height(&self, x: f64, y: f64) -> f64 {
         let mut top: f64 = 0.0;
-        for i in 0..self.w.node_count() {
+        for i in 0..self.sizes.radius.len() {
             let p = self.w.position(i);
             let dx = p.x - x;
             let r = self.sizes.radius[i];
@@ -66,7 +66,7 @@ impl<'a, 'b> Grains<'a, 'b> {
 
     /// The front position along the flume, m (module doc).
     pub fn front_x(&self) -> f64 {
-        let mut xs: Vec<(f64, f64)> = (0..self.w.node_count())
+        let mut xs: Vec<(f64, f64)> = (0..self.sizes.radius.len())
             .map(|i| (self.w.position(i).x, self.sizes.mass[i]))
             .collect();
         xs.sort_by(|a, b| b.0.total_cmp(&a.0));
@@ -83,7 +83,7 @@ impl<'a, 'b> Grains<'a, 'b> {
 
     /// Mass of the grains past `x`, kg.
     pub fn mass_beyond(&self, x: f64) -> f64 {
-        (0..self.w.node_count())
+        (0..self.sizes.radius.len())
             .filter(|&i| self.w.position(i).x > x)
             .map(|i| self.sizes.mass[i])
             .sum()
@@ -91,12 +91,14 @@ impl<'a, 'b> Grains<'a, 'b> {
 
     /// Total mass, kg.
     pub fn mass(&self) -> f64 {
-        (0..self.w.node_count()).map(|i| self.sizes.mass[i]).sum()
+        (0..self.sizes.radius.len())
+            .map(|i| self.sizes.mass[i])
+            .sum()
     }
 
     /// The deposit height upstream of a barrier face at `x_face` (module doc), m.
     pub fn deposit_height(&self, x_face: f64) -> f64 {
-        (0..self.w.node_count())
+        (0..self.sizes.radius.len())
             .filter(|&i| {
                 let x = self.w.position(i).x;
                 x <= x_face && x >= x_face - DEPOSIT_ZONE_M
@@ -108,7 +110,7 @@ impl<'a, 'b> Grains<'a, 'b> {
     /// Grains that left the flume sideways, through the base or up its head (by more than
     /// their radius): none may. (Past its end is allowed: grains may overtop a barrier.)
     pub fn escaped(&self, width: f64) -> usize {
-        (0..self.w.node_count())
+        (0..self.sizes.radius.len())
             .filter(|&i| {
                 let p = self.w.position(i);
                 let r = self.sizes.radius[i];

@@ -29,10 +29,12 @@ use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table}
 use anyhow::{bail, Result};
 use instruments::FlumeInstruments;
 use measures::{Grains as GrainView, Sizes};
+use ringnet_core::membrane::MembraneStorage;
 use ringnet_core::model::granular_flume::{
-    add_grain, build_rig, capacity, gate_velocity, lattice_height, BarrierKind, FlumeLayout,
-    SmallFlumeParams,
+    add_grain, add_net, build_rig, capacity, gate_velocity, lattice_height, net_panel, BarrierKind,
+    FlumeLayout, SmallFlumeParams,
 };
+use ringnet_core::model::membrane::PanelIndex;
 use ringnet_core::{Vec3, VecStorage, World};
 use serde_json::{json, Map};
 use std::path::Path;
@@ -70,31 +72,82 @@ pub fn prepare(p: &SmallFlumeParams, run: &RunSettings) -> Result<f64> {
             run.duration_s
         );
     }
-    let mut storage = VecStorage::new(capacity(grains.len()));
-    let (mut world, _) = flow_world(&mut storage, p, &grains)?;
+    let mut storage = VecStorage::new(capacity(p, grains.len()));
+    let mut membranes = membrane_storage(p);
+    let (mut world, _, _) = flow_world(&mut storage, &mut membranes, p, &grains, None)?;
     packing::flume_time_step(&mut world, p, packing::params(p), run)
 }
 
-/// The flow's world: the rig and the grains at `grains`, at rest.
+/// Membrane memory for the net, if the barrier is one.
+fn membrane_storage(p: &SmallFlumeParams) -> MembraneStorage {
+    let triangles = match p.barrier.kind {
+        BarrierKind::Net => net_panel(p, 0).capacity().triangles,
+        _ => 0,
+    };
+    MembraneStorage::new(triangles)
+}
+
+/// The net hanging under its own weight before the gate opens: the net alone (no grains) in
+/// the flume's gravity, damped at `NET_SETTLE_DAMPING` for `NET_SETTLE_S`; returns its node
+/// positions. The flow's net keeps its flat reference shape and starts from these positions,
+/// at rest, so that the load cell's zero balance sees a still net.
+fn settled_net(p: &SmallFlumeParams, run: &RunSettings) -> Result<Vec<Vec3>> {
+    let mut storage = VecStorage::new(capacity(p, 0));
+    let mut membranes = membrane_storage(p);
+    let (mut world, _, net) = flow_world(&mut storage, &mut membranes, p, &[], None)?;
+    let mut params = packing::params(p);
+    params.global_damping = NET_SETTLE_DAMPING;
+    let free = RunSettings {
+        dt_s: None,
+        ..run.clone()
+    };
+    let dt = super::set_time_step(&mut world, params, &free)?;
+    world
+        .run_with(
+            (NET_SETTLE_S / dt).ceil() as u32,
+            &crate::parallel::Pool::Serial,
+        )
+        .map_err(core_err)?;
+    let net = net.expect("a net");
+    Ok((0..net.node_count())
+        .map(|k| world.position((net.first_node + k) as usize))
+        .collect())
+}
+
+/// How long and how strongly the net is damped to rest under its own weight, s and 1/s.
+const NET_SETTLE_S: f64 = 0.5;
+const NET_SETTLE_DAMPING: f64 = 30.0;
+
+/// The flow's world: the rig, the grains at `grains` (at rest; nodes `0..grains.len()`) and
+/// the net, if the barrier is one (at the `net_at` positions, if given).
 fn flow_world<'a>(
     storage: &'a mut VecStorage,
+    membranes: &'a mut MembraneStorage,
     p: &SmallFlumeParams,
     grains: &[packing::PackedGrain],
-) -> Result<(World<'a>, FlumeLayout)> {
+    net_at: Option<&[Vec3]>,
+) -> Result<(World<'a>, FlumeLayout, Option<PanelIndex>)> {
     let mut world = World::new(storage.buffers(), packing::params(p)).map_err(core_err)?;
     let layout = build_rig(&mut world, p).map_err(core_err)?;
     for g in grains {
-        add_grain(
-            &mut world,
-            p,
-            &layout,
-            Vec3::from_array(g.pos),
-            g.diameter,
-            g.class,
-        )
-        .map_err(core_err)?;
+        let pos = Vec3::from_array(g.pos);
+        add_grain(&mut world, p, &layout, pos, g.diameter, g.class).map_err(core_err)?;
     }
-    Ok((world, layout))
+    let net = match p.barrier.kind {
+        BarrierKind::Net => {
+            world
+                .attach_membranes(membranes.buffers())
+                .map_err(core_err)?;
+            let net = add_net(&mut world, p, &layout).map_err(core_err)?;
+            for (k, &at) in net_at.unwrap_or(&[]).iter().enumerate() {
+                let i = (net.first_node as usize) + k;
+                world.edit_node(i, |n| n.pos = at).map_err(core_err)?;
+            }
+            Some(net)
+        }
+        _ => None,
+    };
+    Ok((world, layout, net))
 }
 
 /// Runs the flume; `checkpoint` is the packing file to read or write (`run.checkpoint`).
@@ -106,16 +159,28 @@ pub fn run(
 ) -> Result<RunOutput> {
     let packed = packing::packed(p, run, checkpoint, ctl.executor)?;
     let started = std::time::Instant::now();
-    let mut storage = VecStorage::new(capacity(packed.grains.len()));
-    let (mut world, layout) = flow_world(&mut storage, p, &packed.grains)?;
+    let mut storage = VecStorage::new(capacity(p, packed.grains.len()));
+    let mut membranes = membrane_storage(p);
+    let net_at = match p.barrier.kind {
+        BarrierKind::Net => Some(settled_net(p, run)?),
+        _ => None,
+    };
+    let (mut world, layout, net) = flow_world(
+        &mut storage,
+        &mut membranes,
+        p,
+        &packed.grains,
+        net_at.as_deref(),
+    )?;
+    let sag = net.map(|n| n.max_deflection(&world).0);
     let dt = packing::flume_time_step(&mut world, p, packing::params(p), run)?;
     let (width, gate_x) = (p.flume.width_m, p.reservoir.length_m);
     let face = layout.barrier_x_m;
     let mut inst = FlumeInstruments::new(face, width, p.release.seed)?;
     let beams = inst.laser_points();
-    let sizes = Sizes::of(&world);
+    let grains = packed.grains.len();
+    let sizes = Sizes::of(&world, grains);
     let total_mass = GrainView::of(&world, &sizes).mass();
-    let grains = world.node_count();
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
     let frame_every = run
         .frame_interval_s
@@ -135,6 +200,7 @@ pub fn run(
     let mut out = RunOutput::default();
     let mut ticker = Ticker::new(2000);
     let (mut ke_peak, mut arrival, mut peak_true) = (0.0f64, None::<f64>, 0.0f64);
+    let mut max_deflection = 0.0f64;
     let mut gate_v = Vec3::ZERO;
     let total_steps = (run.duration_s / dt).ceil() as u64;
     let mut step = 0u64;
@@ -149,12 +215,11 @@ pub fn run(
         world.step_with(ctl.executor).map_err(core_err)?;
         step += 1;
         let t = world.time();
-        let (first, count) = layout.barrier_walls;
-        let force: f64 = world.walls()[first as usize..(first + count) as usize]
-            .iter()
-            .map(|w| w.force.x)
-            .sum();
+        let force = barrier_force(&world, &layout, net.as_ref());
         peak_true = peak_true.max(force);
+        if let Some(net) = &net {
+            max_deflection = max_deflection.max(net.max_deflection(&world).0);
+        }
         let view = GrainView::of(&world, &sizes);
         let heights = [
             view.surface_height(beams[0].0, beams[0].1),
@@ -184,7 +249,7 @@ pub fn run(
             }
         }
         if frame_every.is_some_and(|f| step.is_multiple_of(f)) {
-            out.frames.push(frame(&world));
+            out.frames.push(frame(&world, grains));
         }
         if ticker.tick(ctl, t, run.duration_s) {
             out.interrupted = true;
@@ -192,7 +257,15 @@ pub fn run(
         }
     }
     let flow_wall_s = started.elapsed().as_secs_f64();
-    out.frames.push(frame(&world));
+    if let Some(a) = arrival.filter(|&a| a < instruments::TARE_S) {
+        bail!(
+            "the flow reached the barrier {a:.3} s after the gate opened, within the load \
+             cell's zero balance ({} s): move the barrier down the flume \
+             (model.flume.length_m) or shorten the reservoir (model.reservoir.length_m)",
+            instruments::TARE_S
+        );
+    }
+    out.frames.push(frame(&world, grains));
     let view = GrainView::of(&world, &sizes);
     let logged = inst.finish(0, world.digest())?;
     // Truth-side figures.
@@ -243,8 +316,23 @@ pub fn run(
     s.insert("final_force_true_n".into(), json!(final_true));
     s.insert("peak_over_final".into(), json!(peak / final_force));
     s.insert("deposit_height_m".into(), json!(view.deposit_height(face)));
-    s.insert("barrier_deflection_m".into(), json!(0.0));
-    s.insert("net_strain".into(), json!(null));
+    match &net {
+        Some(net) => {
+            s.insert(
+                "barrier_deflection_m".into(),
+                json!(net.max_deflection(&world).0),
+            );
+            s.insert("barrier_deflection_max_m".into(), json!(max_deflection));
+            s.insert("net_sag_before_m".into(), json!(sag));
+            s.insert("net_strain".into(), json!(area_strain(&world)));
+        }
+        None => {
+            s.insert("barrier_deflection_m".into(), json!(0.0));
+            s.insert("barrier_deflection_max_m".into(), json!(0.0));
+            s.insert("net_sag_before_m".into(), json!(null));
+            s.insert("net_strain".into(), json!(null));
+        }
+    }
     s.insert("released_mass_kg".into(), json!(view.mass_beyond(gate_x)));
     s.insert("total_mass_kg".into(), json!(total_mass));
     s.insert(
@@ -295,6 +383,36 @@ pub fn run(
     Ok(out)
 }
 
+/// The true force on the barrier along the flume, N: the walls' contact forces (plate,
+/// embankment), or the load the net passes to its clamps.
+fn barrier_force(w: &World<'_>, layout: &FlumeLayout, net: Option<&PanelIndex>) -> f64 {
+    match net {
+        Some(net) => net.support_load(w).x,
+        None => {
+            let (first, count) = layout.barrier_walls;
+            w.walls()[first as usize..(first + count) as usize]
+                .iter()
+                .map(|wall| wall.force.x)
+                .sum()
+        }
+    }
+}
+
+/// The net's area strain: its triangles' present area over their reference area, less 1.
+fn area_strain(w: &World<'_>) -> f64 {
+    let (mut now, mut reference) = (0.0, 0.0);
+    for t in w.triangles() {
+        let [a, b, c] = t.nodes.map(|n| w.position(n as usize));
+        now += 0.5 * (b - a).cross(c - a).length();
+        reference += t.area();
+    }
+    if reference > 0.0 {
+        now / reference - 1.0
+    } else {
+        f64::NAN
+    }
+}
+
 /// Front velocity: least-squares slope of the front positions between the fit bounds
 /// upstream of the face; NaN with fewer than three points.
 fn front_velocity(track: &[(f64, f64)], face: f64) -> f64 {
@@ -342,6 +460,7 @@ fn plots(p: &SmallFlumeParams) -> Vec<PlotSpec> {
     let kind = match p.barrier.kind {
         BarrierKind::Rigid => "rigid barrier",
         BarrierKind::Embankment => "embankment",
+        BarrierKind::Net => "flexible net",
     };
     let curve = |table: &str, x: &str, y: &str, label: &str| Curve {
         table: table.into(),
@@ -394,12 +513,37 @@ fn plots(p: &SmallFlumeParams) -> Vec<PlotSpec> {
     ]
 }
 
-/// A ParaView frame: the grains as points with their radius and speed.
-fn frame(w: &World<'_>) -> Frame {
-    let n = w.node_count();
+/// A ParaView frame: the grains (nodes `0..n`) as points with their radius and speed, and the
+/// net's triangles as their edges.
+fn frame(w: &World<'_>, n: usize) -> Frame {
+    let mut bodies = vec![grains_body(w, n)];
+    if !w.triangles().is_empty() {
+        let first = n as u32;
+        let points = (n..w.node_count())
+            .map(|i| w.position(i).to_array())
+            .collect();
+        let mut lines = Vec::new();
+        for t in w.triangles() {
+            let [a, b, c] = t.nodes.map(|k| k - first);
+            lines.extend([[a, b], [b, c], [c, a]]);
+        }
+        bodies.push(PolyBody {
+            name: "net".into(),
+            points,
+            lines,
+            point_data: vec![],
+            cell_data: vec![],
+        });
+    }
     Frame {
         time_s: w.time(),
-        bodies: vec![PolyBody {
+        bodies,
+    }
+}
+
+fn grains_body(w: &World<'_>, n: usize) -> PolyBody {
+    {
+        PolyBody {
             name: "grains".into(),
             points: (0..n).map(|i| w.position(i).to_array()).collect(),
             lines: vec![],
@@ -414,6 +558,6 @@ fn frame(w: &World<'_>) -> Frame {
                 ),
             ],
             cell_data: vec![],
-        }],
+        }
     }
 }

@@ -192,9 +192,10 @@ fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> 
             p.reservoir.gate_height_m
         );
     }
-    let mut storage = VecStorage::new(capacity(grains.len()));
+    let mut storage = VecStorage::new(capacity(&no_net(p), grains.len()));
     let mut world = World::new(storage.buffers(), Params::new(1e-5)).map_err(core_err)?;
-    let layout = build_rig(&mut world, p).map_err(core_err)?;
+    let q = no_net(p);
+    let layout = build_rig(&mut world, &q).map_err(core_err)?;
     for g in &grains {
         add_grain(
             &mut world,
@@ -212,9 +213,18 @@ fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> 
     let g_n = p.gravity().z.abs();
     let fall_s = (2.0 * top / g_n).sqrt();
     let mut speed = f64::INFINITY;
+    let mut reported = 0.0;
     loop {
         world.run_with(200, pool).map_err(core_err)?;
         let t = world.time();
+        if t >= reported + 0.05 {
+            reported = t;
+            log::info!(
+                "packing {} grains: t = {t:.3} s (of at most {} s), rms speed {speed:.3} m/s",
+                grains.len(),
+                p.packing.max_s
+            );
+        }
         if t >= fall_s {
             let n = world.node_count().max(1) as f64;
             speed = ((0..world.node_count())
@@ -264,6 +274,14 @@ pub fn flume_time_step(
         ..run.clone()
     };
     set_time_step(world, params, &fixed)
+}
+
+/// The packing's model: a rigid barrier stands for any (the grains never reach it while
+/// packing, and the packing digest does not depend on it).
+fn no_net(p: &SmallFlumeParams) -> SmallFlumeParams {
+    let mut q = p.clone();
+    q.barrier.kind = ringnet_core::model::granular_flume::BarrierKind::Rigid;
+    q
 }
 
 /// Run parameters of the flume (gravity tilted, skin a fifth of the smallest grain).

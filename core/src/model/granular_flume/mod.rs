@@ -1,6 +1,7 @@
 //! The small-scale granular flume of SPEC §6: an inclined flume, a reservoir closed by a gate,
 //! a coarse-grained sand–gravel release, and a barrier at the flume's end that pushes on a
-//! load cell (a rigid plate or a rigid embankment; the flexible nets are not built yet).
+//! load cell: a rigid plate, a rigid embankment, or a flexible net (a membrane panel clamped at
+//! the side walls and the base).
 //!
 //! Frame: the flume's own. x runs down the slope along the base from the reservoir's back
 //! wall, y across the flume (`0 ≤ y ≤ width`), z normal to the base. The flume is not rotated:
@@ -22,15 +23,15 @@
 //!   that the smallest coarse-grained grain striking a wall at `design_speed_mps` overlaps it
 //!   by at most `max_overlap` of its diameter (undamped bound `δ = v·√(m/k)`).
 
+mod grains;
+mod rig;
+
+pub use grains::{grain_count_estimate, lattice_height, lattice_site, GrainClass, Grains};
+pub use rig::{add_grain, add_net, build_rig, capacity, gate_velocity, net_panel, FlumeLayout};
+
 use super::radians;
-use crate::contact::{Material, NormalLaw, PairOverride};
 use crate::error::{Error, Result};
-use crate::node::{Motion, Node};
 use crate::real::{m, Real, Vec3, PI};
-use crate::sensors::Rng;
-use crate::storage::Capacity;
-use crate::wall::Wall;
-use crate::world::World;
 use serde::{Deserialize, Serialize};
 
 /// Everything that defines the small-scale flume model.
@@ -129,8 +130,8 @@ impl Default for Release {
             sand_diameter_m: [0.5e-3, 1.0e-3],
             gravel_diameter_m: [4.0e-3, 8.0e-3],
             density_kg_m3: 2650.0,
-            sand_lambda: 12.0,
-            gravel_lambda: 1.5,
+            sand_lambda: 16.0,
+            gravel_lambda: 2.0,
             seed: 1,
         }
     }
@@ -190,6 +191,45 @@ pub enum BarrierKind {
     Rigid,
     /// A rigid trapezoidal embankment.
     Embankment,
+    /// A flexible membrane net normal to the base, clamped at its lateral edges and bottom.
+    Net,
+}
+
+/// The flexible net (SPEC §6: a shell 3 mm thick, Nets I–III of moduli 2.75e6, 3.0e5 and
+/// 1.5e5 N/m², Poisson 0.4, joint damping η = 0.2): corotational membrane triangles with
+/// bending hinges ([`crate::membrane`]).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct NetMembrane {
+    /// Young's modulus, N/m².
+    pub modulus_pa: Real,
+    /// Poisson's ratio.
+    pub poisson: Real,
+    /// Thickness, m.
+    pub thickness_m: Real,
+    /// Areal density, kg/m² (SPEC gives none: a 3 mm sheet of a rubber-like fabric,
+    /// 1100 kg/m³).
+    pub areal_density_kg_m2: Real,
+    /// Damping ratio η.
+    pub damping_ratio: Real,
+    /// Target element edge, m (the mesh takes the nearest whole number of cells).
+    pub element_m: Real,
+    /// Restitution grain–net.
+    pub restitution: Real,
+}
+
+impl Default for NetMembrane {
+    fn default() -> Self {
+        NetMembrane {
+            modulus_pa: 2.75e6,
+            poisson: 0.4,
+            thickness_m: 0.003,
+            areal_density_kg_m2: 3.3,
+            damping_ratio: 0.2,
+            element_m: 0.015,
+            restitution: 0.2,
+        }
+    }
 }
 
 /// The barrier at the flume's end.
@@ -204,6 +244,8 @@ pub struct Barrier {
     pub crown_m: Real,
     /// Embankment face angle to the base, degrees.
     pub face_deg: Real,
+    /// The net (kind `net`).
+    pub net: NetMembrane,
 }
 
 impl Default for Barrier {
@@ -213,6 +255,7 @@ impl Default for Barrier {
             height_m: 0.3,
             crown_m: 0.06,
             face_deg: 70.0,
+            net: NetMembrane::default(),
         }
     }
 }
@@ -250,30 +293,8 @@ pub mod tags {
     pub const GRAIN: u32 = 1 << 20;
     /// Class bit: gravel (absent: sand).
     pub const GRAVEL: u32 = 1;
-}
-
-/// A grain size class.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GrainClass {
-    /// Sand.
-    Sand,
-    /// Gravel.
-    Gravel,
-}
-
-/// Where things are in a built flume.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct FlumeLayout {
-    /// The gate wall.
-    pub gate: u32,
-    /// The barrier's walls (`first..first + count`): what the load cell carries.
-    pub barrier_walls: (u32, u32),
-    /// x of the barrier's upstream face at the base, m.
-    pub barrier_x_m: Real,
-    /// The grains' material.
-    pub grain_material: u8,
-    /// The grain–grain contact stiffness, N/m.
-    pub stiffness_n_per_m: Real,
+    /// A node of the net.
+    pub const NET: u32 = 1 << 21;
 }
 
 impl SmallFlumeParams {
@@ -372,6 +393,36 @@ impl SmallFlumeParams {
         let b = &self.barrier;
         if !pos(b.height_m) {
             return bad("barrier.height_m (> 0)", b.height_m);
+        }
+        if b.kind == BarrierKind::Net {
+            let n = &b.net;
+            if !pos(n.modulus_pa) {
+                return bad("barrier.net.modulus_pa (> 0)", n.modulus_pa);
+            }
+            if !(n.poisson > -1.0 && n.poisson < 0.5) {
+                return bad("barrier.net.poisson (−1 < ν < 0.5)", n.poisson);
+            }
+            if !pos(n.thickness_m) {
+                return bad("barrier.net.thickness_m (> 0)", n.thickness_m);
+            }
+            if !pos(n.areal_density_kg_m2) {
+                return bad(
+                    "barrier.net.areal_density_kg_m2 (> 0)",
+                    n.areal_density_kg_m2,
+                );
+            }
+            if !(n.damping_ratio.is_finite() && n.damping_ratio >= 0.0) {
+                return bad("barrier.net.damping_ratio (≥ 0)", n.damping_ratio);
+            }
+            if !(n.element_m > 0.0 && n.element_m <= 0.5 * b.height_m.min(f.width_m)) {
+                return bad(
+                    "barrier.net.element_m (0 < edge ≤ half the net)",
+                    n.element_m,
+                );
+            }
+            if !(n.restitution > 0.0 && n.restitution <= 1.0) {
+                return bad("barrier.net.restitution (0 < e ≤ 1)", n.restitution);
+            }
         }
         if b.kind == BarrierKind::Embankment {
             if !(b.crown_m >= 0.0 && b.crown_m.is_finite()) {
@@ -472,315 +523,9 @@ impl SmallFlumeParams {
 /// Time steps per shortest contact ([`SmallFlumeParams::granular_dt_s`]).
 pub const STEPS_PER_CONTACT: Real = 10.0;
 
-/// Mean grain volume of a class whose mass is spread evenly over `[d0, d1]` (number ∝ d⁻³),
-/// m³.
-fn mean_volume(d: [Real; 2]) -> Real {
-    let [a, b] = d;
-    if b - a < 1e-12 * b {
-        return PI / 6.0 * a * a * a;
-    }
-    // ⟨d³⟩ = ∫ d³·d⁻³ / ∫ d⁻³ = (b − a) / ((a⁻² − b⁻²) / 2).
-    PI / 6.0 * (b - a) / (0.5 * (1.0 / (a * a) - 1.0 / (b * b)))
-}
-
-/// The number of grains the release takes, estimated from the mean grain volumes (the drawn
-/// count differs by sampling; [`Grains`] gives the exact one).
-pub fn grain_count_estimate(p: &SmallFlumeParams) -> usize {
-    let rho = p.release.density_kg_m3;
-    let mut n = 0.0;
-    for (class, mass) in p.class_masses() {
-        if mass > 0.0 {
-            n += mass / (rho * mean_volume(p.class_diameters(class)));
-        }
-    }
-    n as usize
-}
-
-/// The release's grains, drawn in order from the seed: at each draw the class is chosen with
-/// the probability of its share of the mass still to place, and its diameter from the class's
-/// distribution (mass spread evenly over the sieve range: inverse transform of the d⁻³ number
-/// density). A class stops once its mass is reached; so each class's mass is met to within
-/// its last grain.
-#[derive(Clone, Debug)]
-pub struct Grains {
-    left: [Real; 2],
-    ranges: [[Real; 2]; 2],
-    rho: Real,
-    rng: Rng,
-}
-
-impl Grains {
-    /// The grains of `p`.
-    pub fn new(p: &SmallFlumeParams) -> Self {
-        let masses = p.class_masses();
-        Grains {
-            left: [masses[0].1, masses[1].1],
-            ranges: [
-                p.class_diameters(GrainClass::Sand),
-                p.class_diameters(GrainClass::Gravel),
-            ],
-            rho: p.release.density_kg_m3,
-            rng: Rng::new(p.release.seed, 0x6772_6169_6e73),
-        }
-    }
-}
-
-impl Iterator for Grains {
-    /// Diameter (m) and class.
-    type Item = (Real, GrainClass);
-
-    fn next(&mut self) -> Option<Self::Item> {
-        let total = self.left[0].max(0.0) + self.left[1].max(0.0);
-        if total <= 0.0 {
-            return None;
-        }
-        let u = self.rng.uniform();
-        let k = if self.left[0] > 0.0 && (self.left[1] <= 0.0 || u * total < self.left[0]) {
-            0
-        } else {
-            1
-        };
-        let [a, b] = self.ranges[k];
-        let v = self.rng.uniform();
-        let d = if b - a < 1e-12 * b {
-            a
-        } else {
-            let (ia, ib) = (1.0 / (a * a), 1.0 / (b * b));
-            1.0 / m::sqrt(ia - v * (ia - ib))
-        };
-        self.left[k] -= self.rho * PI / 6.0 * d * d * d;
-        let class = if k == 0 {
-            GrainClass::Sand
-        } else {
-            GrainClass::Gravel
-        };
-        Some((d, class))
-    }
-}
-
-/// Storage for the flume with `grains` grains.
-pub fn capacity(grains: usize) -> Capacity {
-    Capacity {
-        nodes: grains,
-        bonds: 0,
-        walls: 9,
-        shapes: grains,
-        pairs: 24 * grains + 64,
-    }
-}
-
-/// The loose lattice the grains start from: site `i` of a simple cubic lattice of spacing
-/// `packing.spacing ×` the largest diameter filling the reservoir floor row by row (y fastest,
-/// then x) and layer by layer upwards, each site jittered by up to a tenth of the spacing.
-/// Returns the centre of site `i`.
-pub fn lattice_site(p: &SmallFlumeParams, i: usize, rng: &mut Rng) -> Vec3 {
-    let s = p.packing.spacing * p.diameter_range()[1];
-    let ny = ((p.flume.width_m / s) as usize).max(1);
-    let nx = ((p.reservoir.length_m / s) as usize).max(1);
-    let (j, rest) = (i % ny, i / ny);
-    let (k, layer) = (rest % nx, rest / nx);
-    let jit = 0.1 * (s - p.diameter_range()[1]);
-    let mut r = || (2.0 * rng.uniform() - 1.0) * jit;
-    Vec3::new(
-        (k as Real + 0.5) * s + r(),
-        (j as Real + 0.5) * s + r(),
-        (layer as Real + 0.5) * s + r(),
-    )
-}
-
-/// Height of the lattice of `n` grains, m.
-pub fn lattice_height(p: &SmallFlumeParams, n: usize) -> Real {
-    let s = p.packing.spacing * p.diameter_range()[1];
-    let ny = ((p.flume.width_m / s) as usize).max(1);
-    let nx = ((p.reservoir.length_m / s) as usize).max(1);
-    n.div_ceil(nx * ny) as Real * s
-}
-
-/// Adds the flume's materials and walls (base, side walls, back wall, gate, barrier) to an
-/// empty world. The grains come after ([`add_grain`]).
-pub fn build_rig(world: &mut World<'_>, p: &SmallFlumeParams) -> Result<FlumeLayout> {
-    p.check()?;
-    let c = &p.contact;
-    let k = p.stiffness_n_per_m();
-    // Every material carries 2k: two in series give k (grain–grain and grain–wall alike).
-    let mat = |friction, restitution| Material {
-        law: NormalLaw::SpringDashpot {
-            normal_stiffness: 2.0 * k,
-            tangential_ratio: c.tangential_ratio,
-        },
-        young: 1.0e9,
-        poisson: 0.3,
-        friction,
-        restitution,
-        rolling: c.rolling,
-    };
-    let grain = world.add_material(mat(c.friction_grain, c.restitution_grain))?;
-    let flume = world.add_material(mat(c.friction_wall, c.restitution_base))?;
-    let rigid = world.add_material(mat(c.friction_wall, c.restitution_rigid))?;
-    let bank = world.add_material(mat(c.friction_wall, c.restitution_embankment))?;
-    for (other, friction, restitution) in [
-        (grain, c.friction_grain, c.restitution_grain),
-        (flume, c.friction_wall, c.restitution_base),
-        (rigid, c.friction_wall, c.restitution_rigid),
-        (bank, c.friction_wall, c.restitution_embankment),
-    ] {
-        world.set_pair(PairOverride {
-            a: grain,
-            b: other,
-            friction,
-            restitution,
-            rolling: c.rolling,
-        })?;
-    }
-    let (l, w) = (p.flume.length_m, p.flume.width_m);
-    for (point, normal) in [
-        (Vec3::ZERO, Vec3::Z),
-        (Vec3::ZERO, Vec3::Y),
-        (Vec3::new(0.0, w, 0.0), -Vec3::Y),
-        (Vec3::ZERO, Vec3::X),
-    ] {
-        world.add_wall(Wall::plane(point, normal).with_material(flume))?;
-    }
-    let r = &p.reservoir;
-    let gate = world.add_wall(
-        Wall::rect(
-            Vec3::new(r.length_m, 0.5 * w, 0.5 * r.gate_height_m),
-            -Vec3::X,
-            Vec3::Y,
-            0.5 * w + 0.01,
-            0.5 * r.gate_height_m,
-        )
-        .with_material(flume),
-    )?;
-    let b = &p.barrier;
-    let half_w = 0.5 * w + 0.01;
-    let first = world.walls().len() as u32;
-    let barrier_x_m = match b.kind {
-        BarrierKind::Rigid => {
-            world.add_wall(
-                Wall::rect(
-                    Vec3::new(l, 0.5 * w, 0.5 * b.height_m),
-                    -Vec3::X,
-                    Vec3::Y,
-                    half_w,
-                    0.5 * b.height_m,
-                )
-                .with_material(rigid),
-            )?;
-            l
-        }
-        BarrierKind::Embankment => {
-            let a = radians(b.face_deg);
-            let run = b.height_m * m::cos(a) / m::sin(a);
-            let toe = l - b.crown_m - 2.0 * run;
-            let slant = 0.5 * b.height_m / m::sin(a);
-            let h = b.height_m;
-            // Upstream face, crown, downstream face.
-            for (centre, normal) in [
-                (
-                    Vec3::new(toe + 0.5 * run, 0.5 * w, 0.5 * h),
-                    Vec3::new(-m::sin(a), 0.0, m::cos(a)),
-                ),
-                (Vec3::new(toe + run + 0.5 * b.crown_m, 0.5 * w, h), Vec3::Z),
-                (
-                    Vec3::new(l - 0.5 * run, 0.5 * w, 0.5 * h),
-                    Vec3::new(m::sin(a), 0.0, m::cos(a)),
-                ),
-            ] {
-                let half_v = if normal == Vec3::Z {
-                    0.5 * b.crown_m
-                } else {
-                    slant
-                };
-                world.add_wall(
-                    Wall::rect(centre, normal, Vec3::Y, half_w, half_v).with_material(bank),
-                )?;
-            }
-            toe
-        }
-    };
-    let count = world.walls().len() as u32 - first;
-    Ok(FlumeLayout {
-        gate,
-        barrier_walls: (first, count),
-        barrier_x_m,
-        grain_material: grain,
-        stiffness_n_per_m: k,
-    })
-}
-
-/// Adds a grain of diameter `d` at `pos`, at rest.
-pub fn add_grain(
-    world: &mut World<'_>,
-    p: &SmallFlumeParams,
-    layout: &FlumeLayout,
-    pos: Vec3,
-    d: Real,
-    class: GrainClass,
-) -> Result<u32> {
-    let tag = tags::GRAIN
-        | match class {
-            GrainClass::Sand => 0,
-            GrainClass::Gravel => tags::GRAVEL,
-        };
-    world.add_node(
-        Node::sphere(pos, 0.5 * d, p.release.density_kg_m3)
-            .with_material(layout.grain_material)
-            .with_motion(Motion::Free)
-            .with_tag(tag),
-    )
-}
-
-/// The gate's velocity at time `t` after the start of the opening: it lifts along z at
-/// `opening_m / gate_open_s` until it has risen by its own height, then stops.
-pub fn gate_velocity(p: &SmallFlumeParams, t: Real) -> Vec3 {
-    let r = &p.reservoir;
-    let speed = r.opening_m / r.gate_open_s;
-    if t >= 0.0 && t * speed < r.gate_height_m {
-        Vec3::Z * speed
-    } else {
-        Vec3::ZERO
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn grains_meet_each_class_mass_within_a_grain() {
-        let p = SmallFlumeParams {
-            release: Release {
-                mass_kg: 2.0,
-                ..Release::default()
-            },
-            ..SmallFlumeParams::default()
-        };
-        let rho = p.release.density_kg_m3;
-        let mut mass = [0.0; 2];
-        let mut n = 0;
-        for (d, class) in Grains::new(&p) {
-            let k = (class == GrainClass::Gravel) as usize;
-            let r = p.class_diameters(class);
-            assert!(d >= r[0] * (1.0 - 1e-12) && d <= r[1] * (1.0 + 1e-12));
-            mass[k] += rho * PI / 6.0 * d * d * d;
-            n += 1;
-        }
-        let largest = rho * PI / 6.0 * {
-            let d = p.diameter_range()[1];
-            d * d * d
-        };
-        for m in mass {
-            assert!((m - 1.0).abs() <= largest, "class mass {m}");
-        }
-        // The estimate from the mean volumes is a sampling mean: within 5 % of the draw at
-        // this size (thousands of grains).
-        let est = grain_count_estimate(&p) as f64;
-        assert!(
-            (n as f64 - est).abs() < 0.05 * est,
-            "{n} grains, {est} estimated"
-        );
-    }
 
     #[test]
     fn stiffness_gives_the_stated_overlap() {
