@@ -41,3 +41,13 @@ fn shipped_sweeps_plan_every_run() {
         assert!(plan.runs.iter().all(|r| r.offset.abs() <= 0.002), "{name}");
     }
 }
+
+/// The flume studies (issue 21): one run per barrier kind, one per net modulus.
+#[test]
+fn shipped_flume_sweeps_plan_every_run() {
+    for (name, runs) in [("flume_barriers", 3), ("flume_net_modulus", 6)] {
+        let path = root().join(format!("examples/sweeps/{name}.toml"));
+        let plan = ringnet::sweep::plan(&path).unwrap_or_else(|e| panic!("{name}: {e:#}"));
+        assert_eq!(plan.runs.len(), runs, "{name}");
+    }
+}

@@ -55,6 +55,9 @@ pub const WALL_CLOCK_KEYS: &[&str] = &[
     "settle_wall_s",
     "impact_wall_s",
     "impact_realtime_factor",
+    "packing_wall_s",
+    "flow_wall_s",
+    "particle_steps_per_s",
 ];
 
 /// One row per run as text cells: `run`, `dir`, (with replicates `point`, `replicate` and
