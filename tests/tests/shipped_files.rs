@@ -42,10 +42,14 @@ fn shipped_sweeps_plan_every_run() {
     }
 }
 
-/// The flume studies (issue 21): one run per barrier kind, one per net modulus.
+/// The flume studies (issue 21): one run per barrier kind, per net modulus, per scaling.
 #[test]
 fn shipped_flume_sweeps_plan_every_run() {
-    for (name, runs) in [("flume_barriers", 3), ("flume_net_modulus", 6)] {
+    for (name, runs) in [
+        ("flume_barriers", 3),
+        ("flume_net_modulus", 6),
+        ("flume_coarse_graining", 2),
+    ] {
         let path = root().join(format!("examples/sweeps/{name}.toml"));
         let plan = ringnet::sweep::plan(&path).unwrap_or_else(|e| panic!("{name}: {e:#}"));
         assert_eq!(plan.runs.len(), runs, "{name}");
