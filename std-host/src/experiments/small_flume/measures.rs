@@ -118,4 +118,23 @@ impl<'a, 'b> Grains<'a, 'b> {
             })
             .count()
     }
+
+    /// The deposit's side view: the highest grain top in each `bin`-long stretch of the
+    /// flume from `x0` to `x1`, (stretch centre, height) in m; 0 where a stretch is empty.
+    pub fn profile(&self, x0: f64, x1: f64, bin: f64) -> Vec<(f64, f64)> {
+        let n = ((x1 - x0) / bin).ceil().max(1.0) as usize;
+        let mut top = vec![0.0f64; n];
+        for i in 0..self.sizes.radius.len() {
+            let p = self.w.position(i);
+            let k = ((p.x - x0) / bin).floor();
+            if k >= 0.0 && (k as usize) < n {
+                let t = &mut top[k as usize];
+                *t = t.max(p.z + self.sizes.radius[i]);
+            }
+        }
+        top.into_iter()
+            .enumerate()
+            .map(|(k, h)| (x0 + (k as f64 + 0.5) * bin, h))
+            .collect()
+    }
 }
