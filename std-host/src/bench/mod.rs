@@ -19,6 +19,7 @@
 
 mod granular;
 mod models;
+mod small_flume;
 
 use crate::parallel::Pool;
 use anyhow::Result;
@@ -161,7 +162,7 @@ pub struct BenchOptions {
 }
 
 /// Names of the benchmark scenarios, in the order they run.
-pub const SCENARIOS: [&str; 12] = [
+pub const SCENARIOS: [&str; 13] = [
     "ring_chain_bonds",
     "ring_chain_contacts",
     "sphere_pack",
@@ -174,6 +175,7 @@ pub const SCENARIOS: [&str; 12] = [
     "granular_chute_5000",
     "granular_chute_20000",
     "granular_chute_40000",
+    small_flume::NAME,
 ];
 
 /// Runs the selected benchmarks (all by default).
@@ -282,6 +284,9 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         if wanted(name) {
             out.push(granular::bench(name, n, opts)?);
         }
+    }
+    if wanted(small_flume::NAME) {
+        out.push(small_flume::bench(opts)?);
     }
     if wanted("large_net") {
         let ls = if quick { 50 } else { 500 };
