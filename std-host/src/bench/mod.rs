@@ -106,7 +106,8 @@ fn time_world(
             .map_err(super::experiments::core_err)?;
         build(&mut w)?;
         let mut p = *w.params();
-        p.dt = w.critical_dt();
+        // The critical step, or the builder's own if it set a smaller one.
+        p.dt = w.critical_dt().min(p.dt);
         w.set_params(p);
         w.prepare().map_err(super::experiments::core_err)?;
         w.run_with((warmup_s / p.dt).ceil() as u32, pool)
@@ -286,7 +287,9 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         }
     }
     if wanted(small_flume::NAME) {
-        out.push(small_flume::bench(opts)?);
+        let (cap, build) = small_flume::model();
+        let fs = if quick { 200 } else { 2000 };
+        out.push(time_world(small_flume::NAME, cap, &build, 0.15, fs, opts)?);
     }
     if wanted("large_net") {
         let ls = if quick { 50 } else { 500 };
