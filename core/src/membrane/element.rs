@@ -157,6 +157,11 @@ pub fn loads(x: [Vec3; 3], v: [Vec3; 3], r: &Reference, c: &Elastic, h: Real, ta
 mod tests {
     use super::*;
 
+    /// The checks' precision: the f32 build rounds at 6e-8 relative, so its bounds are those
+    /// of single precision (finite differences with a larger step, bounds scaled up).
+    const F32: bool = cfg!(feature = "f32");
+    const REL: Real = if F32 { 1e-5 } else { 1e-9 };
+
     fn tri() -> [Vec3; 3] {
         [
             Vec3::new(0.1, -0.2, 0.05),
@@ -173,10 +178,12 @@ mod tests {
         let q = crate::real::Quat::from_axis_angle(Vec3::new(1.0, 2.0, 3.0).normalize(), 1.1);
         let y = x.map(|p| q * p + Vec3::new(3.0, 1.0, -2.0));
         let l = loads(y, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0);
+        // Forces on the scale of E·h = 1e4 N/m.
+        let (tol_f, tol_e) = if F32 { (1e-2, 1e-6) } else { (1e-6, 1e-9) };
         for f in l.force {
-            assert!(f.length() < 1e-6, "{f:?}");
+            assert!(f.length() < tol_f, "{f:?}");
         }
-        assert!(l.energy.abs() < 1e-9);
+        assert!(l.energy.abs() < tol_e);
     }
 
     #[test]
@@ -188,7 +195,7 @@ mod tests {
         y[1] += Vec3::new(0.03, -0.01, 0.02);
         y[2] += Vec3::new(-0.02, 0.04, 0.01);
         let l = loads(y, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0);
-        let eps = 1e-6;
+        let (eps, tol) = if F32 { (1e-3, 2e-2) } else { (1e-6, 1e-3) };
         for k in 0..3 {
             for d in 0..3 {
                 let mut p = y;
@@ -199,7 +206,7 @@ mod tests {
                 let eq = loads(q, [Vec3::ZERO; 3], &r, &c, 0.01, 0.0).energy;
                 let g = -(ep - eq) / (2.0 * eps);
                 assert!(
-                    (g - l.force[k][d]).abs() < 1e-3 * (1.0 + g.abs()),
+                    (g - l.force[k][d]).abs() < tol * (1.0 + g.abs()),
                     "{k} {d}: {g} vs {}",
                     l.force[k][d]
                 );
@@ -228,11 +235,11 @@ mod tests {
         // σ_xx·h times half the reference height of the edge opposite vertex 0, E·ε·h/2.
         let want = -young * eps * 0.01 / 2.0;
         assert!(
-            (l.force[1].x - want).abs() < 1e-9 * want.abs(),
+            (l.force[1].x - want).abs() < REL * want.abs(),
             "{} vs {want}",
             l.force[1].x
         );
-        assert!(l.force[2].y.abs() < 1e-9 * want.abs(), "{}", l.force[2].y);
+        assert!(l.force[2].y.abs() < REL * want.abs(), "{}", l.force[2].y);
     }
 
     #[test]
@@ -248,6 +255,12 @@ mod tests {
         let l = loads(x, v, &r, &c, 0.01, 1e-3);
         let p: Real = (0..3).map(|k| -l.force[k].dot(v[k])).sum();
         assert!(l.damping_power > 0.0);
-        assert!((p - l.damping_power).abs() < 1e-9 * (1.0 + p.abs()));
+        // The power sums products of forces ~1e4 N·s/m that cancel to ~1 W: f32 keeps 1e-4.
+        let tol = if F32 { 5e-4 } else { 1e-9 };
+        assert!(
+            (p - l.damping_power).abs() < tol * (1.0 + p.abs()),
+            "{p} vs {}",
+            l.damping_power
+        );
     }
 }

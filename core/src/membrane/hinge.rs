@@ -58,14 +58,19 @@ mod tests {
             Vec3::new(0.6, -0.7, 0.3),
         ];
         let (_, g) = angle(x).unwrap();
-        let eps = 1e-6;
+        // Single precision needs a larger difference step and bound.
+        let (eps, tol) = if cfg!(feature = "f32") {
+            (1e-3, 2e-3)
+        } else {
+            (1e-6, 1e-5)
+        };
         for k in 0..4 {
             for d in 0..3 {
                 let (mut p, mut q) = (x, x);
                 p[k][d] += eps;
                 q[k][d] -= eps;
                 let fd = (angle(p).unwrap().0 - angle(q).unwrap().0) / (2.0 * eps);
-                assert!((fd - g[k][d]).abs() < 1e-5, "{k} {d}: {fd} vs {}", g[k][d]);
+                assert!((fd - g[k][d]).abs() < tol, "{k} {d}: {fd} vs {}", g[k][d]);
             }
         }
     }
@@ -78,6 +83,7 @@ mod tests {
             Vec3::new(0.5, 1.0, 0.0),
             Vec3::new(0.5, -1.0, 0.0),
         ];
-        assert!(angle(x).unwrap().0.abs() < 1e-12);
+        let tol = if cfg!(feature = "f32") { 1e-6 } else { 1e-12 };
+        assert!(angle(x).unwrap().0.abs() < tol);
     }
 }
