@@ -232,6 +232,24 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         14,
         &["unknown field `nodes`", "segment_m"],
     ),
+    (
+        "flume_negative_mass.toml",
+        "model.release.mass_kg",
+        12,
+        &["cannot be negative", "-25"],
+    ),
+    (
+        "flume_lambda_below_one.toml",
+        "model.release.sand_lambda",
+        9,
+        &["sand_lambda (≥ 1)", "0.5"],
+    ),
+    (
+        "flume_instruments.toml",
+        "instruments",
+        11,
+        &["placed by the model", "remove [instruments]"],
+    ),
 ];
 
 #[test]

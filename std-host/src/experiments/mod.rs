@@ -84,6 +84,14 @@ pub fn validate(
         message,
         core: None,
     };
+    if matches!(model, ModelSection::SmallFlume(_)) && instruments.is_some() {
+        return vec![problem(
+            "instruments".to_string(),
+            "the small flume's instruments are placed by the model (docs/flume.md, \
+             \"Instruments and stream\") and take no settings: remove [instruments]"
+                .to_string(),
+        )];
+    }
     match crate::instruments::InstrumentSettings::from_toml(instruments) {
         Ok(settings) => {
             let problems = settings.validate();
