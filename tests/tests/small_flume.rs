@@ -58,7 +58,7 @@ fn get<'a>(out: &'a RunOutput, key: &str) -> &'a serde_json::Value {
 
 /// Golden digest of the smoke run (f64, x86-64 and any IEEE-754 host: the core's arithmetic
 /// is deterministic, docs/determinism.md).
-const SMOKE_DIGEST: &str = "0x55c5adc047dfeaf0";
+const SMOKE_DIGEST: &str = "0x34ae01ac9f61cc00";
 
 #[test]
 fn smoke_run_conserves_mass_is_thread_independent_and_reuses_its_packing() {

@@ -361,6 +361,10 @@ pub fn run(
         "packing_rms_speed_mps".into(),
         json!(packed.final_speed_mps),
     );
+    s.insert(
+        "packed_bulk_density_kg_m3".into(),
+        json!(packing::bulk_density(p, &packed.grains)),
+    );
     s.insert("flow_wall_s".into(), json!(flow_wall_s));
     s.insert(
         "particle_steps_per_s".into(),

@@ -2,7 +2,9 @@
 //! checkpoint file that later runs read instead of packing again.
 //!
 //! Packing: the grains drawn from the seed ([`Grains`]) start at rest on the loose lattice in
-//! the reservoir and rain down under gravity with global damping (`packing.damping_per_s`)
+//! the reservoir and rain down, without friction or rolling resistance (a dense random
+//! packing; the flow's run then has them), under gravity with global damping
+//! (`packing.damping_per_s`)
 //! until the grains' rms speed is below `packing.rest_speed_mps` (checked every 200 steps, once
 //! the lattice's top layer has had the time to fall to the base), or `packing.max_s` is up.
 //! (A few grains rattle at a few tenths of a m/s long after the packing has settled, so the
@@ -28,6 +30,8 @@ use ringnet_core::{Params, VecStorage, World};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"RNPACK01";
+/// The packing procedure, part of the digest: a file packed by another procedure is not used.
+const METHOD: &str = "rain, frictionless, damped (2)";
 const RECORD: usize = 4 * 8 + 1;
 
 /// One packed grain.
@@ -61,6 +65,7 @@ pub fn packing_digest(p: &SmallFlumeParams) -> u64 {
     let text = serde_json::to_string(&(&p.flume, &p.reservoir, &p.release, &p.contact, &p.packing))
         .unwrap_or_default();
     let mut d = ringnet_core::digest::Digest::new();
+    d.bytes(METHOD.as_bytes());
     d.bytes(text.as_bytes());
     d.finish()
 }
@@ -194,8 +199,7 @@ fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> 
     }
     let mut storage = VecStorage::new(capacity(&no_net(p), grains.len()));
     let mut world = World::new(storage.buffers(), Params::new(1e-5)).map_err(core_err)?;
-    let q = no_net(p);
-    let layout = build_rig(&mut world, &q).map_err(core_err)?;
+    let layout = build_rig(&mut world, &packing_model(p)).map_err(core_err)?;
     for g in &grains {
         add_grain(
             &mut world,
@@ -282,6 +286,42 @@ fn no_net(p: &SmallFlumeParams) -> SmallFlumeParams {
     let mut q = p.clone();
     q.barrier.kind = ringnet_core::model::granular_flume::BarrierKind::Rigid;
     q
+}
+
+/// The model the grains are packed in: without friction or rolling resistance, so that they
+/// settle into a dense random packing. With the flow's friction (0.66) and rolling resistance
+/// (0.45) the damped lattice came down as stacked columns of grains and stayed so (a bulk
+/// density near 800 kg/m³, against SPEC's 1780–1872).
+fn packing_model(p: &SmallFlumeParams) -> SmallFlumeParams {
+    let mut q = no_net(p);
+    q.contact.friction_grain = 0.0;
+    q.contact.friction_wall = 0.0;
+    q.contact.rolling = 0.0;
+    q
+}
+
+/// The packed release's bulk density, kg/m³: its mass over the volume under its surface in
+/// the reservoir (the highest grain top of each 2 cm × 2 cm column, averaged over the
+/// reservoir's floor).
+pub fn bulk_density(p: &SmallFlumeParams, grains: &[PackedGrain]) -> f64 {
+    let cell = 0.02;
+    let (nx, ny) = (
+        (p.reservoir.length_m / cell).ceil() as usize,
+        (p.flume.width_m / cell).ceil() as usize,
+    );
+    let mut top = vec![0.0f64; nx * ny];
+    let mut mass = 0.0;
+    for g in grains {
+        let r = 0.5 * g.diameter;
+        mass += p.release.density_kg_m3 * std::f64::consts::PI / 6.0 * g.diameter.powi(3);
+        let (i, j) = ((g.pos[0] / cell) as usize, (g.pos[1] / cell) as usize);
+        if i < nx && j < ny {
+            let t = &mut top[i * ny + j];
+            *t = t.max(g.pos[2] + r);
+        }
+    }
+    let mean = top.iter().sum::<f64>() / top.len() as f64;
+    mass / (p.reservoir.length_m * p.flume.width_m * mean)
 }
 
 /// Run parameters of the flume (gravity tilted, skin a fifth of the smallest grain).
