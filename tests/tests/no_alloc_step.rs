@@ -39,25 +39,7 @@ fn stepping_allocates_nothing() {
     .unwrap();
     ringnet_core::demo::build(&mut w).unwrap();
     w.prepare().unwrap();
-    let before = allocations();
-    let mut rebuilt = 0;
-    let mut touching = 0;
-    for _ in 0..3000 {
-        let s = w.step().unwrap();
-        rebuilt += s.rebuilt as u32;
-        touching += s.active_contacts;
-    }
-    let after = allocations();
-    assert!(
-        rebuilt > 0 && touching > 0,
-        "the run must rebuild and touch to be a test"
-    );
-    assert_eq!(
-        after - before,
-        0,
-        "stepping allocated {} times",
-        after - before
-    );
+    assert_steps_without_allocating(&mut w);
 }
 
 #[test]
@@ -117,6 +99,12 @@ fn stepping_a_membrane_allocates_nothing() {
     p.dt = 0.9 * w.critical_dt();
     w.set_params(p);
     w.prepare().unwrap();
+    assert_steps_without_allocating(&mut w);
+}
+
+/// Steps `w` 3000 times and asserts that it neither allocated nor stood still (it rebuilt its
+/// neighbour list and had touching contacts, so that the hot paths ran).
+fn assert_steps_without_allocating(w: &mut ringnet_core::World<'_>) {
     let before = allocations();
     let (mut rebuilt, mut touching) = (0, 0);
     for _ in 0..3000 {
@@ -127,7 +115,7 @@ fn stepping_a_membrane_allocates_nothing() {
     let after = allocations();
     assert!(
         rebuilt > 0 && touching > 0,
-        "rebuilt {rebuilt}, touching {touching}"
+        "the run must rebuild and touch to be a test: rebuilt {rebuilt}, touching {touching}"
     );
     assert_eq!(
         after - before,
