@@ -33,8 +33,8 @@ use measures::{Grains as GrainView, Sizes};
 use outputs::{frame, plots};
 use ringnet_core::membrane::MembraneStorage;
 use ringnet_core::model::granular_flume::{
-    add_grain, add_net, build_rig, capacity, gate_velocity, lattice_height, net_panel, BarrierKind,
-    FlumeLayout, SmallFlumeParams,
+    add_grain, add_net, build_rig, capacity, gate_velocity, net_panel, BarrierKind, FlumeLayout,
+    SmallFlumeParams,
 };
 use ringnet_core::model::membrane::PanelIndex;
 use ringnet_core::{Vec3, VecStorage, World};
@@ -55,17 +55,7 @@ const ARRIVAL_M: f64 = 0.02;
 pub fn prepare(p: &SmallFlumeParams, run: &RunSettings) -> Result<f64> {
     p.check().map_err(core_err)?;
     let grains = packing::lattice(p);
-    let top = lattice_height(p, grains.len());
-    if top > p.reservoir.gate_height_m {
-        bail!(
-            "the loose lattice of {} grains stands {top:.3} m high, above the gate \
-             (model.reservoir.gate_height_m = {}): raise the gate to at least {:.3} m or \
-             lengthen the reservoir (model.reservoir.length_m)",
-            grains.len(),
-            p.reservoir.gate_height_m,
-            top
-        );
-    }
+    packing::check_gate(p, grains.len())?;
     let shortest = instruments::TARE_S.max(p.reservoir.gate_open_s);
     if run.duration_s <= shortest {
         bail!(
@@ -272,7 +262,9 @@ pub fn run(
     let logged = inst.finish(0, world.digest())?;
     // Truth-side figures.
     let end_t = world.time();
-    let true_front: Vec<(f64, f64)> = series.rows.iter().map(|r| (r[0], r[2])).collect();
+    let column =
+        |k: usize| -> Vec<(f64, f64)> { series.rows.iter().map(|r| (r[0], r[k])).collect() };
+    let true_front = column(2);
     let fit = |track: &[(f64, f64)]| front_velocity(track, face);
     let (t_arrive_1, t_impact) = (
         true_front
@@ -286,10 +278,7 @@ pub fn run(
         _ => f64::NAN,
     };
     let flow_depth_true = match (t_arrive_1, t_impact) {
-        (Some(a), Some(b)) => {
-            let pts: Vec<(f64, f64)> = series.rows.iter().map(|r| (r[0], r[4])).collect();
-            mean_in(&pts, a, b)
-        }
+        (Some(a), Some(b)) => mean_in(&column(4), a, b),
         _ => f64::NAN,
     };
     let load = logged
@@ -300,10 +289,7 @@ pub fn run(
         .unwrap_or_default();
     let peak = load.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
     let final_force = mean_in(&load, end_t - FINAL_WINDOW_S, end_t + 1.0);
-    let final_true = {
-        let pts: Vec<(f64, f64)> = series.rows.iter().map(|r| (r[0], r[1])).collect();
-        mean_in(&pts, end_t - FINAL_WINDOW_S, end_t + 1.0)
-    };
+    let final_true = mean_in(&column(1), end_t - FINAL_WINDOW_S, end_t + 1.0);
     let escaped = view.escaped(width);
     let mut s = Map::new();
     s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));

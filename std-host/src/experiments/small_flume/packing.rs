@@ -183,20 +183,25 @@ pub fn lattice(p: &SmallFlumeParams) -> Vec<PackedGrain> {
         .collect()
 }
 
+/// The loose lattice of `n` grains must stand below the gate.
+pub fn check_gate(p: &SmallFlumeParams, n: usize) -> Result<()> {
+    let top = lattice_height(p, n);
+    if top > p.reservoir.gate_height_m {
+        bail!(
+            "the loose lattice of {n} grains stands {top:.3} m high, above the gate \
+             (model.reservoir.gate_height_m = {}): raise the gate to at least {top:.3} m or \
+             lengthen the reservoir (model.reservoir.length_m)",
+            p.reservoir.gate_height_m
+        );
+    }
+    Ok(())
+}
+
 /// Packs the release (module doc).
 fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> {
     let started = std::time::Instant::now();
     let grains = lattice(p);
-    let top = lattice_height(p, grains.len());
-    if top > p.reservoir.gate_height_m {
-        bail!(
-            "the loose lattice of {} grains stands {top:.3} m high, above the gate \
-             (model.reservoir.gate_height_m = {}): raise the gate or lengthen the reservoir \
-             (model.reservoir.length_m)",
-            grains.len(),
-            p.reservoir.gate_height_m
-        );
-    }
+    check_gate(p, grains.len())?;
     let mut storage = VecStorage::new(capacity(&no_net(p), grains.len()));
     let mut world = World::new(storage.buffers(), Params::new(1e-5)).map_err(core_err)?;
     let layout = build_rig(&mut world, &packing_model(p)).map_err(core_err)?;
@@ -215,7 +220,7 @@ fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> 
     params.global_damping = p.packing.damping_per_s;
     flume_time_step(&mut world, p, params, run)?;
     let g_n = p.gravity().z.abs();
-    let fall_s = (2.0 * top / g_n).sqrt();
+    let fall_s = (2.0 * lattice_height(p, grains.len()) / g_n).sqrt();
     let mut speed = f64::INFINITY;
     let mut reported = 0.0;
     loop {
