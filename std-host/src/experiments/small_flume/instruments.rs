@@ -25,8 +25,8 @@ use ringnet_core::sensors::{
     TriggerConfig,
 };
 use ringnet_core::wire::{
-    self, target_flags, CameraFrame, Counts, EndOfStream, Frame, SensorCount, StreamHeader,
-    TriggerEvent, FORMAT_VERSION, MAX_FRAME,
+    self, target_flags, Calibration, CameraFrame, Counts, EndOfStream, Frame, SensorCount,
+    StreamHeader, TriggerEvent, FORMAT_VERSION, MAX_FRAME,
 };
 use ringnet_core::Vec3;
 use serde_json::{json, Map};
@@ -224,22 +224,7 @@ impl FlumeInstruments {
 
     /// Runs the logger over everything produced (module doc) and builds the recording.
     pub fn finish(self, scenario_digest: u64, state_digest: u64) -> Result<Logged> {
-        let nominal = self.load_cell.config().calibration();
-        let tare_us = (TARE_S * 1e6) as u64;
-        let (mut sum, mut n) = (0.0, 0u64);
-        for it in &self.items {
-            if let Item::Sample { s, .. } = it {
-                if s.sensor == LOAD_CELL_ID && s.t_us < tare_us {
-                    sum += nominal.gain as f64 * s.raw as f64 + nominal.offset as f64;
-                    n += 1;
-                }
-            }
-        }
-        if n == 0 {
-            bail!("the run is shorter than the load cell's zero balance ({TARE_S} s)");
-        }
-        let mut tared = nominal;
-        tared.offset = (nominal.offset as f64 - sum / n as f64) as f32;
+        let (tared, zero_n) = self.zero_balance()?;
         let mut infos = vec![{
             let mut i = self.load_cell.info("LOADCELL");
             i.calibration = tared;
@@ -251,20 +236,9 @@ impl FlumeInstruments {
         for (k, (cam, _)) in self.cams.iter().enumerate() {
             infos.push(cam.info(["CAM_1", "CAM_2"][k]));
         }
-        let mut cfg = TriggerConfig::above(LOAD_CELL_ID, tared, TRIGGER_N);
-        cfg.pre_us = (PRE_TRIGGER_S * 1e6) as u64;
-        cfg.post_us = u64::MAX / 2;
-        let mut trigger = Trigger::new(cfg, vec![Item::default(); 1 << 14]).map_err(core_err)?;
-        let mut recorded: Vec<Item> = Vec::new();
-        for it in self.items {
-            let level = match &it {
-                Item::Sample { s, .. } => cfg.sample_level(s),
-                _ => None,
-            };
-            if let Some(ev) = trigger.push(it, level, |x| recorded.push(x)) {
-                recorded.push(Item::Trigger(ev));
-            }
-        }
+        let laser_cals = [infos[1].calibration, infos[2].calibration];
+        let cam_cfgs = [self.cams[0].1, self.cams[1].1];
+        let recorded = triggered(self.items, tared)?;
         let trigger_s = recorded.iter().find_map(|it| match it {
             Item::Trigger(e) => Some(e.t_us as f64 * 1e-6),
             _ => None,
@@ -287,65 +261,163 @@ impl FlumeInstruments {
             put(Frame::Sensor(info.clone()))?;
         }
         let mut counts: BTreeMap<u16, u32> = infos.iter().map(|i| (i.id, 0)).collect();
-        let mut load = Table::new("load_cell", &["time_s", "measured_n", "true_n"]);
-        // Both lasers sample at the same instants, both cameras expose at the same instants:
-        // one row per instant, NaN for a dropout or a front out of frame.
-        let mut lasers: BTreeMap<u64, [f64; 4]> = BTreeMap::new();
-        let mut cams: BTreeMap<u64, [f64; 3]> = BTreeMap::new();
-        let mut front_track = Vec::new();
-        let mut depths: [Vec<(f64, f64)>; 2] = [Vec::new(), Vec::new()];
-        let cam_cfgs: Vec<CameraConfig> = self.cams.iter().map(|c| c.1).collect();
+        let mut sheets = Sheets::default();
         for mut it in recorded {
             match &mut it {
                 Item::Sample { s, truth } => {
                     let c = counts.entry(s.sensor).or_default();
                     s.counter = *c;
                     *c += 1;
-                    let t = s.t_us as f64 * 1e-6;
-                    if s.sensor == LOAD_CELL_ID {
-                        let v = tared.gain as f64 * s.raw as f64 + tared.offset as f64;
-                        load.push(vec![t, v, *truth]);
-                    } else {
-                        let k = LASER_IDS.iter().position(|&id| id == s.sensor).unwrap_or(0);
-                        let cal = infos[1 + k].calibration;
-                        let measured = if s.flags & wire::sample_flags::DROPOUT != 0 {
-                            f64::NAN
-                        } else {
-                            LASER_MOUNT_M - (cal.gain as f64 * s.raw as f64 + cal.offset as f64)
-                        };
-                        let row = lasers.entry(s.t_us).or_insert([f64::NAN; 4]);
-                        row[2 * k] = measured;
-                        row[2 * k + 1] = *truth;
-                        if measured.is_finite() {
-                            depths[k].push((t, measured));
-                        }
-                    }
+                    sheets.sample(s, *truth, tared, laser_cals);
                     put(Frame::Sample(*s))?;
                 }
                 Item::Camera { f, truth } => {
                     let c = counts.entry(f.camera).or_default();
                     f.counter = *c;
                     *c += 1;
-                    let k = CAMERA_IDS
-                        .iter()
-                        .position(|&id| id == f.camera)
-                        .unwrap_or(0);
-                    let cfg = &cam_cfgs[k];
-                    let seen = target_flags::OUT_OF_FRAME | target_flags::BEHIND;
-                    let measured = f
-                        .targets
-                        .first()
-                        .filter(|o| o.flags & seen == 0)
-                        .map(|o| back_project(cfg, o.u, o.v))
-                        .unwrap_or(f64::NAN);
-                    let t_mid_us = f.t_us + (0.5e6 * cfg.exposure_s) as u64;
-                    let row = cams.entry(t_mid_us).or_insert([f64::NAN; 3]);
-                    row[k] = measured;
-                    row[2] = *truth;
+                    sheets.camera(f, *truth, &cam_cfgs);
                     put(Frame::Camera(f.clone()))?;
                 }
                 Item::Trigger(e) => put(Frame::Trigger(*e))?,
             }
+        }
+        let mut end = Counts::new();
+        for (&sensor, &count) in &counts {
+            end.push(SensorCount { sensor, count })
+                .map_err(|_| anyhow::anyhow!("too many sensors for one stream"))?;
+        }
+        put(Frame::End(EndOfStream {
+            counts: end,
+            state_digest,
+        }))?;
+        let mut summary = Map::new();
+        summary.insert("trigger_s".into(), json!(trigger_s));
+        summary.insert("load_cell_zero_n".into(), json!(zero_n));
+        summary.insert("barrier_face_x_m".into(), json!(self.barrier_x));
+        Ok(sheets.into_logged(
+            Recording {
+                streams: vec![(STREAM_FILE.to_string(), bytes)],
+                tables: Vec::new(),
+                summary,
+            },
+            trigger_s,
+        ))
+    }
+
+    /// The load cell's zero balance: its mean reading over the first `TARE_S`, N, and the
+    /// calibration that takes it out.
+    fn zero_balance(&self) -> Result<(Calibration, f64)> {
+        let nominal = self.load_cell.config().calibration();
+        let tare_us = (TARE_S * 1e6) as u64;
+        let (mut sum, mut n) = (0.0, 0u64);
+        for it in &self.items {
+            if let Item::Sample { s, .. } = it {
+                if s.sensor == LOAD_CELL_ID && s.t_us < tare_us {
+                    sum += nominal.gain as f64 * s.raw as f64 + nominal.offset as f64;
+                    n += 1;
+                }
+            }
+        }
+        if n == 0 {
+            bail!("the run is shorter than the load cell's zero balance ({TARE_S} s)");
+        }
+        let zero = sum / n as f64;
+        let mut tared = nominal;
+        tared.offset = (nominal.offset as f64 - zero) as f32;
+        Ok((tared, zero))
+    }
+}
+
+/// The items the trigger passes (on the tared load cell above `TRIGGER_N`, keeping
+/// `PRE_TRIGGER_S` before it fires, to the end of the run), with the trigger's own event.
+fn triggered(items: Vec<Item>, tared: Calibration) -> Result<Vec<Item>> {
+    let mut cfg = TriggerConfig::above(LOAD_CELL_ID, tared, TRIGGER_N);
+    cfg.pre_us = (PRE_TRIGGER_S * 1e6) as u64;
+    cfg.post_us = u64::MAX / 2;
+    let mut trigger = Trigger::new(cfg, vec![Item::default(); 1 << 14]).map_err(core_err)?;
+    let mut recorded: Vec<Item> = Vec::new();
+    for it in items {
+        let level = match &it {
+            Item::Sample { s, .. } => cfg.sample_level(s),
+            _ => None,
+        };
+        if let Some(ev) = trigger.push(it, level, |x| recorded.push(x)) {
+            recorded.push(Item::Trigger(ev));
+        }
+    }
+    Ok(recorded)
+}
+
+/// The readings beside their truth, gathered from the recorded items. Both lasers sample at
+/// the same instants and both cameras expose at the same instants: one row per instant, NaN
+/// for a dropout or a front out of frame.
+#[derive(Default)]
+struct Sheets {
+    /// The load cell: (time, measured, true), s and N.
+    load: Vec<[f64; 3]>,
+    /// Per sample instant (µs): laser 1 measured, true; laser 2 measured, true; m.
+    lasers: BTreeMap<u64, [f64; 4]>,
+    /// Per mid-exposure instant (µs): camera 1's front, camera 2's, the true front; m.
+    cams: BTreeMap<u64, [f64; 3]>,
+    /// Each laser's measured flow depth: (time, depth), dropouts left out.
+    depths: [Vec<(f64, f64)>; 2],
+}
+
+impl Sheets {
+    /// A load-cell or laser sample.
+    fn sample(
+        &mut self,
+        s: &wire::Sample,
+        truth: f64,
+        tared: Calibration,
+        lasers: [Calibration; 2],
+    ) {
+        let t = s.t_us as f64 * 1e-6;
+        if s.sensor == LOAD_CELL_ID {
+            let v = tared.gain as f64 * s.raw as f64 + tared.offset as f64;
+            self.load.push([t, v, truth]);
+            return;
+        }
+        let k = LASER_IDS.iter().position(|&id| id == s.sensor).unwrap_or(0);
+        let cal = lasers[k];
+        let measured = if s.flags & wire::sample_flags::DROPOUT != 0 {
+            f64::NAN
+        } else {
+            LASER_MOUNT_M - (cal.gain as f64 * s.raw as f64 + cal.offset as f64)
+        };
+        let row = self.lasers.entry(s.t_us).or_insert([f64::NAN; 4]);
+        row[2 * k] = measured;
+        row[2 * k + 1] = truth;
+        if measured.is_finite() {
+            self.depths[k].push((t, measured));
+        }
+    }
+
+    /// A camera frame: the front it shows, back-projected onto the acrylic wall.
+    fn camera(&mut self, f: &CameraFrame, truth: f64, cfgs: &[CameraConfig; 2]) {
+        let k = CAMERA_IDS
+            .iter()
+            .position(|&id| id == f.camera)
+            .unwrap_or(0);
+        let cfg = &cfgs[k];
+        let seen = target_flags::OUT_OF_FRAME | target_flags::BEHIND;
+        let measured = f
+            .targets
+            .first()
+            .filter(|o| o.flags & seen == 0)
+            .map(|o| back_project(cfg, o.u, o.v))
+            .unwrap_or(f64::NAN);
+        let t_mid_us = f.t_us + (0.5e6 * cfg.exposure_s) as u64;
+        let row = self.cams.entry(t_mid_us).or_insert([f64::NAN; 3]);
+        row[k] = measured;
+        row[2] = truth;
+    }
+
+    /// The tables and tracks, with the recording they came from.
+    fn into_logged(self, recording: Recording, trigger_s: Option<f64>) -> Logged {
+        let mut load = Table::new("load_cell", &["time_s", "measured_n", "true_n"]);
+        for r in &self.load {
+            load.push(r.to_vec());
         }
         let mut laser_table = Table::new(
             "lasers",
@@ -357,7 +429,7 @@ impl FlumeInstruments {
                 "laser_2_true_m",
             ],
         );
-        for (t_us, r) in &lasers {
+        for (t_us, r) in &self.lasers {
             laser_table.push(vec![*t_us as f64 * 1e-6, r[0], r[1], r[2], r[3]]);
         }
         let mut front = Table::new(
@@ -370,7 +442,8 @@ impl FlumeInstruments {
                 "true_front_m",
             ],
         );
-        for (t_us, r) in &cams {
+        let mut front_track = Vec::new();
+        for (t_us, r) in &self.cams {
             // Where both cameras see the front, the mean of the two.
             let seen: Vec<f64> = r[..2].iter().copied().filter(|v| v.is_finite()).collect();
             let measured = if seen.is_empty() {
@@ -384,30 +457,13 @@ impl FlumeInstruments {
             }
             front.push(vec![t, r[0], r[1], measured, r[2]]);
         }
-        let mut end = Counts::new();
-        for (&sensor, &count) in &counts {
-            end.push(SensorCount { sensor, count })
-                .map_err(|_| anyhow::anyhow!("too many sensors for one stream"))?;
-        }
-        put(Frame::End(EndOfStream {
-            counts: end,
-            state_digest,
-        }))?;
-        let mut summary = Map::new();
-        summary.insert("trigger_s".into(), json!(trigger_s));
-        summary.insert("load_cell_zero_n".into(), json!(sum / n as f64));
-        summary.insert("barrier_face_x_m".into(), json!(self.barrier_x));
-        Ok(Logged {
-            recording: Recording {
-                streams: vec![(STREAM_FILE.to_string(), bytes)],
-                tables: Vec::new(),
-                summary,
-            },
+        Logged {
+            recording,
             tables: vec![load, laser_table, front],
             front_track,
-            depths,
+            depths: self.depths,
             trigger_s,
-        })
+        }
     }
 }
 

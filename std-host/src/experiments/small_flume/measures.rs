@@ -31,6 +31,11 @@ impl Sizes {
             mass: nodes.iter().map(|n| n.mass).collect(),
         }
     }
+
+    /// How many grains.
+    pub fn count(&self) -> usize {
+        self.radius.len()
+    }
 }
 
 /// The grains of a world at one instant.

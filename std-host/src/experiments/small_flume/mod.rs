@@ -24,6 +24,7 @@ pub mod instruments;
 pub mod measures;
 mod outputs;
 pub mod packing;
+mod report;
 
 use super::{core_err, RunSettings, Ticker};
 use crate::record::{Control, RunOutput, Table};
@@ -38,7 +39,6 @@ use ringnet_core::model::granular_flume::{
 };
 use ringnet_core::model::membrane::PanelIndex;
 use ringnet_core::{Vec3, VecStorage, World};
-use serde_json::{json, Map};
 use std::path::Path;
 
 /// The deposit is at rest below this fraction of the peak kinetic energy.
@@ -166,40 +166,123 @@ pub fn run(
     )?;
     let sag = net.map(|n| n.max_deflection(&world).0);
     let dt = packing::flume_time_step(&mut world, p, packing::params(p), run)?;
-    let (width, gate_x) = (p.flume.width_m, p.reservoir.length_m);
-    let face = layout.barrier_x_m;
-    let mut inst = FlumeInstruments::new(face, width, p.release.seed)?;
-    let beams = inst.laser_points();
+    // The stream header's scenario digest: the flow's world as built, before its first step.
+    let model_digest = world.digest();
     let grains = packed.grains.len();
     let sizes = Sizes::of(&world, grains);
     let total_mass = GrainView::of(&world, &sizes).mass();
+    let mut inst = FlumeInstruments::new(layout.barrier_x_m, p.flume.width_m, p.release.seed)?;
+    let rig = Rig {
+        p,
+        layout: &layout,
+        net: net.as_ref(),
+        sizes: &sizes,
+        dt,
+    };
+    let mut out = RunOutput::default();
+    let flow = follow_flow(&mut world, &rig, &mut inst, run, ctl, &mut out)?;
+    let flow_wall_s = started.elapsed().as_secs_f64();
+    if let Some(a) = flow.arrival.filter(|&a| a < instruments::TARE_S) {
+        bail!(
+            "the flow reached the barrier {a:.3} s after the gate opened, within the load \
+             cell's zero balance ({} s): move the barrier down the flume \
+             (model.flume.length_m) or shorten the reservoir (model.reservoir.length_m)",
+            instruments::TARE_S
+        );
+    }
+    out.frames.push(frame(&world, grains));
+    let beams = inst.laser_points();
+    let logged = inst.finish(model_digest, world.digest())?;
+    let cost = report::Cost {
+        total_mass,
+        sag,
+        packed: &packed,
+        flow_wall_s,
+    };
+    let view = GrainView::of(&world, &sizes);
+    out.summary = report::summary(&world, &view, &rig, &flow, &logged, beams, &cost);
+    let escaped = view.escaped(p.flume.width_m);
+    if escaped > 0 {
+        eprintln!("warning: {escaped} grains left the flume through a wall (summary.json: grains_escaped)");
+    }
+    out.plots = plots(p);
+    let profile = report::deposit_profile(&view, p.flume.length_m);
+    let front_table = report::front_table(&logged.front_track);
+    out.tables.push(flow.series);
+    out.tables.push(profile);
+    out.tables.extend(logged.tables);
+    out.tables.push(front_table);
+    out.recording = Some(logged.recording);
+    Ok(out)
+}
+
+/// The flow's rig as the run loop and the summary read it.
+struct Rig<'a> {
+    p: &'a SmallFlumeParams,
+    layout: &'a FlumeLayout,
+    net: Option<&'a PanelIndex>,
+    sizes: &'a Sizes,
+    dt: f64,
+}
+
+/// What the flow phase recorded besides the instruments.
+struct Flow {
+    /// `timeseries.csv`: the truth every output interval.
+    series: Table,
+    /// When the front reached the barrier, s.
+    arrival: Option<f64>,
+    /// The run stopped because the deposit came to rest.
+    rest: bool,
+    /// The largest true barrier force, N.
+    peak_true: f64,
+    /// The net's largest deflection over the run, m (0 without a net).
+    max_deflection: f64,
+}
+
+/// The flow from the gate's opening until the deposit is at rest or the run's duration is
+/// up: steps the world, moves the gate, feeds the instruments, records the truth every
+/// output interval and the ParaView frames every frame interval.
+fn follow_flow(
+    world: &mut World<'_>,
+    rig: &Rig<'_>,
+    inst: &mut FlumeInstruments,
+    run: &RunSettings,
+    ctl: &mut Control<'_>,
+    out: &mut RunOutput,
+) -> Result<Flow> {
+    let (p, layout, dt) = (rig.p, rig.layout, rig.dt);
+    let face = layout.barrier_x_m;
+    let beams = inst.laser_points();
+    let grains = rig.sizes.count();
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
     let frame_every = run
         .frame_interval_s
         .map(|f| (f / dt).round().max(1.0) as u64);
-    let mut series = Table::new(
-        "timeseries",
-        &[
-            "time_s",
-            "barrier_force_n",
-            "front_m",
-            "kinetic_j",
-            "surface_1_m",
-            "surface_2_m",
-            "released_kg",
-        ],
-    );
-    let mut out = RunOutput::default();
+    let mut flow = Flow {
+        series: Table::new(
+            "timeseries",
+            &[
+                "time_s",
+                "barrier_force_n",
+                "front_m",
+                "kinetic_j",
+                "surface_1_m",
+                "surface_2_m",
+                "released_kg",
+            ],
+        ),
+        arrival: None,
+        rest: false,
+        peak_true: 0.0,
+        max_deflection: 0.0,
+    };
     let mut ticker = Ticker::new(2000);
-    let (mut ke_peak, mut arrival, mut peak_true) = (0.0f64, None::<f64>, 0.0f64);
-    let mut max_deflection = 0.0f64;
+    let mut ke_peak = 0.0f64;
     let mut gate_v = Vec3::ZERO;
     let total_steps = (run.duration_s / dt).ceil() as u64;
     let mut step = 0u64;
-    let mut rest = false;
     while step < total_steps {
-        let t = world.time();
-        let v = gate_velocity(p, t);
+        let v = gate_velocity(p, world.time());
         if v != gate_v {
             gate_v = v;
             world.walls_mut()[layout.gate as usize].velocity = v;
@@ -207,12 +290,12 @@ pub fn run(
         world.step_with(ctl.executor).map_err(core_err)?;
         step += 1;
         let t = world.time();
-        let force = barrier_force(&world, &layout, net.as_ref());
-        peak_true = peak_true.max(force);
-        if let Some(net) = &net {
-            max_deflection = max_deflection.max(net.max_deflection(&world).0);
+        let force = barrier_force(world, layout, rig.net);
+        flow.peak_true = flow.peak_true.max(force);
+        if let Some(net) = rig.net {
+            flow.max_deflection = flow.max_deflection.max(net.max_deflection(world).0);
         }
-        let view = GrainView::of(&world, &sizes);
+        let view = GrainView::of(world, rig.sizes);
         let heights = [
             view.surface_height(beams[0].0, beams[0].1),
             view.surface_height(beams[1].0, beams[1].1),
@@ -223,161 +306,33 @@ pub fn run(
             inst.step_cameras(t, front)?;
             let ke = world.kinetic_energy();
             ke_peak = ke_peak.max(ke);
-            if arrival.is_none() && front >= face - ARRIVAL_M {
-                arrival = Some(t);
+            if flow.arrival.is_none() && front >= face - ARRIVAL_M {
+                flow.arrival = Some(t);
             }
-            series.push(vec![
+            flow.series.push(vec![
                 t,
                 force,
                 front,
                 ke,
                 heights[0],
                 heights[1],
-                view.mass_beyond(gate_x),
+                view.mass_beyond(p.reservoir.length_m),
             ]);
-            if arrival.is_some_and(|a| t >= a + FINAL_WINDOW_S) && ke < REST_FRACTION * ke_peak {
-                rest = true;
+            let settled = flow.arrival.is_some_and(|a| t >= a + FINAL_WINDOW_S);
+            if settled && ke < REST_FRACTION * ke_peak {
+                flow.rest = true;
                 break;
             }
         }
         if frame_every.is_some_and(|f| step.is_multiple_of(f)) {
-            out.frames.push(frame(&world, grains));
+            out.frames.push(frame(world, grains));
         }
         if ticker.tick(ctl, t, run.duration_s) {
             out.interrupted = true;
             break;
         }
     }
-    let flow_wall_s = started.elapsed().as_secs_f64();
-    if let Some(a) = arrival.filter(|&a| a < instruments::TARE_S) {
-        bail!(
-            "the flow reached the barrier {a:.3} s after the gate opened, within the load \
-             cell's zero balance ({} s): move the barrier down the flume \
-             (model.flume.length_m) or shorten the reservoir (model.reservoir.length_m)",
-            instruments::TARE_S
-        );
-    }
-    out.frames.push(frame(&world, grains));
-    let view = GrainView::of(&world, &sizes);
-    let logged = inst.finish(0, world.digest())?;
-    // Truth-side figures.
-    let end_t = world.time();
-    let column =
-        |k: usize| -> Vec<(f64, f64)> { series.rows.iter().map(|r| (r[0], r[k])).collect() };
-    let true_front = column(2);
-    let fit = |track: &[(f64, f64)]| front_velocity(track, face);
-    let (t_arrive_1, t_impact) = (
-        true_front
-            .iter()
-            .find(|(_, x)| *x >= beams[0].0)
-            .map(|(t, _)| *t),
-        arrival,
-    );
-    let flow_depth = match (t_arrive_1, t_impact) {
-        (Some(a), Some(b)) => mean_in(&logged.depths[0], a, b),
-        _ => f64::NAN,
-    };
-    let flow_depth_true = match (t_arrive_1, t_impact) {
-        (Some(a), Some(b)) => mean_in(&column(4), a, b),
-        _ => f64::NAN,
-    };
-    let load = logged
-        .tables
-        .iter()
-        .find(|t| t.name == "load_cell")
-        .map(|t| t.rows.iter().map(|r| (r[0], r[1])).collect::<Vec<_>>())
-        .unwrap_or_default();
-    let peak = load.iter().map(|r| r.1).fold(f64::NEG_INFINITY, f64::max);
-    let final_force = mean_in(&load, end_t - FINAL_WINDOW_S, end_t + 1.0);
-    let final_true = mean_in(&column(1), end_t - FINAL_WINDOW_S, end_t + 1.0);
-    let escaped = view.escaped(width);
-    let mut s = Map::new();
-    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
-    s.insert("barrier".into(), json!(p.barrier.kind));
-    s.insert("front_velocity_mps".into(), json!(fit(&logged.front_track)));
-    s.insert("front_velocity_true_mps".into(), json!(fit(&true_front)));
-    s.insert("flow_depth_m".into(), json!(flow_depth));
-    s.insert("flow_depth_true_m".into(), json!(flow_depth_true));
-    s.insert("peak_force_n".into(), json!(peak));
-    s.insert("peak_force_true_n".into(), json!(peak_true));
-    s.insert("final_force_n".into(), json!(final_force));
-    s.insert("final_force_true_n".into(), json!(final_true));
-    s.insert("peak_over_final".into(), json!(peak / final_force));
-    s.insert("deposit_height_m".into(), json!(view.deposit_height(face)));
-    match &net {
-        Some(net) => {
-            s.insert(
-                "barrier_deflection_m".into(),
-                json!(net.max_deflection(&world).0),
-            );
-            s.insert("barrier_deflection_max_m".into(), json!(max_deflection));
-            s.insert("net_sag_before_m".into(), json!(sag));
-            s.insert("net_strain".into(), json!(area_strain(&world)));
-        }
-        None => {
-            s.insert("barrier_deflection_m".into(), json!(0.0));
-            s.insert("barrier_deflection_max_m".into(), json!(0.0));
-            s.insert("net_sag_before_m".into(), json!(null));
-            s.insert("net_strain".into(), json!(null));
-        }
-    }
-    s.insert("released_mass_kg".into(), json!(view.mass_beyond(gate_x)));
-    s.insert("total_mass_kg".into(), json!(total_mass));
-    s.insert(
-        "overtopped_mass_kg".into(),
-        json!(view.mass_beyond(p.flume.length_m)),
-    );
-    s.insert("grains_escaped".into(), json!(escaped));
-    s.insert("front_arrival_s".into(), json!(arrival));
-    s.insert("at_rest".into(), json!(rest));
-    s.insert("grains".into(), json!(grains));
-    s.insert("dt_s".into(), json!(dt));
-    s.insert("steps".into(), json!(world.steps()));
-    s.insert("simulated_s".into(), json!(end_t));
-    s.insert("stiffness_n_per_m".into(), json!(layout.stiffness_n_per_m));
-    s.insert("sand_lambda".into(), json!(p.release.sand_lambda));
-    s.insert("gravel_lambda".into(), json!(p.release.gravel_lambda));
-    s.insert(
-        "packed_from_checkpoint".into(),
-        json!(packed.from_checkpoint),
-    );
-    s.insert("packing_simulated_s".into(), json!(packed.simulated_s));
-    s.insert("packing_wall_s".into(), json!(packed.wall_s));
-    s.insert(
-        "packing_rms_speed_mps".into(),
-        json!(packed.final_speed_mps),
-    );
-    s.insert(
-        "packed_bulk_density_kg_m3".into(),
-        json!(packing::bulk_density(p, &packed.grains)),
-    );
-    s.insert("flow_wall_s".into(), json!(flow_wall_s));
-    s.insert(
-        "particle_steps_per_s".into(),
-        json!(grains as f64 * world.steps() as f64 / flow_wall_s),
-    );
-    if escaped > 0 {
-        eprintln!("warning: {escaped} grains left the flume through a wall (summary.json: grains_escaped)");
-    }
-    out.summary = s;
-    out.plots = plots(p);
-    let front_table = {
-        let mut t = Table::new("front_measured", &["time_s", "front_m"]);
-        for (time, x) in &logged.front_track {
-            t.push(vec![*time, *x]);
-        }
-        t
-    };
-    let mut profile = Table::new("deposit_profile", &["x_m", "height_m"]);
-    for (x, h) in view.profile(0.0, p.flume.length_m + 0.3, 0.01) {
-        profile.push(vec![x, h]);
-    }
-    out.tables.push(series);
-    out.tables.push(profile);
-    out.tables.extend(logged.tables);
-    out.tables.push(front_table);
-    out.recording = Some(logged.recording);
-    Ok(out)
+    Ok(flow)
 }
 
 /// The true force on the barrier along the flume, N: the walls' contact forces (plate,
@@ -392,63 +347,5 @@ fn barrier_force(w: &World<'_>, layout: &FlumeLayout, net: Option<&PanelIndex>) 
                 .map(|wall| wall.force.x)
                 .sum()
         }
-    }
-}
-
-/// The net's area strain: its triangles' present area over their reference area, less 1.
-fn area_strain(w: &World<'_>) -> f64 {
-    let (mut now, mut reference) = (0.0, 0.0);
-    for t in w.triangles() {
-        let [a, b, c] = t.nodes.map(|n| w.position(n as usize));
-        now += 0.5 * (b - a).cross(c - a).length();
-        reference += t.area();
-    }
-    if reference > 0.0 {
-        now / reference - 1.0
-    } else {
-        f64::NAN
-    }
-}
-
-/// Front velocity: least-squares slope of the front positions between the fit bounds
-/// upstream of the face; NaN with fewer than three points.
-fn front_velocity(track: &[(f64, f64)], face: f64) -> f64 {
-    let [far, near] = FRONT_FIT_UPSTREAM_M;
-    let pts: Vec<(f64, f64)> = track
-        .iter()
-        .copied()
-        .filter(|(_, x)| *x >= face - far && *x <= face - near)
-        .collect();
-    if pts.len() < 3 {
-        return f64::NAN;
-    }
-    let n = pts.len() as f64;
-    let (mt, mx) = (
-        pts.iter().map(|p| p.0).sum::<f64>() / n,
-        pts.iter().map(|p| p.1).sum::<f64>() / n,
-    );
-    let (mut sxy, mut sxx) = (0.0, 0.0);
-    for (t, x) in &pts {
-        sxy += (t - mt) * (x - mx);
-        sxx += (t - mt) * (t - mt);
-    }
-    if sxx > 0.0 {
-        sxy / sxx
-    } else {
-        f64::NAN
-    }
-}
-
-/// Mean of the values at times in `[a, b]`; NaN if none.
-fn mean_in(pts: &[(f64, f64)], a: f64, b: f64) -> f64 {
-    let v: Vec<f64> = pts
-        .iter()
-        .filter(|(t, v)| *t >= a && *t <= b && v.is_finite())
-        .map(|p| p.1)
-        .collect();
-    if v.is_empty() {
-        f64::NAN
-    } else {
-        v.iter().sum::<f64>() / v.len() as f64
     }
 }

@@ -228,8 +228,13 @@ fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> 
         let t = world.time();
         if t >= reported + 0.05 {
             reported = t;
+            let state = if speed.is_finite() {
+                format!("rms speed {speed:.3} m/s")
+            } else {
+                "falling".to_string()
+            };
             log::info!(
-                "packing {} grains: t = {t:.3} s (of at most {} s), rms speed {speed:.3} m/s",
+                "packing {} grains: t = {t:.3} s (of at most {} s), {state}",
                 grains.len(),
                 p.packing.max_s
             );
