@@ -69,6 +69,12 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
     ("nan.toml", "run.duration_s", 8, &["finite", "got nan"]),
     ("inf.toml", "run.dt_s", 7, &["finite", "got inf"]),
     (
+        "instruments_unknown_key.toml",
+        "instruments.transducers.capcity_n",
+        19,
+        &["unknown field `capcity_n`", "capacity_n"],
+    ),
+    (
         "negative_size.toml",
         "instruments.transducers.capacity_n",
         19,
@@ -294,7 +300,13 @@ fn the_valid_scenario_parses_with_defaults() {
     assert_eq!(sc.run.duration_s, 0.01);
     assert_eq!(sc.run.dt_safety, 0.8);
     assert!(sc.output.plots && sc.output.csv && sc.output.streams && !sc.output.paraview);
-    assert!(sc.instruments.unwrap().contains_key("transducers"));
+    // `[instruments]` is read typed: the one key given, the rest defaults.
+    let inst = sc.instruments.unwrap();
+    assert_eq!(inst.transducers.rate_hz, 1000);
+    assert_eq!(
+        inst.seed,
+        ringnet::instruments::InstrumentSettings::default().seed
+    );
     let ModelSection::RingTensile(p) = sc.model else {
         panic!("not ring_tensile: {:?}", sc.model)
     };

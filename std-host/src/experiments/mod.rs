@@ -8,6 +8,7 @@ pub mod rockfall;
 pub mod small_flume;
 pub mod tensile;
 
+use crate::instruments::InstrumentSettings;
 use crate::record::{Control, RunOutput};
 use ringnet_core::contact::{ContactPair, Shape};
 use ringnet_core::model::flume::RockfallParams;
@@ -77,7 +78,7 @@ pub enum ModelSection {
 pub fn validate(
     model: &ModelSection,
     run: &RunSettings,
-    instruments: Option<&toml::Table>,
+    instruments: Option<&InstrumentSettings>,
 ) -> Vec<Problem> {
     let problem = |path: String, message: String| Problem {
         path,
@@ -92,26 +93,14 @@ pub fn validate(
                 .to_string(),
         )];
     }
-    match crate::instruments::InstrumentSettings::from_toml(instruments) {
-        Ok(settings) => {
-            let problems = settings.validate();
-            if !problems.is_empty() {
-                return problems
-                    .into_iter()
-                    .map(|(path, message)| problem(path, message))
-                    .collect();
-            }
-        }
-        Err(e) => {
-            // The message starts with the key path ("instruments.x.y: …"): report it there.
-            let text = format!("{e:#}");
-            return match text.split_once(": ") {
-                Some((path, msg)) if path.starts_with("instruments") && !path.contains(' ') => {
-                    vec![problem(path.to_string(), msg.to_string())]
-                }
-                _ => vec![problem("instruments".to_string(), text)],
-            };
-        }
+    let problems = instruments
+        .map(InstrumentSettings::validate)
+        .unwrap_or_default();
+    if !problems.is_empty() {
+        return problems
+            .into_iter()
+            .map(|(path, message)| problem(path, message))
+            .collect();
     }
     let result = match model {
         ModelSection::RingTensile(p) => tensile::prepare_ring(p, run).map(|_| ()),
@@ -141,14 +130,14 @@ pub fn validate(
 pub fn run(
     model: &ModelSection,
     run: &RunSettings,
-    instruments: Option<&toml::Table>,
+    instruments: Option<&InstrumentSettings>,
     ctl: &mut Control<'_>,
 ) -> anyhow::Result<RunOutput> {
     match model {
         ModelSection::RingTensile(p) => tensile::run_ring(p, run, ctl),
         ModelSection::RopeTensile(p) => tensile::run_rope(p, run, ctl),
         ModelSection::Rockfall(p) => {
-            let settings = crate::instruments::InstrumentSettings::from_toml(instruments)?;
+            let settings = instruments.cloned().unwrap_or_default();
             rockfall::run(p, run, &settings, ctl)
         }
         ModelSection::MeshPunch(p) => mesh_punch::run(p, run, ctl),

@@ -19,7 +19,7 @@
 use super::{conclude, open_link, play_options, HilInputError, HilOptions, HilOutcome};
 use super::{Played, Sent};
 use crate::experiments::ModelSection;
-use crate::instruments::{InstrumentSettings, LiveTap};
+use crate::instruments::LiveTap;
 use crate::parallel::Pool;
 use crate::run::{self, Progress};
 use crate::scenario;
@@ -64,7 +64,7 @@ pub(super) fn run_live(
         .into());
     }
     let sc = scenario::load(&opts.source)?;
-    let settings = InstrumentSettings::from_toml(sc.instruments.as_ref())?;
+    let settings = sc.instruments.clone().unwrap_or_default();
     if !matches!(sc.model, ModelSection::Rockfall(_)) || !settings.enabled {
         return Err(HilInputError(format!(
             "scenario {} records no instrument stream: --live needs a rockfall scenario with \

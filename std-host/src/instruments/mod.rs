@@ -4,7 +4,7 @@
 //! with the camera tracks alone (boulder speed, net elongation), compared with the truth.
 //!
 //! ```ignore
-//! let settings = InstrumentSettings::from_toml(scenario.instruments.as_ref())?;
+//! let settings = scenario.instruments.clone().unwrap_or_default();
 //! let mut rec = Recorder::new(&settings, &rig, &transducer_ids)?;
 //! for each solver step { rec.step(&truth)?; }
 //! out.recording = Some(rec.finish()?);

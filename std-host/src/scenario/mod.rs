@@ -23,6 +23,7 @@
 //! text positions, [`structure`] stages 1 and 2, [`values`] stage 3.
 
 use crate::experiments::{self, ModelSection, RunSettings};
+use crate::instruments::InstrumentSettings;
 use crate::output::OutputSettings;
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
@@ -51,7 +52,7 @@ struct ScenarioFile {
     run: RunSettings,
     model: ModelSection,
     #[serde(default)]
-    instruments: Option<toml::Table>,
+    instruments: Option<InstrumentSettings>,
     #[serde(default)]
     output: OutputSettings,
 }
@@ -65,8 +66,8 @@ pub struct Scenario {
     pub run: RunSettings,
     /// `[model]`.
     pub model: ModelSection,
-    /// `[instruments]`, as written (the instrument stream writer interprets it).
-    pub instruments: Option<toml::Table>,
+    /// `[instruments]`, if the file has one (absent keys take their defaults).
+    pub instruments: Option<InstrumentSettings>,
     /// `[output]`.
     pub output: OutputSettings,
     /// The source text (copied into the output folder as `scenario.toml`).
