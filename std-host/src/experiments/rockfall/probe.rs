@@ -4,7 +4,7 @@
 
 use super::super::contact_normal;
 use ringnet_core::contact::PairKind;
-use ringnet_core::model::flume::tags;
+use ringnet_core::model::flume::{tags, RockfallLayout};
 use ringnet_core::{Vec3, World};
 
 /// Per-step measurements of the impact.
@@ -27,6 +27,32 @@ pub(super) struct Reading {
 }
 
 impl Probe {
+    /// The probe of a built model, its net at rest at `settled` (the reference for elongation).
+    pub(super) fn new(w: &World<'_>, l: &RockfallLayout, settled: Vec<Vec3>) -> Self {
+        let boulder = l.boulder as usize;
+        Probe {
+            // The boulder's sphere shape exists from the first prepare on (parked or not).
+            boulder_shape: w
+                .shapes()
+                .iter()
+                .position(|s| s.a as usize == boulder && s.b as usize == boulder)
+                .map(|k| k as u32),
+            transducers: l.transducers.iter().copied().collect(),
+            net_nodes: l.net.nodes().start as usize..l.net.nodes().end as usize,
+            settled,
+            downslope: l.frame.downslope,
+        }
+    }
+
+    /// Each transducer's reading of `r` as (id, force in N), as the instruments take them.
+    pub(super) fn forces(&self, r: &Reading) -> Vec<(u32, f64)> {
+        self.transducers
+            .iter()
+            .zip(&r.transducers)
+            .map(|(t, f)| (t.0, *f))
+            .collect()
+    }
+
     pub(super) fn read(&self, w: &World<'_>) -> Reading {
         let mut force = Vec3::ZERO;
         // Per transducer: the resultant of the normal contact forces ring b exerts on ring a.
