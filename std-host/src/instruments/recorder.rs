@@ -7,7 +7,7 @@ use super::settings::*;
 use super::tables::*;
 use super::STREAM_FILE;
 pub(super) use crate::experiments::core_err;
-use crate::record::{GroundTruth, Recording, RigGeometry, Table};
+use crate::record::{GroundTruth, Recording, RigGeometry};
 use anyhow::{bail, Context, Result};
 use ringnet_core::sensors::{AnalogSensor, Camera, CameraConfig, Sphere, Stamped};
 use ringnet_core::wire::{self, CameraFrame, TriggerEvent, MAX_SENSORS, MAX_TARGETS};
@@ -82,7 +82,7 @@ pub(super) struct Cam {
     net: Vec<usize>,
     /// Next frame index k whose truth is due (at k/fps + exposure/2).
     next_k: u64,
-    truths: Vec<CamTruth>,
+    pub(super) truths: Vec<CamTruth>,
 }
 
 /// Feeds the instruments every solver step, passes what they produce to the data logger, and
@@ -285,108 +285,12 @@ impl Recorder {
                 self.prev_net.len()
             );
         }
-        let items = &mut self.items;
         for (i, link) in self.links.iter_mut().enumerate() {
-            let f = match truth.transducers.get(i) {
-                Some(&(id, f)) if id == link.id as u32 => f,
-                _ => truth
-                    .transducers
-                    .iter()
-                    .find(|x| x.0 == link.id as u32)
-                    .map(|x| x.1)
-                    .with_context(|| format!("no ground truth for transducer {}", link.id))?,
-            };
-            let Link {
-                sensor,
-                prev,
-                max_since,
-                ..
-            } = link;
-            let (tp, fp) = prev.unwrap_or((t, f));
-            *max_since = max_since.max(f);
-            sensor
-                .update(t, f, |s| {
-                    let tk = s.t_us as f64 * 1e-6;
-                    let truth = if t > tp {
-                        fp + (f - fp) * ((tk - tp) / (t - tp)).clamp(0.0, 1.0)
-                    } else {
-                        f
-                    };
-                    items.push(Item::Sample {
-                        s,
-                        truth,
-                        true_max: *max_since,
-                    });
-                    *max_since = f64::NEG_INFINITY;
-                })
-                .map_err(core_err)
-                .with_context(|| format!("transducer {}", link.id))?;
-            *prev = Some((t, f));
+            let f = true_force(truth, i, link.id)?;
+            link.feed(t, f, &mut self.items)?;
         }
-
-        let b = v3(truth.boulder);
-        let occluders = [Sphere {
-            centre: b,
-            radius: truth.boulder_radius,
-        }];
-        let tp = self.t_prev.unwrap_or(t);
-        let vel = if t > tp {
-            (b - self.prev_boulder) / (t - tp)
-        } else {
-            Vec3::splat(f64::NAN)
-        };
-        for (ci, cam) in self.cams.iter_mut().flatten().enumerate() {
-            let n = 1 + cam.net.len();
-            let mut now = [Vec3::ZERO; MAX_TARGETS];
-            let mut before = [Vec3::ZERO; MAX_TARGETS];
-            now[0] = b;
-            before[0] = self.prev_boulder;
-            for (j, &k) in cam.net.iter().enumerate() {
-                now[1 + j] = v3(truth.net_points[k]);
-                before[1 + j] = self.prev_net[k];
-            }
-            let fps = cam.cfg.fps as f64;
-            if first {
-                // The camera's clock starts at the first instant k/fps ≥ t (as the core's).
-                cam.next_k = (t * fps).ceil().max(0.0) as u64;
-            }
-            loop {
-                let tm = cam.next_k as f64 / fps + cam.cfg.exposure_s / 2.0;
-                if tm > t {
-                    break;
-                }
-                let w = if t > tp {
-                    ((tm - tp) / (t - tp)).clamp(0.0, 1.0)
-                } else {
-                    1.0
-                };
-                let mut ct = CamTruth {
-                    uv: [[f64::NAN; 2]; MAX_TARGETS],
-                    pos: [Vec3::ZERO; MAX_TARGETS],
-                    vel,
-                };
-                for j in 0..n {
-                    let p = before[j] + (now[j] - before[j]) * w;
-                    ct.pos[j] = p;
-                    if let Some((u, v)) = cam.cfg.project(p) {
-                        ct.uv[j] = [u, v];
-                    }
-                }
-                cam.truths.push(ct);
-                cam.next_k += 1;
-            }
-            cam.cam
-                .update(t, &now[..n], &occluders, |f| {
-                    items.push(Item::Camera {
-                        truth: f.counter,
-                        f,
-                        cam: ci as u8,
-                    })
-                })
-                .map_err(core_err)
-                .with_context(|| format!("camera {}", cam.name))?;
-        }
-        self.prev_boulder = b;
+        self.feed_cameras(truth, first)?;
+        self.prev_boulder = v3(truth.boulder);
         for (p, q) in self.prev_net.iter_mut().zip(truth.net_points) {
             *p = v3(*q);
         }
@@ -397,6 +301,37 @@ impl Recorder {
             self.logger.push(item, &self.links, cams)?;
         }
         self.logger.flush_live(t)
+    }
+
+    /// Feeds every camera the boulder and the net points of `truth` (the boulder also as the
+    /// occluder), interpolated from the previous step.
+    fn feed_cameras(&mut self, truth: &GroundTruth, first: bool) -> Result<()> {
+        let t = truth.time_s;
+        let b = v3(truth.boulder);
+        let occluders = [Sphere {
+            centre: b,
+            radius: truth.boulder_radius,
+        }];
+        let tp = self.t_prev.unwrap_or(t);
+        let scene = Scene {
+            t,
+            tp,
+            first,
+            boulder: b,
+            prev_boulder: self.prev_boulder,
+            vel: if t > tp {
+                (b - self.prev_boulder) / (t - tp)
+            } else {
+                Vec3::splat(f64::NAN)
+            },
+            net_points: truth.net_points,
+            prev_net: &self.prev_net,
+            occluders: &occluders,
+        };
+        for (ci, cam) in self.cams.iter_mut().flatten().enumerate() {
+            cam.feed(ci as u8, &scene, &mut self.items)?;
+        }
+        Ok(())
     }
 
     /// Ends the logger's stream and builds the stream file, the tables and the summary.
@@ -411,15 +346,7 @@ impl Recorder {
         }
         let cams = self.cams.unwrap_or_default();
         let s = &self.settings;
-        let g = &s.trigger;
-        let Logged {
-            cals,
-            recorded,
-            event,
-            pre_complete,
-            overwritten,
-            bytes,
-        } = self.logger.finish(
+        let logged = self.logger.finish(
             &self.links,
             &cams,
             self.state_digest,
@@ -428,80 +355,23 @@ impl Recorder {
 
         // Tables and summary.
         let mut tables = Vec::new();
-        let mut summary = Map::new();
-        summary.insert("enabled".into(), true.into());
-        summary.insert("stream".into(), format!("streams/{STREAM_FILE}").into());
-        summary.insert("seed".into(), s.seed.into());
-        summary.insert("stream_bytes".into(), (bytes.len() as u64).into());
-        summary.insert("trigger_enabled".into(), g.enabled.into());
-        summary.insert("triggered".into(), event.is_some().into());
-        if let Some(e) = event {
-            summary.insert("trigger_time_s".into(), (e.t_us as f64 * 1e-6).into());
-            let name = self
-                .links
-                .iter()
-                .find(|l| l.id == e.sensor)
-                .map_or(String::new(), |l| l.name.clone());
-            summary.insert("trigger_sensor".into(), name.into());
-            summary.insert("pre_trigger_complete".into(), pre_complete.into());
-            let first = recorded.first().map_or(e.t_us, |x| x.timestamp_us());
-            summary.insert(
-                "recorded_pre_trigger_s".into(),
-                ((e.t_us - first.min(e.t_us)) as f64 * 1e-6).into(),
-            );
-            if overwritten > 0 {
-                summary.insert("pre_trigger_overwritten".into(), overwritten.into());
-            }
-        }
-        let trigger_s = event.map(|e| e.t_us as f64 * 1e-6);
-
+        let mut summary = stream_summary(s, &self.links, &logged);
+        let trigger_s = logged.event.map(|e| e.t_us as f64 * 1e-6);
         transducer_tables(
             &self.links,
-            &cals,
-            &recorded,
+            &logged.cals,
+            &logged.recorded,
             &mut tables,
             &mut summary,
             trigger_s,
         );
         for (ci, cam) in cams.iter().enumerate() {
-            let mut t = Table::new(
-                &format!("camera_{}", cam.key),
-                &[
-                    "timestamp_us",
-                    "target",
-                    "u_px",
-                    "v_px",
-                    "flags",
-                    "true_u_px",
-                    "true_v_px",
-                ],
-            );
-            let sub = cam.cfg.subpixel as f64;
-            for it in &recorded {
-                if let Item::Camera { f, cam: c, truth } = it {
-                    if *c as usize != ci {
-                        continue;
-                    }
-                    let tr = cam.truths.get(*truth as usize);
-                    for (j, o) in f.targets.iter().enumerate() {
-                        let [tu, tv] = tr.map_or([f64::NAN; 2], |x| x.uv[j]);
-                        t.push(vec![
-                            f.t_us as f64,
-                            j as f64,
-                            o.u as f64 / sub,
-                            o.v as f64 / sub,
-                            o.flags as f64,
-                            tu,
-                            tv,
-                        ]);
-                    }
-                }
-            }
-            tables.push(t);
+            tables.push(camera_table(ci, cam, &logged.recorded));
         }
         if let Some((ci, side)) = cams.iter().enumerate().find(|(_, c)| c.key == "side") {
             let info = side.cam.info(side.name);
-            let frames: Vec<(&CameraFrame, Option<&CamTruth>)> = recorded
+            let frames: Vec<(&CameraFrame, Option<&CamTruth>)> = logged
+                .recorded
                 .iter()
                 .filter_map(|it| match it {
                     Item::Camera { f, cam, truth } if *cam as usize == ci => {
@@ -524,9 +394,162 @@ impl Recorder {
             summary.insert("tracking".into(), Value::Object(fields));
         }
         Ok(Recording {
-            streams: vec![(STREAM_FILE.to_string(), bytes)],
+            streams: vec![(STREAM_FILE.to_string(), logged.bytes)],
             tables,
             summary,
         })
     }
+}
+
+/// The true force of the transducer with stream id `id`, the `i`-th of the recorder's links:
+/// at index `i` of `truth.transducers` when the experiment lists them in the same order.
+fn true_force(truth: &GroundTruth, i: usize, id: u16) -> Result<f64> {
+    match truth.transducers.get(i) {
+        Some(&(tid, f)) if tid == id as u32 => Ok(f),
+        _ => truth
+            .transducers
+            .iter()
+            .find(|x| x.0 == id as u32)
+            .map(|x| x.1)
+            .with_context(|| format!("no ground truth for transducer {id}")),
+    }
+}
+
+impl Link {
+    /// Feeds the true force `f` at `t`; its samples, with the truth at their instants, go to
+    /// `items`.
+    fn feed(&mut self, t: f64, f: f64, items: &mut Vec<Item>) -> Result<()> {
+        let Link {
+            id,
+            sensor,
+            prev,
+            max_since,
+            ..
+        } = self;
+        let (tp, fp) = prev.unwrap_or((t, f));
+        *max_since = max_since.max(f);
+        sensor
+            .update(t, f, |s| {
+                let tk = s.t_us as f64 * 1e-6;
+                let truth = if t > tp {
+                    fp + (f - fp) * ((tk - tp) / (t - tp)).clamp(0.0, 1.0)
+                } else {
+                    f
+                };
+                items.push(Item::Sample {
+                    s,
+                    truth,
+                    true_max: *max_since,
+                });
+                *max_since = f64::NEG_INFINITY;
+            })
+            .map_err(core_err)
+            .with_context(|| format!("transducer {id}"))?;
+        *prev = Some((t, f));
+        Ok(())
+    }
+}
+
+/// What the cameras see at one step, and at the step before.
+struct Scene<'a> {
+    /// Time of this step and of the previous one (the same at the first step), s.
+    t: f64,
+    tp: f64,
+    /// The first step: the cameras' clocks start.
+    first: bool,
+    boulder: Vec3,
+    prev_boulder: Vec3,
+    /// Boulder velocity, m/s (NaN at the first step).
+    vel: Vec3,
+    net_points: &'a [[f64; 3]],
+    prev_net: &'a [Vec3],
+    occluders: &'a [Sphere],
+}
+
+impl Cam {
+    /// Feeds the camera (number `ci` of the recorder's) one step of `scene`: the truths of
+    /// the frames whose mid-exposure fell within the step, then the frames it takes to
+    /// `items`.
+    fn feed(&mut self, ci: u8, scene: &Scene<'_>, items: &mut Vec<Item>) -> Result<()> {
+        let n = 1 + self.net.len();
+        let mut now = [Vec3::ZERO; MAX_TARGETS];
+        let mut before = [Vec3::ZERO; MAX_TARGETS];
+        now[0] = scene.boulder;
+        before[0] = scene.prev_boulder;
+        for (j, &k) in self.net.iter().enumerate() {
+            now[1 + j] = v3(scene.net_points[k]);
+            before[1 + j] = scene.prev_net[k];
+        }
+        let fps = self.cfg.fps as f64;
+        if scene.first {
+            // The camera's clock starts at the first instant k/fps ≥ t (as the core's).
+            self.next_k = (scene.t * fps).ceil().max(0.0) as u64;
+        }
+        let (t, tp) = (scene.t, scene.tp);
+        loop {
+            let tm = self.next_k as f64 / fps + self.cfg.exposure_s / 2.0;
+            if tm > t {
+                break;
+            }
+            let w = if t > tp {
+                ((tm - tp) / (t - tp)).clamp(0.0, 1.0)
+            } else {
+                1.0
+            };
+            let mut ct = CamTruth {
+                uv: [[f64::NAN; 2]; MAX_TARGETS],
+                pos: [Vec3::ZERO; MAX_TARGETS],
+                vel: scene.vel,
+            };
+            for j in 0..n {
+                let p = before[j] + (now[j] - before[j]) * w;
+                ct.pos[j] = p;
+                if let Some((u, v)) = self.cfg.project(p) {
+                    ct.uv[j] = [u, v];
+                }
+            }
+            self.truths.push(ct);
+            self.next_k += 1;
+        }
+        self.cam
+            .update(t, &now[..n], scene.occluders, |f| {
+                items.push(Item::Camera {
+                    truth: f.counter,
+                    f,
+                    cam: ci,
+                })
+            })
+            .map_err(core_err)
+            .with_context(|| format!("camera {}", self.name))?;
+        Ok(())
+    }
+}
+
+/// The summary keys of the stream and its trigger.
+fn stream_summary(s: &InstrumentSettings, links: &[Link], logged: &Logged) -> Map<String, Value> {
+    let mut summary = Map::new();
+    summary.insert("enabled".into(), true.into());
+    summary.insert("stream".into(), format!("streams/{STREAM_FILE}").into());
+    summary.insert("seed".into(), s.seed.into());
+    summary.insert("stream_bytes".into(), (logged.bytes.len() as u64).into());
+    summary.insert("trigger_enabled".into(), s.trigger.enabled.into());
+    summary.insert("triggered".into(), logged.event.is_some().into());
+    if let Some(e) = logged.event {
+        summary.insert("trigger_time_s".into(), (e.t_us as f64 * 1e-6).into());
+        let name = links
+            .iter()
+            .find(|l| l.id == e.sensor)
+            .map_or(String::new(), |l| l.name.clone());
+        summary.insert("trigger_sensor".into(), name.into());
+        summary.insert("pre_trigger_complete".into(), logged.pre_complete.into());
+        let first = logged.recorded.first().map_or(e.t_us, |x| x.timestamp_us());
+        summary.insert(
+            "recorded_pre_trigger_s".into(),
+            ((e.t_us - first.min(e.t_us)) as f64 * 1e-6).into(),
+        );
+        if logged.overwritten > 0 {
+            summary.insert("pre_trigger_overwritten".into(), logged.overwritten.into());
+        }
+    }
+    summary
 }

@@ -98,6 +98,45 @@ pub(super) fn transducer_tables(
     summary.insert("transducers".into(), Value::Object(per));
 }
 
+/// The `camera_<key>` table of camera number `ci`: each recorded frame's targets, measured
+/// beside the true projection.
+pub(super) fn camera_table(ci: usize, cam: &Cam, recorded: &[Item]) -> Table {
+    let mut t = Table::new(
+        &format!("camera_{}", cam.key),
+        &[
+            "timestamp_us",
+            "target",
+            "u_px",
+            "v_px",
+            "flags",
+            "true_u_px",
+            "true_v_px",
+        ],
+    );
+    let sub = cam.cfg.subpixel as f64;
+    for it in recorded {
+        if let Item::Camera { f, cam: c, truth } = it {
+            if *c as usize != ci {
+                continue;
+            }
+            let tr = cam.truths.get(*truth as usize);
+            for (j, o) in f.targets.iter().enumerate() {
+                let [tu, tv] = tr.map_or([f64::NAN; 2], |x| x.uv[j]);
+                t.push(vec![
+                    f.t_us as f64,
+                    j as f64,
+                    o.u as f64 / sub,
+                    o.v as f64 / sub,
+                    o.flags as f64,
+                    tu,
+                    tv,
+                ]);
+            }
+        }
+    }
+    t
+}
+
 /// Where the ray through pixel `(u, v)` of a camera (as its stream header describes it) meets
 /// the plane through `origin` normal to the camera's optical axis.
 pub(super) fn back_project(info: &CameraInfo, origin: Vec3, u: f64, v: f64) -> Option<Vec3> {
