@@ -11,7 +11,7 @@ use ringnet_core::model::tensile::{
     RopeTensileParams,
 };
 use ringnet_core::VecStorage;
-use ringnet_core::{BondLaw, Capacity, Params, Vec3, World};
+use ringnet_core::{BondLaw, Capacity, Energy, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 
@@ -106,51 +106,14 @@ pub fn run_ring(
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
     let mut ticker = Ticker::new(2000);
     let mut out = RunOutput::default();
-    let (mut peak, mut peak_disp, mut max_ratio) = (0.0f64, 0.0f64, 0.0f64);
-    let mut broke: Option<(f64, f64, f64)> = None;
-    // The breaking bonds' combined stress (the seed's criterion) and axial force (the
-    // hinged law's).
-    let (mut break_stress, mut break_axial): (f64, f64) = (0.0, 0.0);
-    // The links at the highest bar force before any bond broke, and that force.
-    let (mut links_at_peak, mut link_peak): (Vec<LinkForces>, f64) = (Vec::new(), 0.0);
+    let mut pull = Pull::default();
     let total_steps = (run.duration_s / dt).ceil() as u64;
     for step in 1..=total_steps {
         world.step_with(ctl.executor).map_err(core_err)?;
         let disp = world.position(top[0]).y - y0;
         let force = -top.iter().map(|&i| world.node(i).force.y).sum::<f64>();
-        if force > peak {
-            peak = force;
-            peak_disp = disp;
-            if broke.is_none() && layout.net.rings() > 1 {
-                links_at_peak = link_forces(&world, &layout.net);
-                link_peak = force;
-            }
-        }
         let e = world.energy();
-        if world.stats().bonds_broken > 0 && broke.is_none() {
-            broke = Some((world.time(), disp, force));
-            for (k, b) in world.bonds().iter().enumerate() {
-                if b.broken {
-                    if let BondLaw::Beam(beam) = b.law {
-                        let (a, i, r) = (
-                            beam.params.area(),
-                            beam.params.inertia(),
-                            beam.params.radius,
-                        );
-                        let l = world.bond_loads(k);
-                        break_stress =
-                            break_stress.max(l.axial / a + r * l.bending_a.max(l.bending_b) / i);
-                        break_axial = break_axial.max(l.axial);
-                    }
-                }
-            }
-        }
-        // Quasi-static check once the ring carries load (strain energy above 10 mJ: before
-        // that the ring only swings into place and kinetic energy of its carried motion
-        // dominates any ratio).
-        if broke.is_none() && e.bond_strain > 1e-2 {
-            max_ratio = max_ratio.max(e.kinetic / e.bond_strain);
-        }
+        pull.observe(&world, &layout.net, disp, force, &e);
         if step % every == 0 {
             curve.push(vec![disp, force]);
             series.push(vec![
@@ -162,7 +125,7 @@ pub fn run_ring(
                 world.bonds_broken() as f64,
             ]);
         }
-        if let Some((t, _, _)) = broke {
+        if let Some((t, _, _)) = pull.broke {
             if world.time() > t + 20.0 * run.output_interval_s {
                 break;
             }
@@ -172,18 +135,112 @@ pub fn run_ring(
             break;
         }
     }
+    out.summary = ring_summary(&world, p, dt, &pull, &curve);
+    out.plots.push(PlotSpec {
+        file: "force_displacement.png".into(),
+        title: "Ring tensile test".into(),
+        x_label: "displacement (m)".into(),
+        y_label: "force (N)".into(),
+        curves: vec![Curve {
+            table: "force_displacement".into(),
+            x: "displacement_m".into(),
+            y: "force_n".into(),
+            label: "force on the moving bar".into(),
+            band: None,
+        }],
+    });
+    out.tables.push(curve);
+    out.tables.push(series);
+    Ok(out)
+}
+
+/// What a ring pull tracks from step to step.
+#[derive(Default)]
+struct Pull {
+    /// The highest bar force, N, and the displacement there, m.
+    peak: f64,
+    peak_disp: f64,
+    /// The largest ratio of kinetic to strain energy while the rings carry load, unbroken.
+    max_ratio: f64,
+    /// (time, displacement, force) when the first bond broke.
+    broke: Option<(f64, f64, f64)>,
+    /// The breaking bonds' combined stress (the seed's criterion) and axial force (the
+    /// hinged law's).
+    break_stress: f64,
+    break_axial: f64,
+    /// The links at the highest bar force before any bond broke, and that force.
+    links_at_peak: Vec<LinkForces>,
+    link_peak: f64,
+}
+
+impl Pull {
+    /// Tracks one step: the bar `force` at displacement `disp`, the energies `e`.
+    fn observe(&mut self, world: &World<'_>, net: &NetIndex, disp: f64, force: f64, e: &Energy) {
+        if force > self.peak {
+            self.peak = force;
+            self.peak_disp = disp;
+            if self.broke.is_none() && net.rings() > 1 {
+                self.links_at_peak = link_forces(world, net);
+                self.link_peak = force;
+            }
+        }
+        if world.stats().bonds_broken > 0 && self.broke.is_none() {
+            self.broke = Some((world.time(), disp, force));
+            for (k, b) in world.bonds().iter().enumerate() {
+                if b.broken {
+                    if let BondLaw::Beam(beam) = b.law {
+                        let (a, i, r) = (
+                            beam.params.area(),
+                            beam.params.inertia(),
+                            beam.params.radius,
+                        );
+                        let l = world.bond_loads(k);
+                        self.break_stress = self
+                            .break_stress
+                            .max(l.axial / a + r * l.bending_a.max(l.bending_b) / i);
+                        self.break_axial = self.break_axial.max(l.axial);
+                    }
+                }
+            }
+        }
+        // Quasi-static check once the ring carries load (strain energy above 10 mJ: before
+        // that the ring only swings into place and kinetic energy of its carried motion
+        // dominates any ratio).
+        if self.broke.is_none() && e.bond_strain > 1e-2 {
+            self.max_ratio = self.max_ratio.max(e.kinetic / e.bond_strain);
+        }
+    }
+}
+
+/// The summary of a ring pull: peak and breaking loads, the stiffnesses from the
+/// force–displacement `curve`, the quasi-static check, the links at the peak.
+fn ring_summary(
+    world: &World<'_>,
+    p: &RingTensileParams,
+    dt: f64,
+    pull: &Pull,
+    curve: &Table,
+) -> Map<String, Value> {
     let xs: Vec<f64> = curve.rows.iter().map(|r| r[0]).collect();
     let ys: Vec<f64> = curve.rows.iter().map(|r| r[1]).collect();
-    let end = broke.map(|b| b.1).unwrap_or(peak_disp);
+    let broke = pull.broke;
+    let end = broke.map(|b| b.1).unwrap_or(pull.peak_disp);
     let soft = slope(&xs, &ys, 0.05 * end, 0.3 * end);
     let stiff = slope(&xs, &ys, 0.9 * end, 0.995 * end);
+    let if_broken = |x: f64| {
+        if broke.is_some() {
+            json!(x)
+        } else {
+            Value::Null
+        }
+    };
     let mut s = Map::new();
     s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
     s.insert("steps".into(), json!(world.steps()));
     s.insert("simulated_s".into(), json!(world.time()));
     s.insert("dt_s".into(), json!(dt));
-    s.insert("peak_force_n".into(), json!(peak));
-    s.insert("displacement_at_peak_m".into(), json!(peak_disp));
+    s.insert("peak_force_n".into(), json!(pull.peak));
+    s.insert("displacement_at_peak_m".into(), json!(pull.peak_disp));
     s.insert("bonds_broken".into(), json!(world.bonds_broken()));
     s.insert(
         "breaking_force_n".into(),
@@ -193,22 +250,8 @@ pub fn run_ring(
         "breaking_displacement_m".into(),
         broke.map(|b| json!(b.1)).unwrap_or(Value::Null),
     );
-    s.insert(
-        "breaking_stress_pa".into(),
-        if broke.is_some() {
-            json!(break_stress)
-        } else {
-            Value::Null
-        },
-    );
-    s.insert(
-        "breaking_axial_force_n".into(),
-        if broke.is_some() {
-            json!(break_axial)
-        } else {
-            Value::Null
-        },
-    );
+    s.insert("breaking_stress_pa".into(), if_broken(pull.break_stress));
+    s.insert("breaking_axial_force_n".into(), if_broken(pull.break_axial));
     s.insert("ring_law".into(), json!(p.ring.law));
     s.insert(
         "tensile_strength_pa".into(),
@@ -230,8 +273,9 @@ pub fn run_ring(
             _ => Value::Null,
         },
     );
-    s.insert("max_kinetic_to_strain".into(), json!(max_ratio));
-    let links: Vec<Value> = links_at_peak
+    s.insert("max_kinetic_to_strain".into(), json!(pull.max_ratio));
+    let links: Vec<Value> = pull
+        .links_at_peak
         .iter()
         .map(|l| {
             json!({
@@ -243,24 +287,8 @@ pub fn run_ring(
         })
         .collect();
     s.insert("links_at_peak".into(), Value::Array(links));
-    s.insert("links_at_peak_force_n".into(), json!(link_peak));
-    out.summary = s;
-    out.plots.push(PlotSpec {
-        file: "force_displacement.png".into(),
-        title: "Ring tensile test".into(),
-        x_label: "displacement (m)".into(),
-        y_label: "force (N)".into(),
-        curves: vec![Curve {
-            table: "force_displacement".into(),
-            x: "displacement_m".into(),
-            y: "force_n".into(),
-            label: "force on the moving bar".into(),
-            band: None,
-        }],
-    });
-    out.tables.push(curve);
-    out.tables.push(series);
-    Ok(out)
+    s.insert("links_at_peak_force_n".into(), json!(pull.link_peak));
+    s
 }
 
 /// The forces between two linked rings of a group at one step: what a transducer reads (the
