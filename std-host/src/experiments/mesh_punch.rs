@@ -18,7 +18,7 @@ use ringnet_core::model::punch::PunchParams;
 use ringnet_core::model::punch::{build_punch, platter_speed, punch_capacity, PunchLayout};
 use ringnet_core::model::punch::{push_time, ramp_time};
 use ringnet_core::{BondLaw, Motion, Params, Vec3, VecStorage, World};
-use serde_json::{json, Map};
+use serde_json::{json, Map, Value};
 
 /// Travel fraction from which the quasi-static ratio is checked.
 const CHECK_FROM: f64 = 0.1;
@@ -67,14 +67,22 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
     let dt = set_time_step(&mut world, params(p), run)?;
     let platter = layout.platter as usize;
     let x0 = world.position(platter).x;
-    let heads: Vec<(usize, Vec3)> = layout
-        .posts
-        .iter()
-        .flatten()
-        .map(|post| (post.head as usize, world.position(post.head as usize)))
-        .collect();
-    let wires =
-        layout.mesh.first_bond as usize..(layout.mesh.first_bond + layout.mesh.bonds) as usize;
+    let mut push = Push {
+        heads: layout
+            .posts
+            .iter()
+            .flatten()
+            .map(|post| (post.head as usize, world.position(post.head as usize)))
+            .collect(),
+        wires: layout.mesh.first_bond as usize
+            ..(layout.mesh.first_bond + layout.mesh.bonds) as usize,
+        work: 0.0,
+        last_force: 0.0,
+        last_x: 0.0,
+        ratio_max: 0.0,
+        max_tension: 0.0,
+        max_head: 0.0,
+    };
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
     let mut series = Table::new(
         "timeseries",
@@ -93,8 +101,6 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         .map(|f| (f / dt).round().max(1.0) as u64);
     let mut out = RunOutput::default();
     let mut ticker = Ticker::new(2000);
-    let (mut work, mut last_force, mut last_x) = (0.0f64, 0.0f64, 0.0f64);
-    let (mut ratio_max, mut max_tension, mut max_head) = (0.0f64, 0.0f64, 0.0f64);
     let mut speed_level = -1i64;
     let total_steps = (run.duration_s / dt).ceil() as u64;
     let mut step = 0u64;
@@ -103,47 +109,17 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         if x >= p.push_m {
             break;
         }
-        // The ramp in 20 speed levels (each change re-prepares the model), each at the ramp's
-        // speed at the middle of its interval.
-        let t = world.time();
-        let tr = ramp_time(p);
-        let level = if t >= tr { 20 } else { (20.0 * t / tr) as i64 };
-        if level != speed_level {
-            speed_level = level;
-            let v = if level >= 20 {
-                p.push_speed_mps
-            } else {
-                platter_speed(p, (level as f64 + 0.5) / 20.0 * tr)
-            };
-            world
-                .edit_node(platter, |n| {
-                    n.motion = Motion::Prescribed {
-                        velocity: [v, 0.0, 0.0],
-                        angular_velocity: [0.0; 3],
-                    }
-                })
-                .map_err(core_err)?;
-        }
+        set_ramp_speed(&mut world, p, platter, &mut speed_level)?;
         world.step_with(ctl.executor).map_err(core_err)?;
         step += 1;
         let x = world.position(platter).x - x0;
         let force = -world.node(platter).force.x;
-        work += 0.5 * (force + last_force) * (x - last_x);
-        (last_force, last_x) = (force, x);
+        push.add_work(x, force);
         if step.is_multiple_of(every) {
             let kinetic = world.kinetic_energy();
-            let ratio = if work > 0.0 { kinetic / work } else { 0.0 };
-            if x >= CHECK_FROM * p.push_m {
-                ratio_max = ratio_max.max(ratio);
-            }
-            for i in wires.clone() {
-                max_tension = max_tension.max(world.bond_axial(i));
-            }
-            for (h, at) in &heads {
-                max_head = max_head.max((world.position(*h) - *at).length());
-            }
+            let ratio = push.row(&world, p, x, kinetic);
             curve.push(vec![x, force]);
-            series.push(vec![world.time(), x, force, work, kinetic, ratio]);
+            series.push(vec![world.time(), x, force, push.work, kinetic, ratio]);
         }
         if frame_every.is_some_and(|f| step.is_multiple_of(f)) {
             out.frames.push(frame(&world, &layout));
@@ -154,53 +130,8 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         }
     }
     out.frames.push(frame(&world, &layout));
-    let xs: Vec<f64> = curve.rows.iter().map(|r| r[0]).collect();
-    let ys: Vec<f64> = curve.rows.iter().map(|r| r[1]).collect();
-    let travel = xs.last().copied().unwrap_or(0.0);
-    let final_force = ys.last().copied().unwrap_or(0.0);
-    let d = p.platter_diameter();
-    let plateau = p.mesh.wire_plateau_n;
-    // A double twist is two wires: its plateau is twice a wire's.
-    let wires_over = wires
-        .clone()
-        .filter(|&i| {
-            let cap = match world.bonds()[i].law {
-                BondLaw::MeshWire(w) => w.params.plateau_force,
-                _ => plateau,
-            };
-            world.bond_axial(i) > 1.05 * cap
-        })
-        .count();
-    let quasi_static_ok = ratio_max <= KINETIC_LIMIT;
-    let mut s = Map::new();
-    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
-    s.insert("steps".into(), json!(world.steps()));
-    s.insert("simulated_s".into(), json!(world.time()));
-    s.insert("dt_s".into(), json!(dt));
-    s.insert("wall_s".into(), json!(started.elapsed().as_secs_f64()));
-    s.insert("nodes".into(), json!(world.node_count()));
-    s.insert("bonds".into(), json!(world.bonds().len()));
-    s.insert("post_case".into(), json!(p.post_case));
-    s.insert("posts".into(), json!(p.posts));
-    s.insert("platter_diameter_m".into(), json!(d));
-    s.insert("platter_ratio".into(), json!(p.platter_ratio));
-    s.insert("travel_m".into(), json!(travel));
-    s.insert(
-        "initial_stiffness_n_per_m".into(),
-        json!(slope(&xs, &ys, 0.0, 0.1)),
-    );
-    s.insert("final_force_n".into(), json!(final_force));
-    s.insert(
-        "final_force_over_diameter_n_per_m".into(),
-        json!(final_force / d),
-    );
-    s.insert("max_wire_tension_n".into(), json!(max_tension));
-    s.insert("wires_over_plateau_5pct".into(), json!(wires_over));
-    s.insert("max_post_head_deflection_m".into(), json!(max_head));
-    s.insert("external_work_j".into(), json!(work));
-    s.insert("kinetic_over_work_max".into(), json!(ratio_max));
-    s.insert("quasi_static_ok".into(), json!(quasi_static_ok));
-    out.summary = s;
+    out.summary = punch_summary(&world, p, dt, started, &push, &curve);
+    let quasi_static_ok = push.ratio_max <= KINETIC_LIMIT;
     out.plots.push(PlotSpec {
         file: "force_displacement.png".into(),
         title: format!(
@@ -224,10 +155,148 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
             "warning: the punch test was not quasi-static: kinetic energy reached {:.2} % of \
              the external work (limit 1 %; summary.json: quasi_static_ok = false); lower \
              model.push_speed_mps or model.mesh.mass_scale",
-            100.0 * ratio_max
+            100.0 * push.ratio_max
         );
     }
     Ok(out)
+}
+
+/// Sets the platter's speed for the present time: the ramp in 20 speed levels (each change
+/// re-prepares the model), each at the ramp's speed at the middle of its interval, then the
+/// push speed. `level` is the level set last (−1 before the first).
+fn set_ramp_speed(
+    world: &mut World<'_>,
+    p: &PunchParams,
+    platter: usize,
+    level: &mut i64,
+) -> Result<()> {
+    let t = world.time();
+    let tr = ramp_time(p);
+    let now = if t >= tr { 20 } else { (20.0 * t / tr) as i64 };
+    if now != *level {
+        *level = now;
+        let v = if now >= 20 {
+            p.push_speed_mps
+        } else {
+            platter_speed(p, (now as f64 + 0.5) / 20.0 * tr)
+        };
+        world
+            .edit_node(platter, |n| {
+                n.motion = Motion::Prescribed {
+                    velocity: [v, 0.0, 0.0],
+                    angular_velocity: [0.0; 3],
+                }
+            })
+            .map_err(core_err)?;
+    }
+    Ok(())
+}
+
+/// What a punch tracks from step to step.
+struct Push {
+    /// The post heads and their first positions.
+    heads: Vec<(usize, Vec3)>,
+    /// The panel's wire bonds.
+    wires: std::ops::Range<usize>,
+    /// External work on the platter, J (trapezoid rule, every step), and the force and
+    /// travel of the previous step.
+    work: f64,
+    last_force: f64,
+    last_x: f64,
+    /// The largest kinetic energy over work from `CHECK_FROM` of the push on.
+    ratio_max: f64,
+    /// The largest wire tension, N, and post-head deflection, m, at the output rows.
+    max_tension: f64,
+    max_head: f64,
+}
+
+impl Push {
+    /// Adds the work of one step that ended at travel `x` with the platter's reaction `force`.
+    fn add_work(&mut self, x: f64, force: f64) {
+        self.work += 0.5 * (force + self.last_force) * (x - self.last_x);
+        (self.last_force, self.last_x) = (force, x);
+    }
+
+    /// Tracks an output row at travel `x`; returns the row's kinetic energy over work.
+    fn row(&mut self, world: &World<'_>, p: &PunchParams, x: f64, kinetic: f64) -> f64 {
+        let ratio = if self.work > 0.0 {
+            kinetic / self.work
+        } else {
+            0.0
+        };
+        if x >= CHECK_FROM * p.push_m {
+            self.ratio_max = self.ratio_max.max(ratio);
+        }
+        for i in self.wires.clone() {
+            self.max_tension = self.max_tension.max(world.bond_axial(i));
+        }
+        for (h, at) in &self.heads {
+            self.max_head = self.max_head.max((world.position(*h) - *at).length());
+        }
+        ratio
+    }
+}
+
+/// The summary of a punch begun at `started`: the model, the force–travel
+/// `curve`'s figures, the wires, the post heads and the quasi-static check.
+fn punch_summary(
+    world: &World<'_>,
+    p: &PunchParams,
+    dt: f64,
+    started: std::time::Instant,
+    push: &Push,
+    curve: &Table,
+) -> Map<String, Value> {
+    let xs: Vec<f64> = curve.rows.iter().map(|r| r[0]).collect();
+    let ys: Vec<f64> = curve.rows.iter().map(|r| r[1]).collect();
+    let travel = xs.last().copied().unwrap_or(0.0);
+    let final_force = ys.last().copied().unwrap_or(0.0);
+    let d = p.platter_diameter();
+    let plateau = p.mesh.wire_plateau_n;
+    // A double twist is two wires: its plateau is twice a wire's.
+    let wires_over = push
+        .wires
+        .clone()
+        .filter(|&i| {
+            let cap = match world.bonds()[i].law {
+                BondLaw::MeshWire(w) => w.params.plateau_force,
+                _ => plateau,
+            };
+            world.bond_axial(i) > 1.05 * cap
+        })
+        .count();
+    let mut s = Map::new();
+    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
+    s.insert("steps".into(), json!(world.steps()));
+    s.insert("simulated_s".into(), json!(world.time()));
+    s.insert("dt_s".into(), json!(dt));
+    s.insert("wall_s".into(), json!(started.elapsed().as_secs_f64()));
+    s.insert("nodes".into(), json!(world.node_count()));
+    s.insert("bonds".into(), json!(world.bonds().len()));
+    s.insert("post_case".into(), json!(p.post_case));
+    s.insert("posts".into(), json!(p.posts));
+    s.insert("platter_diameter_m".into(), json!(d));
+    s.insert("platter_ratio".into(), json!(p.platter_ratio));
+    s.insert("travel_m".into(), json!(travel));
+    s.insert(
+        "initial_stiffness_n_per_m".into(),
+        json!(slope(&xs, &ys, 0.0, 0.1)),
+    );
+    s.insert("final_force_n".into(), json!(final_force));
+    s.insert(
+        "final_force_over_diameter_n_per_m".into(),
+        json!(final_force / d),
+    );
+    s.insert("max_wire_tension_n".into(), json!(push.max_tension));
+    s.insert("wires_over_plateau_5pct".into(), json!(wires_over));
+    s.insert("max_post_head_deflection_m".into(), json!(push.max_head));
+    s.insert("external_work_j".into(), json!(push.work));
+    s.insert("kinetic_over_work_max".into(), json!(push.ratio_max));
+    s.insert(
+        "quasi_static_ok".into(),
+        json!(push.ratio_max <= KINETIC_LIMIT),
+    );
+    s
 }
 
 /// A ParaView frame: the panel, selvedge and posts as lines with their axial force (the
