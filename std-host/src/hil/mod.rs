@@ -342,21 +342,49 @@ fn conclude(opts: &HilOptions, msg: &mut dyn Write, p: Played) -> anyhow::Result
             .find(|(f, _)| matches!(f, Frame::Event(_)))
             .map(|(_, t)| *t)
     });
-    let reply_after_s = arrival.map(|t| t.duration_since(started).as_secs_f64());
     let since_end = |t: Instant| match t.checked_duration_since(ended) {
         Some(d) => d.as_secs_f64(),
         None => -ended.duration_since(t).as_secs_f64(),
     };
-    let reply_after_end_s = arrival.map(since_end);
-    if let (Some(t), Some(e)) = (reply_after_s, reply_after_end_s) {
+    let mut out = HilOutcome {
+        play,
+        received,
+        event,
+        host_monitor,
+        host_peaks,
+        reply_after_s: arrival.map(|t| t.duration_since(started).as_secs_f64()),
+        reply_after_end_s: arrival.map(since_end),
+        live,
+        report: Value::Null,
+    };
+    write_reply(msg, &out)?;
+    out.report = report_json(opts, &sent, &out)?;
+    if let Some(path) = &opts.report {
+        let text = serde_json::to_string_pretty(&out.report)? + "\n";
+        atomic::write_bytes(path, text.as_bytes())?;
+        writeln!(msg, "report written to {}", path.display())?;
+    }
+    if opts.expect_reply && out.event.is_none() {
+        bail!(
+            "no Event frame came back within {:?} of the stream's end (--expect-reply)",
+            opts.reply_timeout
+        );
+    }
+    Ok(out)
+}
+
+/// The messages about what came back: when the event report arrived, the frames received,
+/// and the event compared with the host's monitor (or the host's onset alone).
+fn write_reply(msg: &mut dyn Write, o: &HilOutcome) -> anyhow::Result<()> {
+    if let (Some(t), Some(e)) = (o.reply_after_s, o.reply_after_end_s) {
         writeln!(
             msg,
             "event report arrived {t:.3} s after the first byte, {e:.3} s after the stream's \
              end: the stream reached the firmware at {:.2}× real time",
-            play.simulated_s / t
+            o.play.simulated_s / t
         )?;
     }
-    if let Some(r) = &received {
+    if let Some(r) = &o.received {
         writeln!(
             msg,
             "received {} bytes: {} frames, {} bad{}",
@@ -371,25 +399,31 @@ fn conclude(opts: &HilOptions, msg: &mut dyn Write, p: Played) -> anyhow::Result
             }
         }
     }
-    if let Some(e) = &event {
-        write_event(msg, e, &host_monitor, &host_peaks, play.accounting.as_ref())?;
+    let host = &o.host_monitor;
+    if let Some(e) = &o.event {
+        write_event(msg, e, host, &o.host_peaks, o.play.accounting.as_ref())?;
     } else {
         writeln!(
             msg,
             "host monitor on the frames sent: onset {}",
-            if host_monitor.triggered {
+            if host.triggered {
                 format!(
                     "{:.6} s on sensor {}",
-                    host_monitor.onset_us as f64 * 1e-6,
-                    host_monitor.onset_sensor
+                    host.onset_us as f64 * 1e-6,
+                    host.onset_sensor
                 )
             } else {
                 "none".into()
             }
         )?;
     }
+    Ok(())
+}
 
-    let live_json = live
+/// The JSON report of a play of `sent` (its `report` field left out).
+fn report_json(opts: &HilOptions, sent: &Sent, o: &HilOutcome) -> anyhow::Result<Value> {
+    let live_json = o
+        .live
         .as_ref()
         .map(|l| -> anyhow::Result<Value> {
             let mut v = serde_json::to_value(l)?;
@@ -399,7 +433,7 @@ fn conclude(opts: &HilOptions, msg: &mut dyn Write, p: Played) -> anyhow::Result
             Ok(v)
         })
         .transpose()?;
-    let report = json!({
+    Ok(json!({
         "source": opts.source.display().to_string(),
         "link": opts.link.to_string(),
         "speed": play_speed_json(opts.speed),
@@ -410,45 +444,23 @@ fn conclude(opts: &HilOptions, msg: &mut dyn Write, p: Played) -> anyhow::Result
             "duration_s": sent.duration_s,
             "filtered_out": sent.filtered_out,
         },
-        "play": serde_json::to_value(&play)?,
+        "play": serde_json::to_value(&o.play)?,
         "live": live_json,
         "fault_config": opts.faults.map(serde_json::to_value).transpose()?,
-        "received": received.as_ref().map(|r| json!({
+        "received": o.received.as_ref().map(|r| json!({
             "bytes": r.bytes.len(), "decoder": stats_json(&r.stats), "closed": r.closed,
             "error": r.error,
             "frames": r.frames.iter().filter(|f| !matches!(f, Frame::Event(_)))
                 .map(|f| format!("{f:?}")).collect::<Vec<_>>(),
         })),
-        "event": event.as_ref().map(serde_json::to_value).transpose()?,
-        "reply_after_s": reply_after_s,
-        "reply_after_end_s": reply_after_end_s,
-        "host_monitor": serde_json::to_value(&host_monitor)?,
-        "host_peaks": host_peaks.iter().map(|(id, (p, t))| (id.to_string(), json!({
+        "event": o.event.as_ref().map(serde_json::to_value).transpose()?,
+        "reply_after_s": o.reply_after_s,
+        "reply_after_end_s": o.reply_after_end_s,
+        "host_monitor": serde_json::to_value(&o.host_monitor)?,
+        "host_peaks": o.host_peaks.iter().map(|(id, (p, t))| (id.to_string(), json!({
             "peak": p, "t_us": t,
         }))).collect::<serde_json::Map<_, _>>(),
-    });
-    if let Some(path) = &opts.report {
-        let text = serde_json::to_string_pretty(&report)? + "\n";
-        atomic::write_bytes(path, text.as_bytes())?;
-        writeln!(msg, "report written to {}", path.display())?;
-    }
-    if opts.expect_reply && event.is_none() {
-        bail!(
-            "no Event frame came back within {:?} of the stream's end (--expect-reply)",
-            opts.reply_timeout
-        );
-    }
-    Ok(HilOutcome {
-        play,
-        received,
-        event,
-        host_monitor,
-        host_peaks,
-        reply_after_s,
-        reply_after_end_s,
-        live,
-        report,
-    })
+    }))
 }
 
 fn play_speed_json(s: Speed) -> Value {
