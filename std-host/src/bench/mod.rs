@@ -191,29 +191,8 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
     }
     let wanted = |name: &str| opts.only.is_empty() || opts.only.iter().any(|o| o == name);
     let quick = opts.quick;
-    let rings = 40u32;
-    let n = (rings * 24) as usize;
-    let cap = Capacity {
-        nodes: n,
-        bonds: n,
-        walls: 0,
-        shapes: n,
-        pairs: 16 * n,
-    };
-    let steps = if quick { 2000 } else { 20_000 };
     let mut out = Vec::new();
-    for (name, capsules) in [("ring_chain_bonds", false), ("ring_chain_contacts", true)] {
-        if wanted(name) {
-            out.push(time_world(
-                name,
-                cap,
-                &|w| ring_chain(w, rings, capsules),
-                0.15,
-                steps,
-                opts,
-            )?);
-        }
-    }
+    ring_chains(opts, &wanted, &mut out)?;
     if wanted("sphere_pack") {
         out.push(time_world(
             "sphere_pack",
@@ -226,61 +205,12 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
             },
             &sphere_pack,
             0.0,
-            steps,
+            small_model_steps(opts),
             opts,
         )?);
     }
-    for n in [12u32, 24, 36] {
-        let name = format!("peer_n{n}");
-        if !wanted(&name) {
-            continue;
-        }
-        let nodes = (28 * n + 1) as usize;
-        let cap = Capacity {
-            nodes,
-            bonds: nodes,
-            walls: 0,
-            shapes: nodes,
-            pairs: 16 * nodes,
-        };
-        out.push(time_world(
-            &name,
-            cap,
-            &|w| peer_model(w, n),
-            0.0,
-            steps,
-            opts,
-        )?);
-    }
-    for (name, coarse) in [("rockfall_test2", false), ("rockfall_test2_coarse", true)] {
-        if !wanted(name) {
-            continue;
-        }
-        let mut p = RockfallParams::default();
-        if coarse {
-            p.ring.model = ringnet_core::model::RingModel::Coarse;
-        } else {
-            // Rings of 24 nodes (the scenario's default is 36), so that this bench's figures
-            // stay comparable with those recorded in docs/performance.md.
-            p.ring.nodes = 24;
-        }
-        let rs = if quick { 500 } else { 4000 };
-        out.push(time_world(
-            name,
-            capacity(&p),
-            &|w| {
-                flume::build(w, &p).map_err(super::experiments::core_err)?;
-                let mut prm = *w.params();
-                prm.global_damping = p.procedure.settle_damping_per_s;
-                prm.max_contact_speed = 12.0;
-                w.set_params(prm);
-                Ok(())
-            },
-            0.01,
-            rs,
-            opts,
-        )?);
-    }
+    peers(opts, &wanted, &mut out)?;
+    rockfalls(opts, &wanted, &mut out)?;
     for (name, n) in granular::SIZES {
         if wanted(name) {
             out.push(granular::bench(name, n, opts)?);
@@ -303,6 +233,114 @@ pub fn run_all(opts: &BenchOptions) -> Result<Vec<BenchResult>> {
         )?);
     }
     Ok(out)
+}
+
+/// Timed steps of the chains, the sphere pack and the peer models.
+fn small_model_steps(opts: &BenchOptions) -> u32 {
+    if opts.quick {
+        2000
+    } else {
+        20_000
+    }
+}
+
+/// `ring_chain_bonds` and `ring_chain_contacts`, those of them `wanted`.
+fn ring_chains(
+    opts: &BenchOptions,
+    wanted: &dyn Fn(&str) -> bool,
+    out: &mut Vec<BenchResult>,
+) -> Result<()> {
+    let rings = 40u32;
+    let n = (rings * 24) as usize;
+    let cap = Capacity {
+        nodes: n,
+        bonds: n,
+        walls: 0,
+        shapes: n,
+        pairs: 16 * n,
+    };
+    for (name, capsules) in [("ring_chain_bonds", false), ("ring_chain_contacts", true)] {
+        if wanted(name) {
+            out.push(time_world(
+                name,
+                cap,
+                &|w| ring_chain(w, rings, capsules),
+                0.15,
+                small_model_steps(opts),
+                opts,
+            )?);
+        }
+    }
+    Ok(())
+}
+
+/// `peer_n12`, `peer_n24` and `peer_n36`, those of them `wanted`.
+fn peers(
+    opts: &BenchOptions,
+    wanted: &dyn Fn(&str) -> bool,
+    out: &mut Vec<BenchResult>,
+) -> Result<()> {
+    for n in [12u32, 24, 36] {
+        let name = format!("peer_n{n}");
+        if !wanted(&name) {
+            continue;
+        }
+        let nodes = (28 * n + 1) as usize;
+        let cap = Capacity {
+            nodes,
+            bonds: nodes,
+            walls: 0,
+            shapes: nodes,
+            pairs: 16 * nodes,
+        };
+        out.push(time_world(
+            &name,
+            cap,
+            &|w| peer_model(w, n),
+            0.0,
+            small_model_steps(opts),
+            opts,
+        )?);
+    }
+    Ok(())
+}
+
+/// `rockfall_test2` and `rockfall_test2_coarse`, those of them `wanted`.
+fn rockfalls(
+    opts: &BenchOptions,
+    wanted: &dyn Fn(&str) -> bool,
+    out: &mut Vec<BenchResult>,
+) -> Result<()> {
+    for (name, coarse) in [("rockfall_test2", false), ("rockfall_test2_coarse", true)] {
+        if !wanted(name) {
+            continue;
+        }
+        let mut p = RockfallParams::default();
+        if coarse {
+            p.ring.model = ringnet_core::model::RingModel::Coarse;
+        } else {
+            // Rings of 24 nodes (the scenario's default is 36), so that this bench's figures
+            // stay comparable with those recorded in docs/performance.md.
+            p.ring.nodes = 24;
+        }
+        let rs = if opts.quick { 500 } else { 4000 };
+        out.push(time_world(
+            name,
+            capacity(&p),
+            &|w| {
+                flume::build(w, &p).map_err(super::experiments::core_err)?;
+                let mut prm = *w.params();
+                prm.global_damping = p.procedure.settle_damping_per_s;
+                prm.max_contact_speed = 12.0;
+                w.set_params(prm);
+                Ok(())
+            },
+            0.01,
+            rs,
+            opts,
+        )?);
+    }
+    Ok(())
 }
 
 /// The per-interaction figures of the solver-core issue: ns per beam-bond step (ring chain
