@@ -23,12 +23,14 @@
 //!
 //! This module owns the stream file's name; [`settings`] the `[instruments]` table,
 //! [`recorder`] the instruments run on the solver's steps, [`logger`] the logger and the
-//! stream, [`tables`] the CSV tables and the tracking done with the camera tracks alone.
+//! stream, [`tables`] the CSV tables of measured values beside the truth, [`tracking`] what
+//! is got from the camera tracks alone.
 
 mod logger;
 mod recorder;
 mod settings;
 mod tables;
+mod tracking;
 
 pub use logger::LiveTap;
 pub use recorder::Recorder;

@@ -5,6 +5,7 @@
 use super::logger::{LiveTap, Logged, Logger};
 use super::settings::*;
 use super::tables::*;
+use super::tracking::tracking;
 use super::STREAM_FILE;
 pub(super) use crate::experiments::core_err;
 use crate::record::{GroundTruth, Recording, RigGeometry};
