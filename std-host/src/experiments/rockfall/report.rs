@@ -46,43 +46,121 @@ pub(super) fn summary(
     impact: &Impact,
     wall: &WallClock,
 ) -> Map<String, Value> {
+    let run = Finished {
+        world,
+        layout,
+        phases,
+        impact,
+    };
     let mut s = Map::new();
-    run_keys(&mut s, world, layout, phases, impact);
+    run.run_keys(&mut s);
     peak_keys(&mut s, transducers, impact);
-    net_keys(&mut s, world, layout, phases, impact);
-    energy_keys(&mut s, world, layout, phases, impact);
+    run.net_keys(&mut s);
+    run.energy_keys(&mut s);
     model_and_wall_keys(&mut s, world, impact, wall);
     s
 }
 
-/// The run's digest and size, and the times and speeds of its phases.
-fn run_keys(
-    s: &mut Map<String, Value>,
-    world: &World<'_>,
-    layout: &RockfallLayout,
-    phases: &Phases<'_>,
-    impact: &Impact,
-) {
-    let boulder = layout.boulder as usize;
-    s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
-    s.insert("steps".into(), json!(world.steps()));
-    s.insert(
-        "simulated_s".into(),
-        json!(world.time() + phases.approach_s),
-    );
-    s.insert("dt_s".into(), json!(phases.dt));
-    s.insert("settle_s".into(), json!(phases.settled.time_s));
-    s.insert("settle_kinetic_j".into(), json!(phases.settled.kinetic_j));
-    s.insert("approach_s".into(), json!(phases.approach_s));
-    s.insert(
-        "first_contact_s".into(),
-        impact
-            .first_contact
-            .map(|t| json!(t - phases.release_time))
-            .unwrap_or(Value::Null),
-    );
-    s.insert("impact_speed_mps".into(), json!(phases.impact_speed));
-    s.insert("boulder_mass_kg".into(), json!(world.node(boulder).mass));
+/// A finished run, what the summary keys are taken from.
+struct Finished<'a> {
+    world: &'a World<'a>,
+    layout: &'a RockfallLayout,
+    phases: &'a Phases<'a>,
+    impact: &'a Impact,
+}
+
+impl Finished<'_> {
+    /// The run's digest and size, and the times and speeds of its phases.
+    fn run_keys(&self, s: &mut Map<String, Value>) {
+        let boulder = self.layout.boulder as usize;
+        s.insert(
+            "digest".into(),
+            json!(format!("{:#018x}", self.world.digest())),
+        );
+        s.insert("steps".into(), json!(self.world.steps()));
+        s.insert(
+            "simulated_s".into(),
+            json!(self.world.time() + self.phases.approach_s),
+        );
+        s.insert("dt_s".into(), json!(self.phases.dt));
+        s.insert("settle_s".into(), json!(self.phases.settled.time_s));
+        s.insert(
+            "settle_kinetic_j".into(),
+            json!(self.phases.settled.kinetic_j),
+        );
+        s.insert("approach_s".into(), json!(self.phases.approach_s));
+        s.insert(
+            "first_contact_s".into(),
+            self.impact
+                .first_contact
+                .map(|t| json!(t - self.phases.release_time))
+                .unwrap_or(Value::Null),
+        );
+        s.insert("impact_speed_mps".into(), json!(self.phases.impact_speed));
+        s.insert(
+            "boulder_mass_kg".into(),
+            json!(self.world.node(boulder).mass),
+        );
+    }
+
+    /// The net's elongation, the rope's tension and how near the ring bonds came to breaking.
+    fn net_keys(&self, s: &mut Map<String, Value>) {
+        let (max_el, max_el_t, vz_at_max) = self.impact.max_elongation;
+        s.insert("max_elongation_m".into(), json!(max_el));
+        s.insert("max_elongation_time_s".into(), json!(max_el_t));
+        s.insert("boulder_vz_at_max_elongation_mps".into(), json!(vz_at_max));
+        s.insert("peak_rope_tension_n".into(), json!(self.impact.peak_rope_n));
+        s.insert("rope_slack_m".into(), json!(self.layout.rope_slack_m));
+        s.insert("bonds_broken".into(), json!(self.world.bonds_broken()));
+        // How near the intact ring bonds came to SPEC's strength criterion (1 breaks a bond): the
+        // margin behind "no broken bonds".
+        let (use_max, use_bond, use_t) = self.impact.peak_use;
+        s.insert(
+            "settled_bond_utilisation".into(),
+            json!(self.phases.settled.bond_utilisation),
+        );
+        s.insert("peak_bond_utilisation".into(), json!(use_max));
+        s.insert(
+            "peak_bond_utilisation_ring".into(),
+            json!(self.world.tag(self.world.bonds()[use_bond].a as usize)),
+        );
+        s.insert("peak_bond_utilisation_bond".into(), json!(use_bond));
+        s.insert("peak_bond_utilisation_time_s".into(), json!(use_t));
+    }
+
+    /// The energy balance's drift and the energy the contacts created, against the boulder's
+    /// kinetic energy at impact; warns when the run is suspect.
+    fn energy_keys(&self, s: &mut Map<String, Value>) {
+        let e = &self.impact.energy;
+        // A conserved balance that moves by more than a few per cent of the impact energy means
+        // the run is not to be trusted (a time step near the limit or a fault in the model): say so.
+        let (mass, speed) = (
+            self.world.node(self.layout.boulder as usize).mass,
+            self.phases.impact_speed,
+        );
+        let impact_energy = 0.5 * mass * speed * speed;
+        let drift_ratio = e.drift_j / impact_energy;
+        s.insert("energy_drift_j".into(), json!(e.drift_j));
+        s.insert("energy_drift_ratio".into(), json!(drift_ratio));
+        s.insert("contact_energy_created_j".into(), json!(e.created_rows_j));
+        s.insert(
+            "contact_energy_created_ratio".into(),
+            json!(e.created_rows_j / impact_energy),
+        );
+        s.insert(
+            "contact_energy_created_step_j".into(),
+            json!(e.created_steps_j),
+        );
+        if drift_ratio > ENERGY_DRIFT_WARNING {
+            log::warn!(
+                "the energy balance moved by {:.0} J, {:.1} % of the boulder's {impact_energy:.0} J \
+                 at impact (more than {:.0} %): the run's figures are suspect",
+                e.drift_j,
+                100.0 * drift_ratio,
+                100.0 * ENERGY_DRIFT_WARNING
+            );
+        }
+    }
 }
 
 /// The impact force's and the transducers' peaks, over instrument windows and single steps.
@@ -113,77 +191,6 @@ fn peak_keys(s: &mut Map<String, Value>, transducers: &[(u32, u32, u32)], impact
     let largest = |p: &[(f64, f64)]| p[1..=n_tr].iter().map(|p| p.0).fold(0.0, f64::max);
     s.insert("peak_transducer_force_n".into(), json!(largest(win)));
     s.insert("peak_transducer_force_step_n".into(), json!(largest(step)));
-}
-
-/// The net's elongation, the rope's tension and how near the ring bonds came to breaking.
-fn net_keys(
-    s: &mut Map<String, Value>,
-    world: &World<'_>,
-    layout: &RockfallLayout,
-    phases: &Phases<'_>,
-    impact: &Impact,
-) {
-    let (max_el, max_el_t, vz_at_max) = impact.max_elongation;
-    s.insert("max_elongation_m".into(), json!(max_el));
-    s.insert("max_elongation_time_s".into(), json!(max_el_t));
-    s.insert("boulder_vz_at_max_elongation_mps".into(), json!(vz_at_max));
-    s.insert("peak_rope_tension_n".into(), json!(impact.peak_rope_n));
-    s.insert("rope_slack_m".into(), json!(layout.rope_slack_m));
-    s.insert("bonds_broken".into(), json!(world.bonds_broken()));
-    // How near the intact ring bonds came to SPEC's strength criterion (1 breaks a bond): the
-    // margin behind "no broken bonds".
-    let (use_max, use_bond, use_t) = impact.peak_use;
-    s.insert(
-        "settled_bond_utilisation".into(),
-        json!(phases.settled.bond_utilisation),
-    );
-    s.insert("peak_bond_utilisation".into(), json!(use_max));
-    s.insert(
-        "peak_bond_utilisation_ring".into(),
-        json!(world.tag(world.bonds()[use_bond].a as usize)),
-    );
-    s.insert("peak_bond_utilisation_bond".into(), json!(use_bond));
-    s.insert("peak_bond_utilisation_time_s".into(), json!(use_t));
-}
-
-/// The energy balance's drift and the energy the contacts created, against the boulder's
-/// kinetic energy at impact; warns when the run is suspect.
-fn energy_keys(
-    s: &mut Map<String, Value>,
-    world: &World<'_>,
-    layout: &RockfallLayout,
-    phases: &Phases<'_>,
-    impact: &Impact,
-) {
-    let e = &impact.energy;
-    // A conserved balance that moves by more than a few per cent of the impact energy means
-    // the run is not to be trusted (a time step near the limit or a fault in the model): say so.
-    let (mass, speed) = (
-        world.node(layout.boulder as usize).mass,
-        phases.impact_speed,
-    );
-    let impact_energy = 0.5 * mass * speed * speed;
-    let drift_ratio = e.drift_j / impact_energy;
-    s.insert("energy_drift_j".into(), json!(e.drift_j));
-    s.insert("energy_drift_ratio".into(), json!(drift_ratio));
-    s.insert("contact_energy_created_j".into(), json!(e.created_rows_j));
-    s.insert(
-        "contact_energy_created_ratio".into(),
-        json!(e.created_rows_j / impact_energy),
-    );
-    s.insert(
-        "contact_energy_created_step_j".into(),
-        json!(e.created_steps_j),
-    );
-    if drift_ratio > ENERGY_DRIFT_WARNING {
-        log::warn!(
-            "the energy balance moved by {:.0} J, {:.1} % of the boulder's {impact_energy:.0} J \
-             at impact (more than {:.0} %): the run's figures are suspect",
-            e.drift_j,
-            100.0 * drift_ratio,
-            100.0 * ENERGY_DRIFT_WARNING
-        );
-    }
 }
 
 /// The broken bonds, the model's size and the wall-clock figures (left out of sweep tables):
