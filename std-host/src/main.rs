@@ -1,5 +1,7 @@
-//! The `ringnet` command: run a scenario, check scenario files, run a parameter sweep, decode
-//! an instrument stream.
+//! The `ringnet` command: run a scenario, check scenario files, run a parameter sweep (here
+//! or on Slurm, with its array tasks and `collect`), decode an instrument stream, benchmark
+//! the step, and play a stream to firmware (`hil`). The options are in `cli.rs`; each
+//! subcommand has one handler here.
 //!
 //! Exit status: 0 done; 1 failed; 2 invalid input (a scenario or sweep file, or the command
 //! line); 130 interrupted by Ctrl-C (the outputs are written and marked incomplete).
