@@ -16,8 +16,9 @@
 //! Replaying the whole sequence at the end of a run gives the same frames in the same order:
 //! the recorded stream file does not depend on whether anyone listened live.
 
-use super::recorder::{core_err, Cam, Item, Link};
+use super::recorder::{Cam, Item, Link};
 use super::settings::InstrumentSettings;
+use crate::experiments::core_err;
 use anyhow::Result;
 use ringnet_core::sensors::{Edge, Trigger, TriggerConfig};
 use ringnet_core::wire::{

@@ -7,7 +7,7 @@ use super::settings::*;
 use super::tables::*;
 use super::tracking::tracking;
 use super::STREAM_FILE;
-pub(super) use crate::experiments::core_err;
+use crate::experiments::core_err;
 use crate::record::{GroundTruth, Recording, RigGeometry};
 use anyhow::{bail, Context, Result};
 use ringnet_core::sensors::{AnalogSensor, Camera, CameraConfig, Sphere, Stamped};
