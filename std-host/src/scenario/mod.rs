@@ -5,7 +5,7 @@
 //! [scenario]              # name, description
 //! [run]                   # experiments::RunSettings: dt_s, dt_safety, duration_s, ...
 //! [model]                 # experiments::ModelSection, selected by `kind = "..."`
-//! [instruments]           # optional, passed through as a TOML table
+//! [instruments]           # optional: instruments::InstrumentSettings
 //! [output]                # optional: plots, paraview, csv, streams (all default true)
 //! ```
 //!
@@ -20,7 +20,8 @@
 //! whatever its bytes, makes this module panic (see `tests/scenario_errors.rs`).
 //!
 //! This module owns the scenario's types, its errors and the entry points; [`position`] the
-//! text positions, [`structure`] stages 1 and 2, [`values`] stage 3.
+//! text positions, [`structure`] stages 1 and 2, [`values`] stage 3, [`defaults`] the
+//! kind's defaults under a nested table that gives only some of its keys.
 
 use crate::experiments::{self, ModelSection, RunSettings};
 use crate::instruments::InstrumentSettings;
@@ -136,6 +137,7 @@ impl ScenarioError {
     }
 }
 
+mod defaults;
 mod position;
 mod structure;
 mod values;
@@ -172,7 +174,8 @@ pub fn parse_bytes(bytes: &[u8], file: &str) -> Result<Scenario, ScenarioError> 
 /// structure and types only, without the value and model checks of [`parse_str`], which
 /// build the model (about 0.1 s for a rockfall scenario).
 pub fn parse_checked_before(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
-    let parsed: ScenarioFile = deserialize_toml(src, file)?;
+    let mut parsed: ScenarioFile = deserialize_toml(src, file)?;
+    parsed.model = defaults::with_kind_defaults(src, parsed.model);
     Ok(parsed.into_scenario(src, file))
 }
 
@@ -192,8 +195,11 @@ impl ScenarioFile {
 
 /// Checks a scenario given as text (`file` names it in messages).
 pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
-    let parsed: ScenarioFile = match deserialize_toml(src, file) {
-        Ok(p) => p,
+    let parsed: ScenarioFile = match deserialize_toml::<ScenarioFile>(src, file) {
+        Ok(mut p) => {
+            p.model = defaults::with_kind_defaults(src, p.model);
+            p
+        }
         Err(e) => {
             let in_model = e
                 .diagnostics
