@@ -86,7 +86,7 @@ pub struct RigLayout {
 }
 
 /// Capacity that fits a rig.
-pub fn rig_capacity(p: &MeshRigParams) -> Result<Capacity> {
+pub fn capacity(p: &MeshRigParams) -> Result<Capacity> {
     let g = super::mesh::MeshGeometry::of(&p.mesh)?;
     let nodes = g.nodes() as usize;
     Ok(Capacity {
@@ -99,7 +99,7 @@ pub fn rig_capacity(p: &MeshRigParams) -> Result<Capacity> {
 }
 
 /// Builds a rig (the edges' motions set; the moving clamp at the pull speed).
-pub fn build_rig(world: &mut World<'_>, p: &MeshRigParams) -> Result<RigLayout> {
+pub fn build(world: &mut World<'_>, p: &MeshRigParams) -> Result<RigLayout> {
     if !(p.pull_speed_mps > 0.0) || !(p.pull_m > 0.0) {
         return Err(Error::InvalidParameter {
             name: "pull_speed_mps / pull_m (both > 0)",

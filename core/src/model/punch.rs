@@ -94,7 +94,7 @@ pub struct PunchLayout {
 }
 
 /// Capacity that fits a punch test.
-pub fn punch_capacity(p: &PunchParams) -> Result<Capacity> {
+pub fn capacity(p: &PunchParams) -> Result<Capacity> {
     let g = super::mesh::MeshGeometry::of(&p.mesh)?;
     let mesh_nodes = g.nodes() as usize;
     let post_nodes = 4 * (p.post_elements as usize + 1);
@@ -111,7 +111,7 @@ pub fn punch_capacity(p: &PunchParams) -> Result<Capacity> {
 }
 
 /// Builds the punch test.
-pub fn build_punch(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
+pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
     let bad = |name, value| Err(Error::InvalidParameter { name, value });
     if !(p.platter_ratio > 0.0) || p.platter_ratio > 1.0 {
         return bad("platter_ratio (0 < D/L ≤ 1)", p.platter_ratio);

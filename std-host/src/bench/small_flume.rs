@@ -7,7 +7,7 @@
 use crate::experiments::core_err;
 use crate::experiments::small_flume::packing::{lattice, params};
 use anyhow::Result;
-use ringnet_core::model::granular_flume::{add_grain, build_rig, capacity, SmallFlumeParams};
+use ringnet_core::model::granular_flume::{add_grain, build, capacity, SmallFlumeParams};
 use ringnet_core::{Capacity, Vec3, World};
 
 /// The benchmark's name.
@@ -21,7 +21,7 @@ pub(super) fn model() -> (Capacity, impl Fn(&mut World<'_>) -> Result<()>) {
     let grains = lattice(&p);
     let cap = capacity(&p, grains.len());
     let build = move |w: &mut World<'_>| {
-        let layout = build_rig(w, &p).map_err(core_err)?;
+        let layout = build(w, &p).map_err(core_err)?;
         for g in &grains {
             let pos = Vec3::from_array(g.pos);
             add_grain(w, &p, &layout, pos, g.diameter, g.class).map_err(core_err)?;

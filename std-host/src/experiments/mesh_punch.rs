@@ -14,9 +14,8 @@ use super::tensile::slope;
 use super::{core_err, set_time_step, RunSettings, Ticker};
 use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
 use anyhow::Result;
-use ringnet_core::model::punch::PunchParams;
-use ringnet_core::model::punch::{build_punch, platter_speed, punch_capacity, PunchLayout};
-use ringnet_core::model::punch::{push_time, ramp_time};
+use ringnet_core::model::punch::{self, platter_speed, push_time, ramp_time};
+use ringnet_core::model::punch::{PunchLayout, PunchParams};
 use ringnet_core::{BondLaw, Motion, Params, Vec3, VecStorage, World};
 use serde_json::{json, Map, Value};
 
@@ -39,9 +38,9 @@ fn world_for<'a>(storage: &'a mut VecStorage, p: &PunchParams) -> Result<World<'
 
 /// Builds the punch test in scratch storage and checks it (parameters, capacity, time step).
 pub fn prepare(p: &PunchParams, run: &RunSettings) -> Result<f64> {
-    let mut storage = VecStorage::new(punch_capacity(p).map_err(core_err)?);
+    let mut storage = VecStorage::new(punch::capacity(p).map_err(core_err)?);
     let mut world = world_for(&mut storage, p)?;
-    build_punch(&mut world, p).map_err(core_err)?;
+    punch::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(p), run)?;
     let needed = push_time(p);
     if run.duration_s < needed {
@@ -61,9 +60,9 @@ pub fn prepare(p: &PunchParams, run: &RunSettings) -> Result<f64> {
 /// Runs the punch test.
 pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
     let started = std::time::Instant::now();
-    let mut storage = VecStorage::new(punch_capacity(p).map_err(core_err)?);
+    let mut storage = VecStorage::new(punch::capacity(p).map_err(core_err)?);
     let mut world = world_for(&mut storage, p)?;
-    let layout = build_punch(&mut world, p).map_err(core_err)?;
+    let layout = punch::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(p), run)?;
     let platter = layout.platter as usize;
     let x0 = world.position(platter).x;

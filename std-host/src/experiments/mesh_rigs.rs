@@ -8,7 +8,7 @@ use super::tensile::slope;
 use super::{core_err, set_time_step, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
-use ringnet_core::model::mesh_rigs::{build_rig, rig_capacity, MeshRig, MeshRigParams};
+use ringnet_core::model::mesh_rigs::{self, MeshRig, MeshRigParams};
 use ringnet_core::{Params, Vec3, VecStorage, World};
 use serde_json::{json, Map};
 
@@ -22,9 +22,9 @@ fn params(p: &MeshRigParams) -> Params {
 
 /// Builds the rig in scratch storage and checks it.
 pub fn prepare(p: &MeshRigParams, run: &RunSettings) -> Result<f64> {
-    let mut storage = VecStorage::new(rig_capacity(p).map_err(core_err)?);
+    let mut storage = VecStorage::new(mesh_rigs::capacity(p).map_err(core_err)?);
     let mut world = World::new(storage.buffers(), params(p)).map_err(core_err)?;
-    build_rig(&mut world, p).map_err(core_err)?;
+    mesh_rigs::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(p), run)?;
     let needed = p.pull_m / p.pull_speed_mps;
     if run.duration_s < needed {
@@ -41,9 +41,9 @@ pub fn prepare(p: &MeshRigParams, run: &RunSettings) -> Result<f64> {
 
 /// Runs a rig.
 pub fn run(p: &MeshRigParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
-    let mut storage = VecStorage::new(rig_capacity(p).map_err(core_err)?);
+    let mut storage = VecStorage::new(mesh_rigs::capacity(p).map_err(core_err)?);
     let mut world = World::new(storage.buffers(), params(p)).map_err(core_err)?;
-    let rig = build_rig(&mut world, p).map_err(core_err)?;
+    let rig = mesh_rigs::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(p), run)?;
     let mut moving = Vec::new();
     rig.mesh.geometry.edge(rig.moving_edge, |n| {

@@ -6,12 +6,10 @@ use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::net::NetIndex;
-use ringnet_core::model::tensile::{
-    build_ring_test, build_rope_test, contact_speed_bound, ring_capacity, RingTensileParams,
-    RopeTensileParams,
-};
+use ringnet_core::model::tensile::ring::{self, contact_speed_bound, RingTensileParams};
+use ringnet_core::model::tensile::rope::{self, RopeTensileParams};
 use ringnet_core::VecStorage;
-use ringnet_core::{BondLaw, Capacity, Energy, Params, Vec3, World};
+use ringnet_core::{BondLaw, Energy, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 
@@ -49,9 +47,9 @@ fn rig_run(p: &RingTensileParams, run: &RunSettings) -> RunSettings {
 
 /// Builds the ring test in scratch storage and checks it (parameters, time step).
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
-    let mut storage = VecStorage::new(ring_capacity(p));
+    let mut storage = VecStorage::new(ring::capacity(p));
     let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
-    build_ring_test(&mut world, p).map_err(core_err)?;
+    ring::build(&mut world, p).map_err(core_err)?;
     set_time_step(&mut world, ring_params(p), &rig_run(p, run))
 }
 
@@ -80,9 +78,9 @@ pub fn run_ring(
     run: &RunSettings,
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
-    let mut storage = VecStorage::new(ring_capacity(p));
+    let mut storage = VecStorage::new(ring::capacity(p));
     let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
-    let layout = build_ring_test(&mut world, p).map_err(core_err)?;
+    let layout = ring::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, ring_params(p), &rig_run(p, run))?;
     let top: Vec<usize> = layout
         .top_bars
@@ -341,26 +339,12 @@ fn link_forces(world: &World<'_>, net: &NetIndex) -> Vec<LinkForces> {
         .collect()
 }
 
-fn rope_capacity(p: &RopeTensileParams) -> Capacity {
-    let nodes = (p.length_m / p.rope.segment_m.max(1e-3))
-        .ceil()
-        .clamp(0.0, 1e6) as usize
-        + 2;
-    Capacity {
-        nodes,
-        bonds: nodes,
-        walls: 0,
-        shapes: nodes,
-        pairs: 8 * nodes,
-    }
-}
-
 /// Builds the rope test in scratch storage and checks it.
 pub fn prepare_rope(p: &RopeTensileParams, run: &RunSettings) -> Result<f64> {
-    let mut storage = VecStorage::new(rope_capacity(p));
+    let mut storage = VecStorage::new(rope::capacity(p));
     let mut world =
         World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
-    build_rope_test(&mut world, p).map_err(core_err)?;
+    rope::build(&mut world, p).map_err(core_err)?;
     set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)
 }
 
@@ -370,10 +354,10 @@ pub fn run_rope(
     run: &RunSettings,
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
-    let mut storage = VecStorage::new(rope_capacity(p));
+    let mut storage = VecStorage::new(rope::capacity(p));
     let mut world =
         World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
-    let rope = build_rope_test(&mut world, p).map_err(core_err)?;
+    let rope = rope::build(&mut world, p).map_err(core_err)?;
     let dt = set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)?;
     let last = (rope.first_node + rope.nodes - 1) as usize;
     let x0 = world.position(last).x;

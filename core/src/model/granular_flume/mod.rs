@@ -27,7 +27,7 @@ mod grains;
 mod rig;
 
 pub use grains::{grain_count_estimate, lattice_height, lattice_site, GrainClass, Grains};
-pub use rig::{add_grain, add_net, build_rig, capacity, gate_velocity, net_panel, FlumeLayout};
+pub use rig::{add_grain, add_net, build, capacity, gate_velocity, net_panel, FlumeLayout};
 
 use super::radians;
 use crate::error::{Error, Result};

@@ -100,7 +100,7 @@ pub fn add_net(
 
 /// Adds the flume's materials and walls (base, side walls, back wall, gate, barrier) to an
 /// empty world. The grains come after ([`add_grain`]).
-pub fn build_rig(world: &mut World<'_>, p: &SmallFlumeParams) -> Result<FlumeLayout> {
+pub fn build(world: &mut World<'_>, p: &SmallFlumeParams) -> Result<FlumeLayout> {
     p.check()?;
     let c = &p.contact;
     let k = p.stiffness_n_per_m();

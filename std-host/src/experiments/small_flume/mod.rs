@@ -34,7 +34,7 @@ use measures::{Grains as GrainView, Sizes};
 use outputs::{frame, plots};
 use ringnet_core::membrane::MembraneStorage;
 use ringnet_core::model::granular_flume::{
-    add_grain, add_net, build_rig, capacity, gate_velocity, net_panel, BarrierKind, FlumeLayout,
+    add_grain, add_net, build, capacity, gate_velocity, net_panel, BarrierKind, FlumeLayout,
     SmallFlumeParams,
 };
 use ringnet_core::model::membrane::PanelIndex;
@@ -120,7 +120,7 @@ fn flow_world<'a>(
     net_at: Option<&[Vec3]>,
 ) -> Result<(World<'a>, FlumeLayout, Option<PanelIndex>)> {
     let mut world = World::new(storage.buffers(), packing::params(p)).map_err(core_err)?;
-    let layout = build_rig(&mut world, p).map_err(core_err)?;
+    let layout = build(&mut world, p).map_err(core_err)?;
     for g in grains {
         let pos = Vec3::from_array(g.pos);
         add_grain(&mut world, p, &layout, pos, g.diameter, g.class).map_err(core_err)?;

@@ -22,8 +22,7 @@ use crate::output::atomic::write_bytes;
 use crate::parallel::Pool;
 use anyhow::{bail, Context, Result};
 use ringnet_core::model::granular_flume::{
-    add_grain, build_rig, capacity, lattice_height, lattice_site, GrainClass, Grains,
-    SmallFlumeParams,
+    add_grain, build, capacity, lattice_height, lattice_site, GrainClass, Grains, SmallFlumeParams,
 };
 use ringnet_core::sensors::Rng;
 use ringnet_core::{Params, VecStorage, World};
@@ -204,7 +203,7 @@ fn pack(p: &SmallFlumeParams, run: &RunSettings, pool: &Pool) -> Result<Packed> 
     check_gate(p, grains.len())?;
     let mut storage = VecStorage::new(capacity(&no_net(p), grains.len()));
     let mut world = World::new(storage.buffers(), Params::new(1e-5)).map_err(core_err)?;
-    let layout = build_rig(&mut world, &packing_model(p)).map_err(core_err)?;
+    let layout = build(&mut world, &packing_model(p)).map_err(core_err)?;
     for g in &grains {
         add_grain(
             &mut world,

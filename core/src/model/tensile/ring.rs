@@ -1,21 +1,11 @@
-//! The quasi-static calibration tests of SPEC §4: a single ring, a chain of three rings and a
-//! 2 × 2 group pulled between two loading bars, and the rope tensile test.
-//!
-//! The loading bars stand for the test's double plates: steel bars (capsules of 10 mm
-//! radius, one per column of rings) through the top and bottom of the ring group, across
-//! its plane. The bottom bar is
-//! fixed; the top bar moves away at a constant speed; the force is what the rings push on the
-//! top bar with, the displacement the change of bar separation. A real test runs at
-//! 0.2 mm/s; the explicit model runs faster (the scenario's `pull_speed_mps`) with light
-//! global damping, and the run reports the kinetic-to-strain energy ratio so that one can see
-//! it stayed quasi-static.
+//! The ring tensile test: a single ring, a chain of three rings or a 2 × 2 group pulled
+//! between two loading bars (the bars: [`super`]).
 
-use super::net::{add_net, NetIndex};
-use super::rope::{add_rope, RopeIndex};
-use super::{Axes, NetParams, RingParams, RopeParams};
 use crate::bond::BeamParams;
 use crate::contact::Material;
 use crate::error::{Error, Result};
+use crate::model::net::{add_net, NetIndex};
+use crate::model::{Axes, NetParams, RingParams};
 use crate::node::{Motion, Node};
 use crate::real::{m, Real, Vec3, PI};
 use crate::storage::Capacity;
@@ -87,7 +77,7 @@ pub struct TensileLayout {
 }
 
 /// Capacity that fits a ring tensile test.
-pub fn ring_capacity(p: &RingTensileParams) -> Capacity {
+pub fn capacity(p: &RingTensileParams) -> Capacity {
     let rings = match p.group {
         RingGroup::Single => 1,
         RingGroup::Chain3 => 3,
@@ -128,7 +118,7 @@ pub fn contact_speed_bound(p: &RingTensileParams) -> Real {
 }
 
 /// Builds a ring tensile test: rings in the xy plane (rows up y), bars along z.
-pub fn build_ring_test(world: &mut World<'_>, p: &RingTensileParams) -> Result<TensileLayout> {
+pub fn build(world: &mut World<'_>, p: &RingTensileParams) -> Result<TensileLayout> {
     if !(p.pull_speed_mps > 0.0) || !(p.bar_radius_m > 0.0) {
         return Err(Error::InvalidParameter {
             name: "pull_speed_mps / bar_radius_m",
@@ -194,57 +184,4 @@ pub fn build_ring_test(world: &mut World<'_>, p: &RingTensileParams) -> Result<T
         top_bars,
         bottom_bars,
     })
-}
-
-/// Parameters of the rope tensile test.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct RopeTensileParams {
-    /// The rope.
-    pub rope: RopeParams,
-    /// Specimen length, m.
-    pub length_m: Real,
-    /// Speed of the pulled end, m/s.
-    pub pull_speed_mps: Real,
-    /// Global damping, 1/s.
-    pub global_damping_per_s: Real,
-}
-
-impl Default for RopeTensileParams {
-    fn default() -> Self {
-        RopeTensileParams {
-            rope: RopeParams::default(),
-            length_m: 1.0,
-            pull_speed_mps: 0.01,
-            global_damping_per_s: 50.0,
-        }
-    }
-}
-
-/// Builds a straight rope along x from the origin, first node fixed, last node pulled at
-/// `pull_speed_mps` along +x.
-pub fn build_rope_test(world: &mut World<'_>, p: &RopeTensileParams) -> Result<RopeIndex> {
-    if !(p.length_m > 0.0) || !(p.pull_speed_mps > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "length_m / pull_speed_mps (both > 0)",
-            value: p.length_m.min(p.pull_speed_mps),
-        });
-    }
-    let steel = world.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
-    let rope = add_rope(
-        world,
-        &[Vec3::ZERO, Vec3::new(p.length_m, 0.0, 0.0)],
-        false,
-        &p.rope,
-        steel,
-        0,
-    )?;
-    world.edit_node(rope.first_node as usize, |n| n.motion = Motion::Fixed)?;
-    world.edit_node((rope.first_node + rope.nodes - 1) as usize, |n| {
-        n.motion = Motion::Prescribed {
-            velocity: [p.pull_speed_mps, 0.0, 0.0],
-            angular_velocity: [0.0; 3],
-        }
-    })?;
-    Ok(rope)
 }
