@@ -24,7 +24,7 @@ mod double {
             ..NetParams::default()
         };
         let n = (p.rows * p.columns * ring.nodes) as usize;
-        let mut st = VecStorage::new(n, n, 0, n, 0);
+        let mut st = storage(n, n, 0, n, 0);
         let mut w = World::new(st.buffers(), Params::new(1e-6)).unwrap();
         w.add_material(steel(0.2, 0.6)).unwrap();
         let net = add_net(&mut w, Vec3::ZERO, &Axes::WORLD, &p, &ring, 0, 0).unwrap();
@@ -81,7 +81,7 @@ mod double {
         p.flume.post_frame_width_m = width;
         p.flume.post_frame_height_m = height;
         let c = flume::capacity(&p);
-        let mut st = VecStorage::new(c.nodes, c.bonds, c.walls, c.shapes, c.pairs);
+        let mut st = rc::VecStorage::new(c);
         let mut w = World::new(st.buffers(), Params::new(1e-6)).unwrap();
         let l = flume::build(&mut w, &p).unwrap();
         let hoops = l
@@ -186,7 +186,7 @@ mod double {
         let mut p = RockfallParams::default();
         p.flume.post_frame_width_m = 1.0;
         let c = flume::capacity(&p);
-        let mut st = VecStorage::new(c.nodes, c.bonds, c.walls, c.shapes, c.pairs);
+        let mut st = rc::VecStorage::new(c);
         let mut w = World::new(st.buffers(), Params::new(1e-6)).unwrap();
         assert!(
             flume::build(&mut w, &p).is_err(),

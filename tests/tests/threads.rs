@@ -3,58 +3,23 @@
 //! per-item results in index order, `ringnet_core::executor`).
 
 use ringnet::parallel::Pool;
-use ringnet_core::model::net::add_net;
-use ringnet_core::model::{Axes, NetParams, RingParams};
-use ringnet_core::VecStorage;
-use ringnet_core::{Capacity, Executor, Material, Motion, Node, Params, Vec3, World};
+use ringnet_core::demo::CornerHeldNet;
+use ringnet_core::model::RingParams;
+use ringnet_core::{Executor, Params, VecStorage, World};
 
-/// A 4 × 7 net of 12-node rings (calibrated, breakable bonds; wire contact on), corner rings
-/// held, hit at its centre by a 0.6 m granite sphere at 12 m/s: bonds, ring–ring and
-/// sphere–ring contacts, neighbour-list rebuilds, all of them in stages big enough to be split
-/// over threads (≥ 128 items).
-fn net_and_ball(w: &mut World<'_>) {
-    let steel = w
-        .add_material(Material::hertz(1.6e11, 0.3, 0.3, 0.6))
-        .unwrap();
-    let granite = w
-        .add_material(Material::hertz(5.0e10, 0.25, 0.3, 0.6))
-        .unwrap();
-    let ring = RingParams {
-        nodes: 12,
-        ..RingParams::default()
-    };
-    let net = NetParams {
-        rows: 4,
-        columns: 7,
-        column_pitch_m: 0.25,
-        slack: 1.0 - 0.25 / 0.3,
-    };
-    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0).unwrap();
-    for (row, col) in [(0, 0), (0, 6), (3, 0), (3, 6)] {
-        let r = idx.ring(idx.ring_id(row, col));
-        w.edit_node(r.first_node as usize, |n| n.motion = Motion::Fixed)
-            .unwrap();
+/// The peer benchmark's net ([`CornerHeldNet::peer`]: 4 × 7 rings, corner rings held) of
+/// 12-node rings with the default calibrated, breakable bonds (wire contact on), hit at its
+/// centre by the 0.6 m granite sphere at 12 m/s: bonds, ring–ring and sphere–ring contacts,
+/// neighbour-list rebuilds, all of them in stages big enough to be split over threads
+/// (≥ 128 items).
+fn net_and_ball() -> CornerHeldNet {
+    CornerHeldNet {
+        ball_speed_mps: 12.0,
+        ..CornerHeldNet::peer(RingParams {
+            nodes: 12,
+            ..RingParams::default()
+        })
     }
-    let centre = (idx.center(1, 3) + idx.center(2, 3)) * 0.5;
-    let ball = Node::sphere(
-        centre
-            + Vec3::new(
-                0.0,
-                0.0,
-                0.3 + ring.saddle_m + ring.capsule_radius() + 0.001,
-            ),
-        0.3,
-        2650.0,
-    )
-    .with_material(granite)
-    .with_velocity(Vec3::new(0.0, 0.0, -12.0));
-    w.add_node(ball).unwrap();
-    let mut p = *w.params();
-    p.max_contact_speed = 14.0;
-    p.dt = 1.0;
-    w.set_params(p);
-    p.dt = w.critical_dt();
-    w.set_params(p);
 }
 
 /// What a run saw: digests after each block of steps, and the largest stage sizes.
@@ -67,17 +32,15 @@ struct Seen {
 
 /// Runs `checkpoints` blocks of `steps` steps on `ex`.
 fn digests<E: Executor>(ex: &E, checkpoints: usize, steps: u32) -> Seen {
-    let nodes = 28 * 12 + 1;
-    let cap = Capacity {
-        nodes,
-        bonds: nodes,
-        walls: 0,
-        shapes: nodes,
-        pairs: 16 * nodes,
-    };
-    let mut storage = VecStorage::new(cap);
+    let net = net_and_ball();
+    let mut storage = VecStorage::new(net.capacity());
     let mut w = World::new(storage.buffers(), Params::new(1.0)).unwrap();
-    net_and_ball(&mut w);
+    net.build(&mut w).unwrap();
+    let mut p = *w.params();
+    p.max_contact_speed = 14.0;
+    w.set_params(p);
+    p.dt = w.critical_dt();
+    w.set_params(p);
     let mut seen = Seen {
         digests: Vec::new(),
         bonds: w.bonds().len(),

@@ -23,7 +23,7 @@ mod small_flume;
 
 use crate::parallel::Pool;
 use anyhow::Result;
-use models::{large_net, large_net_capacity, peer_model, ring_chain, sphere_pack};
+use models::{large_net, large_net_capacity, peer_model, peer_net, ring_chain, sphere_pack};
 use ringnet_core::model::flume::{self, capacity, RockfallParams};
 use ringnet_core::VecStorage;
 use ringnet_core::{Capacity, Params, World};
@@ -285,17 +285,9 @@ fn peers(
         if !wanted(&name) {
             continue;
         }
-        let nodes = (28 * n + 1) as usize;
-        let cap = Capacity {
-            nodes,
-            bonds: nodes,
-            walls: 0,
-            shapes: nodes,
-            pairs: 16 * nodes,
-        };
         out.push(time_world(
             &name,
-            cap,
+            peer_net(n).capacity(),
             &|w| peer_model(w, n),
             0.0,
             small_model_steps(opts),

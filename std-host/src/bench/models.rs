@@ -2,6 +2,7 @@
 //! under a granular block.
 
 use anyhow::Result;
+use ringnet_core::demo::CornerHeldNet;
 use ringnet_core::model::net::add_net;
 use ringnet_core::model::{Axes, NetParams, RingLaw, RingParams};
 use ringnet_core::{Capacity, Material, Motion, Vec3, World};
@@ -44,57 +45,23 @@ pub(super) fn ring_chain(w: &mut World<'_>, rings: u32, capsules: bool) -> Resul
     Ok(())
 }
 
-/// The peer benchmark model of `../shared/peers/` (Yade, LAMMPS): 28 rings in a 4 × 7 net at
-/// 0.25 m pitch both ways, `n` nodes a ring, the four corner rings held by their node nearest
-/// the net's corner, calibrated steel bonds (E = 160 GPa, r_b = 2 mm), lumped wire mass
-/// (the peers' `--mass wire`), and a 0.6 m granite sphere 1 mm above the centre moving at
-/// 8 m/s into the net, gravity on.
-pub(super) fn peer_model(w: &mut World<'_>, n: u32) -> Result<()> {
-    let steel = w
-        .add_material(Material::hertz(1.6e11, 0.3, 0.3, 0.6))
-        .map_err(core_err)?;
-    let granite = w
-        .add_material(Material::hertz(5.0e10, 0.25, 0.3, 0.6))
-        .map_err(core_err)?;
-    // The peers' rings are elastic.
-    let ring = RingParams {
+/// The peer benchmark model of `../shared/peers/` (Yade, LAMMPS): the core's peer net
+/// ([`CornerHeldNet::peer`]: 28 rings in a 4 × 7 net, the four corner rings held by their node
+/// nearest the net's corner, a 0.6 m granite sphere 1 mm above the centre moving at 8 m/s
+/// into the net, gravity on) of `n`-node elastic rings (the peers' rings are elastic), with
+/// calibrated steel bonds (E = 160 GPa, r_b = 2 mm) and lumped wire mass (the peers'
+/// `--mass wire`).
+pub(super) fn peer_net(n: u32) -> CornerHeldNet {
+    CornerHeldNet::peer(RingParams {
         nodes: n,
         law: RingLaw::Elastic,
         ..RingParams::default()
-    };
-    let net = NetParams {
-        rows: 4,
-        columns: 7,
-        column_pitch_m: 0.25,
-        slack: 1.0 - 0.25 / 0.3,
-    };
-    let idx = add_net(w, Vec3::ZERO, &Axes::WORLD, &net, &ring, steel, 0).map_err(core_err)?;
-    for (row, col, phi) in [
-        (0u32, 0u32, 225.0f64),
-        (0, 6, 315.0),
-        (3, 0, 135.0),
-        (3, 6, 45.0),
-    ] {
-        let r = idx.ring(idx.ring_id(row, col));
-        let k = ((phi / 360.0 * n as f64).round() as u32) % n;
-        w.edit_node((r.first_node + k) as usize, |n| n.motion = Motion::Fixed)
-            .map_err(core_err)?;
-    }
-    let centre = (idx.center(1, 3) + idx.center(2, 3)) * 0.5;
-    let radius = 0.3;
-    let ball = ringnet_core::Node::sphere(
-        centre
-            + Vec3::new(
-                0.0,
-                0.0,
-                radius + ring.saddle_m + ring.capsule_radius() + 0.001,
-            ),
-        radius,
-        2650.0,
-    )
-    .with_material(granite)
-    .with_velocity(Vec3::new(0.0, 0.0, -8.0));
-    w.add_node(ball).map_err(core_err)?;
+    })
+}
+
+/// Builds [`peer_net`]`(n)`.
+pub(super) fn peer_model(w: &mut World<'_>, n: u32) -> Result<()> {
+    peer_net(n).build(w).map_err(core_err)?;
     let mut p = *w.params();
     p.max_contact_speed = 10.0;
     w.set_params(p);

@@ -11,7 +11,7 @@
 //! run warns); the outputs are still written, so that one can see where it went wrong.
 
 use super::tensile::slope;
-use super::{core_err, set_time_step, RunSettings, Ticker};
+use super::{build_world, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::model::punch::{self, platter_speed, push_time, ramp_time};
@@ -32,16 +32,10 @@ fn params(p: &PunchParams) -> Params {
     q
 }
 
-fn world_for<'a>(storage: &'a mut VecStorage, p: &PunchParams) -> Result<World<'a>> {
-    World::new(storage.buffers(), params(p)).map_err(core_err)
-}
-
 /// Builds the punch test in scratch storage and checks it (parameters, capacity, time step).
 pub fn prepare(p: &PunchParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(punch::capacity(p).map_err(core_err)?);
-    let mut world = world_for(&mut storage, p)?;
-    punch::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p), run)?;
+    let (_, _, dt) = build_world(&mut storage, params(p), run, |w| punch::build(w, p))?;
     let needed = push_time(p);
     if run.duration_s < needed {
         anyhow::bail!(
@@ -61,9 +55,8 @@ pub fn prepare(p: &PunchParams, run: &RunSettings) -> Result<f64> {
 pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
     let started = std::time::Instant::now();
     let mut storage = VecStorage::new(punch::capacity(p).map_err(core_err)?);
-    let mut world = world_for(&mut storage, p)?;
-    let layout = punch::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p), run)?;
+    let (mut world, layout, dt) =
+        build_world(&mut storage, params(p), run, |w| punch::build(w, p))?;
     let platter = layout.platter as usize;
     let x0 = world.position(platter).x;
     let mut push = Push {

@@ -5,11 +5,11 @@
 //! (which starts at its full speed) and the mesh's take-up of its initial geometry.
 
 use super::tensile::slope;
-use super::{core_err, set_time_step, RunSettings, Ticker};
+use super::{build_world, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::model::mesh_rigs::{self, MeshRig, MeshRigParams};
-use ringnet_core::{Params, Vec3, VecStorage, World};
+use ringnet_core::{Params, Vec3, VecStorage};
 use serde_json::{json, Map};
 
 fn params(p: &MeshRigParams) -> Params {
@@ -23,9 +23,7 @@ fn params(p: &MeshRigParams) -> Params {
 /// Builds the rig in scratch storage and checks it.
 pub fn prepare(p: &MeshRigParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(mesh_rigs::capacity(p).map_err(core_err)?);
-    let mut world = World::new(storage.buffers(), params(p)).map_err(core_err)?;
-    mesh_rigs::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p), run)?;
+    let (_, _, dt) = build_world(&mut storage, params(p), run, |w| mesh_rigs::build(w, p))?;
     let needed = p.pull_m / p.pull_speed_mps;
     if run.duration_s < needed {
         anyhow::bail!(
@@ -42,9 +40,8 @@ pub fn prepare(p: &MeshRigParams, run: &RunSettings) -> Result<f64> {
 /// Runs a rig.
 pub fn run(p: &MeshRigParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<RunOutput> {
     let mut storage = VecStorage::new(mesh_rigs::capacity(p).map_err(core_err)?);
-    let mut world = World::new(storage.buffers(), params(p)).map_err(core_err)?;
-    let rig = mesh_rigs::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p), run)?;
+    let (mut world, rig, dt) =
+        build_world(&mut storage, params(p), run, |w| mesh_rigs::build(w, p))?;
     let mut moving = Vec::new();
     rig.mesh.geometry.edge(rig.moving_edge, |n| {
         moving.push((rig.mesh.first_node + n) as usize)

@@ -16,7 +16,7 @@ use ringnet_core::model::granular_flume::SmallFlumeParams;
 use ringnet_core::model::mesh_rigs::{MeshRig, MeshRigParams, MeshShearParams};
 use ringnet_core::model::punch::PunchParams;
 use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
-use ringnet_core::{Params, Vec3, World};
+use ringnet_core::{Params, Vec3, VecStorage, World};
 use serde::{Deserialize, Serialize};
 
 /// Run settings common to every experiment (`[run]` in a scenario file).
@@ -148,6 +148,21 @@ pub fn run(
             small_flume::run(p, run, checkpoint, ctl)
         }
     }
+}
+
+/// The preamble of every run: a world of `params` on `storage`, the model built into it by
+/// `build`, its time step set by [`set_time_step`]. Returns the world, what `build` returned
+/// and the time step.
+pub fn build_world<'a, L>(
+    storage: &'a mut VecStorage,
+    params: Params,
+    run: &RunSettings,
+    build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<L>,
+) -> anyhow::Result<(World<'a>, L, f64)> {
+    let mut world = World::new(storage.buffers(), params).map_err(core_err)?;
+    let built = build(&mut world).map_err(core_err)?;
+    let dt = set_time_step(&mut world, params, run)?;
+    Ok((world, built, dt))
 }
 
 /// Sets the time step of a built world: `run.dt_s`, or `run.dt_safety` × the stability

@@ -1,7 +1,7 @@
 //! The quasi-static calibration tests: a ring (or a group of rings) pulled between two bars,
 //! and a rope pulled at one end (SPEC §4). Writes the force–displacement curve.
 
-use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
+use super::{build_world, contact_normal, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
@@ -29,6 +29,11 @@ fn ring_params(p: &RingTensileParams) -> Params {
     params(p.global_damping_per_s, contact_speed_bound(p))
 }
 
+/// Run parameters of the rope rig.
+fn rope_params(p: &RopeTensileParams) -> Params {
+    params(p.global_damping_per_s, 1.0)
+}
+
 /// Factor on `run.dt_safety` for coarse rings in the rig. At the full safety the octagons'
 /// loaded links go unstable once they carry about 30 kN (kinetic energy growing tenfold every
 /// 1.5 mm of pull, then bonds breaking at 25–65 % of the fine ring's load), a mode the
@@ -48,9 +53,10 @@ fn rig_run(p: &RingTensileParams, run: &RunSettings) -> RunSettings {
 /// Builds the ring test in scratch storage and checks it (parameters, time step).
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(ring::capacity(p));
-    let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
-    ring::build(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, ring_params(p), &rig_run(p, run))
+    let (_, _, dt) = build_world(&mut storage, ring_params(p), &rig_run(p, run), |w| {
+        ring::build(w, p)
+    })?;
+    Ok(dt)
 }
 
 /// Slope of `y` against `x` by least squares over the rows with `lo ≤ x ≤ hi`.
@@ -79,9 +85,10 @@ pub fn run_ring(
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
     let mut storage = VecStorage::new(ring::capacity(p));
-    let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
-    let layout = ring::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, ring_params(p), &rig_run(p, run))?;
+    let (mut world, layout, dt) =
+        build_world(&mut storage, ring_params(p), &rig_run(p, run), |w| {
+            ring::build(w, p)
+        })?;
     let top: Vec<usize> = layout
         .top_bars
         .iter()
@@ -342,10 +349,8 @@ fn link_forces(world: &World<'_>, net: &NetIndex) -> Vec<LinkForces> {
 /// Builds the rope test in scratch storage and checks it.
 pub fn prepare_rope(p: &RopeTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(rope::capacity(p));
-    let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
-    rope::build(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)
+    let (_, _, dt) = build_world(&mut storage, rope_params(p), run, |w| rope::build(w, p))?;
+    Ok(dt)
 }
 
 /// Runs the rope tensile test; back-calculates the modulus from the force–strain slope.
@@ -355,10 +360,8 @@ pub fn run_rope(
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
     let mut storage = VecStorage::new(rope::capacity(p));
-    let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
-    let rope = rope::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)?;
+    let (mut world, rope, dt) =
+        build_world(&mut storage, rope_params(p), run, |w| rope::build(w, p))?;
     let last = (rope.first_node + rope.nodes - 1) as usize;
     let x0 = world.position(last).x;
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);

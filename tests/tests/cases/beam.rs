@@ -67,7 +67,7 @@ fn cantilever_tip_deflection_and_rotation() {
     let kappa = beam.shear_coefficient as f64;
     let compliance = total.powi(3) / (3.0 * E * i) + total / (kappa * g * a);
     let p = 1e-3 * total / compliance;
-    let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
+    let mut st = storage(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-9)).unwrap();
     let tip = chain(&mut w, n, l, 1e-3, 1e-8, beam);
     w.edit_node(tip as usize, |n| n.applied_force = Vec3::new(0.0, -(p as Real), 0.0)).unwrap();
@@ -94,7 +94,7 @@ fn axial_bar_stiffness() {
     let beam = BeamParams::elastic(E as Real, NU as Real, R_B as Real);
     let k = E * beam.area() as f64 / total;
     let p = 1e-4 * total * k;
-    let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
+    let mut st = storage(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-9)).unwrap();
     let tip = chain(&mut w, n, total / n as f64, 0.01, 1e-6, beam);
     w.edit_node(tip as usize, |n| n.applied_force = Vec3::new(p as Real, 0.0, 0.0)).unwrap();
@@ -113,7 +113,7 @@ fn torsion_bar_stiffness() {
     let beam = BeamParams::elastic(E as Real, NU as Real, R_B as Real);
     let k = beam.shear_modulus as f64 * 2.0 * beam.inertia() as f64 / total;
     let torque = 1e-3 * k;
-    let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
+    let mut st = storage(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-9)).unwrap();
     let tip = chain(&mut w, n, total / n as f64, 0.01, 1e-6, beam);
     w.edit_node(tip as usize, |n| n.applied_torque = Vec3::new(torque as Real, 0.0, 0.0)).unwrap();
@@ -143,7 +143,7 @@ fn rigid_rotation_carries_no_load() {
     let n = 5;
     let l: f64 = 0.05;
     let beam = BeamParams::elastic(1.6e11, NU as Real, R_B as Real);
-    let mut st = VecStorage::new(n + 1, n, 0, 0, 0);
+    let mut st = storage(n + 1, n, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-5)).unwrap();
     chain(&mut w, n, l, 0.01, 1e-5, beam);
     for i in 0..w.node_count() {
@@ -186,7 +186,7 @@ fn rigid_rotation_carries_no_load() {
 #[test]
 fn beam_end_loads_balance() {
     let beam = BeamParams::elastic(1.6e11, NU as Real, R_B as Real);
-    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut st = storage(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
     chain(&mut w, 1, 0.04, 0.01, 1e-5, beam);
     let mut seed: u64 = 12345;
@@ -248,7 +248,7 @@ fn plastic_hinge_return_mapping_closed_form() {
     let mut beam = elastic;
     beam.plastic_moment = mp as Real;
 
-    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut st = storage(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
     chain(&mut w, 1, l, 0.01, 1e-5, beam);
     let mut bond = w.bonds()[0];
@@ -291,7 +291,7 @@ fn plastic_hinge_return_mapping_closed_form() {
     assert!(rel(loads.bending_b as f64, mp) < 1e-4, "reverse moment {:e}", loads.bending_b);
 
     // Without a plastic moment the same bond stays elastic: M_b = k_d·θ(φ₁).
-    let mut st2 = VecStorage::new(2, 1, 0, 0, 0);
+    let mut st2 = storage(2, 1, 0, 0, 0);
     let mut w2 = World::new(st2.buffers(), params_no_gravity(1e-6)).unwrap();
     chain(&mut w2, 1, l, 0.01, 1e-5, elastic);
     let mut bond2 = w2.bonds()[0];
@@ -316,7 +316,7 @@ fn plastic_hinge_dissipates_and_the_energy_balance_closes() {
         let mut beam = BeamParams::elastic(1.6e11, NU as Real, R_B as Real);
         beam.plastic_moment = 1.0;
         let (l, m): (f64, f64) = (0.04, 0.01);
-        let mut st = VecStorage::new(3, 2, 0, 0, 0);
+        let mut st = storage(3, 2, 0, 0, 0);
         let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
         let tip = chain(&mut w, 2, l, m, m * l * l / 12.0, beam);
         w.edit_node(tip as usize, |n| n.vel = Vec3::new(0.0, 2.0, 0.0)).unwrap();

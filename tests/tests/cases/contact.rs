@@ -8,7 +8,7 @@ const NU: f64 = 0.3;
 /// Drops a steel ball of radius `r` on a steel plane at `v` (no gravity) with restitution
 /// `e`; returns (peak force, contact duration, rebound speed / impact speed).
 fn bounce(r: f64, v: f64, e: f64, steps_per_contact: f64) -> (f64, f64, f64) {
-    let mut st = VecStorage::new(1, 0, 1, 1, 4);
+    let mut st = storage(1, 0, 1, 1, 4);
     let e_star = E_STEEL / (2.0 * (1.0 - NU * NU));
     let mass = 7850.0 * 4.0 / 3.0 * std::f64::consts::PI * r * r * r;
     let delta = (15.0 * mass * v * v / (16.0 * e_star * r.sqrt())).powf(0.4);
@@ -73,7 +73,7 @@ fn configured_restitution_is_measured() {
 fn incline(theta_deg: f64, mu: f64) -> (f64, f64) {
     let theta = theta_deg.to_radians();
     let r: f64 = 0.02;
-    let mut st = VecStorage::new(1, 0, 1, 1, 4);
+    let mut st = storage(1, 0, 1, 1, 4);
     let mut w = World::new(st.buffers(), Params::new(2e-6)).unwrap();
     let mat = w.add_material(steel(mu, 0.3)).unwrap();
     let n = Vec3::new(-(theta.sin() as Real), 0.0, theta.cos() as Real);
@@ -117,7 +117,7 @@ fn incline_slides_at_coulomb_acceleration() {
 fn rolling_resistance_decelerates_at_closed_form() {
     let r: f64 = 0.02;
     let mu_r = 0.05;
-    let mut st = VecStorage::new(1, 0, 1, 1, 4);
+    let mut st = storage(1, 0, 1, 1, 4);
     let mut w = World::new(st.buffers(), Params::new(2e-6)).unwrap();
     let mat = w.add_material(steel(0.8, 0.3).with_rolling(mu_r as Real)).unwrap();
     w.add_wall(Wall::plane(Vec3::ZERO, Vec3::Z).with_material(mat)).unwrap();
@@ -151,7 +151,7 @@ fn linear_pair(e: f64, steps_per_contact: f64) -> (f64, f64, f64) {
     let beta = -ln / (std::f64::consts::PI.powi(2) + ln * ln).sqrt();
     let t_c = std::f64::consts::PI / ((k / m_eff).sqrt() * (1.0 - beta * beta).sqrt());
     let dt = t_c / steps_per_contact;
-    let mut st = VecStorage::new(2, 0, 0, 2, 8);
+    let mut st = storage(2, 0, 0, 2, 8);
     let mut w = World::new(st.buffers(), params_no_gravity(dt)).unwrap();
     let mat = w
         .add_material(Material {
@@ -210,7 +210,7 @@ fn linear_spring_dashpot_restitution_and_duration_are_the_closed_form() {
 #[test]
 fn rolling_resistance_stops_a_ball_on_an_incline_at_the_closed_form_distance() {
     let (theta, mu_r, v0, r) = (15f64.to_radians(), 0.45f64, 0.5f64, 0.01f64);
-    let mut st = VecStorage::new(1, 0, 1, 1, 4);
+    let mut st = storage(1, 0, 1, 1, 4);
     let mut w = World::new(st.buffers(), Params::new(2e-6)).unwrap();
     let mat = w.add_material(steel(0.48, 0.3).with_rolling(mu_r as Real)).unwrap();
     let n = Vec3::new(-(theta.sin() as Real), 0.0, theta.cos() as Real);

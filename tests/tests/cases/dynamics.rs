@@ -9,7 +9,7 @@ use rc::{BeamParams, BondSpec, Motion};
 /// does not average out for a smooth trajectory: the f32 bound is 5e-3.
 #[test]
 fn free_flight_conserves_energy() {
-    let mut st = VecStorage::new(1, 0, 0, 1, 4);
+    let mut st = storage(1, 0, 0, 1, 4);
     let mut w = World::new(st.buffers(), Params::new(1e-5)).unwrap();
     w.add_material(steel(0.3, 0.5)).unwrap();
     let mut ball = Node::sphere(Vec3::new(0.0, 0.0, 1.0), 0.05, 2650.0).with_velocity(Vec3::new(3.0, 1.0, 8.0));
@@ -33,7 +33,7 @@ fn free_flight_conserves_energy() {
 /// increments rounded to the ulp of 0.5 m positions, as in free flight).
 #[test]
 fn bonded_pendulum_conserves_energy() {
-    let mut st = VecStorage::new(3, 2, 0, 0, 0);
+    let mut st = storage(3, 2, 0, 0, 0);
     let mut w = World::new(st.buffers(), Params::new(1e-5)).unwrap();
     w.add_material(steel(0.3, 0.5)).unwrap();
     let m: Real = 0.5;

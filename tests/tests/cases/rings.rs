@@ -29,7 +29,7 @@ fn ring(w: &mut World<'_>, n: usize, place: impl Fn(f64) -> [f64; 3], strength: 
 /// above 10 kN), and the Gauss linking number of the two rings' polylines stays 1 at every
 /// check (±0.01 for rounding of the solid-angle sum).
 fn pulled_through(n: usize, capsules: bool) -> f64 {
-    let mut st = VecStorage::new(2 * n, 2 * n, 0, 2 * n, 64 * n);
+    let mut st = storage(2 * n, 2 * n, 0, 2 * n, 64 * n);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
     w.add_material(steel(0.3, 0.5)).unwrap();
     let a = ring(&mut w, n, |p| [0.15 * p.cos(), 0.15 * p.sin(), 0.0], f64::INFINITY, capsules);
@@ -108,7 +108,7 @@ fn pulled_bar(w: &mut World<'_>, velocity: [f64; 3], spin: [f64; 3]) -> BeamPara
 /// issue's bound) is met with margin; it must also not break early.
 #[test]
 fn bar_breaks_in_tension_at_strength() {
-    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut st = storage(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
     let beam = pulled_bar(&mut w, [0.5, 0.0, 0.0], [0.0; 3]);
     let f_break = 1.0e9 * beam.area() as f64;
@@ -133,7 +133,7 @@ fn bar_breaks_in_tension_at_strength() {
 /// Bound 0.5 % as for pure tension (one step's increment is ~2e-4 of σ_T).
 #[test]
 fn bar_breaks_in_bending_at_combined_criterion() {
-    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut st = storage(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
     let beam = pulled_bar(&mut w, [0.2, 0.0, 0.0], [0.0, 0.0, 30.0]);
     let (a, i, r) = (beam.area() as f64, beam.inertia() as f64, 0.002);
@@ -169,7 +169,7 @@ fn bar_breaks_in_bending_at_combined_criterion() {
 /// sank into free ends unopposed (rockfall test 2 then threw a node out at 30 km/s).
 #[test]
 fn a_broken_wire_end_keeps_its_contact() {
-    let mut st = VecStorage::new(4, 2, 0, 4, 16);
+    let mut st = storage(4, 2, 0, 4, 16);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
     w.add_material(steel(0.0, 0.5)).unwrap();
     let pull = Motion::Prescribed { velocity: [-0.5, 0.0, 0.0], angular_velocity: [0.0; 3] };
@@ -212,7 +212,7 @@ fn a_broken_wire_end_keeps_its_contact() {
 /// Without the fracture account it falls by all of it in the step after the break.
 #[test]
 fn a_breaking_bond_keeps_the_energy_balance() {
-    let mut st = VecStorage::new(2, 1, 0, 0, 0);
+    let mut st = storage(2, 1, 0, 0, 0);
     let mut w = World::new(st.buffers(), params_no_gravity(1e-7)).unwrap();
     pulled_bar(&mut w, [0.5, 0.0, 0.0], [0.0; 3]);
     w.step().unwrap();

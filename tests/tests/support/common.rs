@@ -3,20 +3,12 @@
 // `IS_F32` says which one it is.
 
 #[allow(unused_imports)]
-use rc::{Buffers, Material, Node, Params, Quat, Real, Vec3, World};
+use rc::{Material, Node, Params, Quat, Real, Vec3, World};
 
-/// Heap storage for a world of the given capacities (the core's own `VecStorage`).
+/// The core's heap storage for a world of the given capacities.
 #[allow(dead_code)]
-pub struct VecStorage(rc::VecStorage);
-
-#[allow(dead_code)]
-impl VecStorage {
-    pub fn new(nodes: usize, bonds: usize, walls: usize, shapes: usize, pairs: usize) -> Self {
-        VecStorage(rc::VecStorage::new(rc::Capacity { nodes, bonds, walls, shapes, pairs }))
-    }
-    pub fn buffers(&mut self) -> Buffers<'_> {
-        self.0.buffers()
-    }
+pub fn storage(nodes: usize, bonds: usize, walls: usize, shapes: usize, pairs: usize) -> rc::VecStorage {
+    rc::VecStorage::new(rc::Capacity { nodes, bonds, walls, shapes, pairs })
 }
 
 /// Tolerance by precision: `f64` value or `f32` value.

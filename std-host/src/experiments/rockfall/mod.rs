@@ -33,7 +33,7 @@ mod probe;
 mod report;
 mod settle;
 
-use super::{core_err, set_time_step, RunSettings, Ticker};
+use super::{build_world, core_err, RunSettings, Ticker};
 use crate::instruments::InstrumentSettings;
 use crate::record::{Control, RunOutput};
 use anyhow::Result;
@@ -59,10 +59,9 @@ fn params(damping: f64) -> Params {
 /// one step to see that no parts were built into each other).
 pub fn check(p: &RockfallParams, run: &RunSettings) -> Result<()> {
     let mut storage = VecStorage::new(capacity(p));
-    let mut world = World::new(storage.buffers(), params(p.procedure.settle_damping_per_s))
-        .map_err(core_err)?;
-    flume::build(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, params(p.procedure.settle_damping_per_s), run)?;
+    let damping = p.procedure.settle_damping_per_s;
+    let (mut world, _, _) =
+        build_world(&mut storage, params(damping), run, |w| flume::build(w, p))?;
     world.step().map_err(core_err)?;
     refuse_initial_overlap(&world)
 }
@@ -141,10 +140,10 @@ pub fn run(
     let wall_start = std::time::Instant::now();
     let mut storage = VecStorage::new(capacity(p));
     let proc_ = p.procedure;
-    let mut world =
-        World::new(storage.buffers(), params(proc_.settle_damping_per_s)).map_err(core_err)?;
-    let layout = flume::build(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(proc_.settle_damping_per_s), run)?;
+    let (mut world, layout, dt) =
+        build_world(&mut storage, params(proc_.settle_damping_per_s), run, |w| {
+            flume::build(w, p)
+        })?;
     log::info!(
         "{} nodes, {} bonds, time step {:.3} µs",
         world.node_count(),
