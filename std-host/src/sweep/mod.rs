@@ -40,7 +40,7 @@ pub use execute::{
     Runner, SweepOptions, SweepReport, BAR_TEMPLATE, ERROR_FILE, SWEEP_FILE,
 };
 pub use replicates::{PerturbationSpec, Replicates};
-pub use report::{point_table, summary_figures, sweep_table, MAX_CURVES, PLOTTED};
+pub use report::{point_table, summary_figures, sweep_table, MAX_CURVES, PLOTTED, WALL_CLOCK_KEYS};
 
 pub use design::{DesignKind, DesignSpec, Factor, RangeSpec, ZipSpec};
 pub use plan::{plan, plan_checked_before, plan_str, PlannedRun, SweepPlan};
