@@ -4,6 +4,10 @@
 //! Builders fill a caller's [`crate::World`], so the same code builds a 3-ring model on the
 //! firmware and the full barrier on the host. Each returns the index ranges a run needs to
 //! read its instruments (which nodes are which ring, which pair of rings a transducer links).
+//!
+//! Every model module has the same two entry points: `capacity(p, ..)`, the storage the model
+//! needs, and `build(world, p)`, which builds it into an empty world ([`flume`], [`punch`],
+//! [`mesh_rigs`], [`granular_flume`], [`tensile::ring`], [`tensile::rope`]).
 
 pub mod coarse;
 pub mod flume;
