@@ -1,17 +1,15 @@
 //! The quasi-static calibration tests: a ring (or a group of rings) pulled between two bars,
 //! and a rope pulled at one end (SPEC §4). Writes the force–displacement curve.
 
-use super::{contact_normal, core_err, set_time_step, RunSettings, Ticker};
+use super::{build_world, contact_normal, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::net::NetIndex;
-use ringnet_core::model::tensile::{
-    build_ring_test, build_rope_test, contact_speed_bound, ring_capacity, RingTensileParams,
-    RopeTensileParams,
-};
+use ringnet_core::model::tensile::ring::{self, contact_speed_bound, RingTensileParams};
+use ringnet_core::model::tensile::rope::{self, RopeTensileParams};
 use ringnet_core::VecStorage;
-use ringnet_core::{BondLaw, Capacity, Energy, Params, Vec3, World};
+use ringnet_core::{BondLaw, Energy, Params, Vec3, World};
 use serde_json::{json, Map, Value};
 use std::collections::BTreeMap;
 
@@ -29,6 +27,11 @@ fn params(damping: f64, contact_speed: f64) -> Params {
 /// the break load ([`contact_speed_bound`]).
 fn ring_params(p: &RingTensileParams) -> Params {
     params(p.global_damping_per_s, contact_speed_bound(p))
+}
+
+/// Run parameters of the rope rig.
+fn rope_params(p: &RopeTensileParams) -> Params {
+    params(p.global_damping_per_s, 1.0)
 }
 
 /// Factor on `run.dt_safety` for coarse rings in the rig. At the full safety the octagons'
@@ -49,10 +52,11 @@ fn rig_run(p: &RingTensileParams, run: &RunSettings) -> RunSettings {
 
 /// Builds the ring test in scratch storage and checks it (parameters, time step).
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
-    let mut storage = VecStorage::new(ring_capacity(p));
-    let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
-    build_ring_test(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, ring_params(p), &rig_run(p, run))
+    let mut storage = VecStorage::new(ring::capacity(p));
+    let (_, _, dt) = build_world(&mut storage, ring_params(p), &rig_run(p, run), |w| {
+        ring::build(w, p)
+    })?;
+    Ok(dt)
 }
 
 /// Slope of `y` against `x` by least squares over the rows with `lo ≤ x ≤ hi`.
@@ -80,10 +84,11 @@ pub fn run_ring(
     run: &RunSettings,
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
-    let mut storage = VecStorage::new(ring_capacity(p));
-    let mut world = World::new(storage.buffers(), ring_params(p)).map_err(core_err)?;
-    let layout = build_ring_test(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, ring_params(p), &rig_run(p, run))?;
+    let mut storage = VecStorage::new(ring::capacity(p));
+    let (mut world, layout, dt) =
+        build_world(&mut storage, ring_params(p), &rig_run(p, run), |w| {
+            ring::build(w, p)
+        })?;
     let top: Vec<usize> = layout
         .top_bars
         .iter()
@@ -341,27 +346,11 @@ fn link_forces(world: &World<'_>, net: &NetIndex) -> Vec<LinkForces> {
         .collect()
 }
 
-fn rope_capacity(p: &RopeTensileParams) -> Capacity {
-    let nodes = (p.length_m / p.rope.segment_m.max(1e-3))
-        .ceil()
-        .clamp(0.0, 1e6) as usize
-        + 2;
-    Capacity {
-        nodes,
-        bonds: nodes,
-        walls: 0,
-        shapes: nodes,
-        pairs: 8 * nodes,
-    }
-}
-
 /// Builds the rope test in scratch storage and checks it.
 pub fn prepare_rope(p: &RopeTensileParams, run: &RunSettings) -> Result<f64> {
-    let mut storage = VecStorage::new(rope_capacity(p));
-    let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
-    build_rope_test(&mut world, p).map_err(core_err)?;
-    set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)
+    let mut storage = VecStorage::new(rope::capacity(p));
+    let (_, _, dt) = build_world(&mut storage, rope_params(p), run, |w| rope::build(w, p))?;
+    Ok(dt)
 }
 
 /// Runs the rope tensile test; back-calculates the modulus from the force–strain slope.
@@ -370,11 +359,9 @@ pub fn run_rope(
     run: &RunSettings,
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
-    let mut storage = VecStorage::new(rope_capacity(p));
-    let mut world =
-        World::new(storage.buffers(), params(p.global_damping_per_s, 1.0)).map_err(core_err)?;
-    let rope = build_rope_test(&mut world, p).map_err(core_err)?;
-    let dt = set_time_step(&mut world, params(p.global_damping_per_s, 1.0), run)?;
+    let mut storage = VecStorage::new(rope::capacity(p));
+    let (mut world, rope, dt) =
+        build_world(&mut storage, rope_params(p), run, |w| rope::build(w, p))?;
     let last = (rope.first_node + rope.nodes - 1) as usize;
     let x0 = world.position(last).x;
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
