@@ -156,6 +156,8 @@ pub(super) fn model_structure_error(src: &str) -> Option<(String, String)> {
 
 /// For an `invalid type: string "x", expected ...` error reported at a table (`path`), the
 /// key below it whose value is the quoted one, if exactly one matches: (key path, key span).
+/// This reads serde's text, which has no typed form of the value it quotes; it finds only
+/// where to point, and the message shown stays serde's own.
 pub(super) fn find_quoted_value(
     src: &str,
     path: &str,
