@@ -72,6 +72,22 @@ pub enum ModelSection {
     SmallFlume(Box<SmallFlumeParams>),
 }
 
+impl ModelSection {
+    /// The default section of the kind named `kind` (its `kind = "…"` value), if known.
+    pub fn default_for(kind: &str) -> Option<Self> {
+        Some(match kind {
+            "ring_tensile" => Self::RingTensile(RingTensileParams::default()),
+            "rope_tensile" => Self::RopeTensile(RopeTensileParams::default()),
+            "rockfall" => Self::Rockfall(Box::default()),
+            "mesh_punch" => Self::MeshPunch(Box::default()),
+            "mesh_tensile" => Self::MeshTensile(Box::default()),
+            "mesh_shear" => Self::MeshShear(Box::default()),
+            "small_flume" => Self::SmallFlume(Box::default()),
+            _ => return None,
+        })
+    }
+}
+
 /// Checks a model section before a run (values the types cannot express): returns each
 /// [`Problem`]. It builds the model in scratch storage, so every
 /// check the core makes (sizes, ranges, geometry, capacity) is made here before a run.

@@ -8,11 +8,6 @@
 //! table (a key given replaces the default; an array is replaced whole), and read again.
 
 use crate::experiments::ModelSection;
-use ringnet_core::model::flume::RockfallParams;
-use ringnet_core::model::granular_flume::SmallFlumeParams;
-use ringnet_core::model::mesh_rigs::{MeshRigParams, MeshShearParams};
-use ringnet_core::model::punch::PunchParams;
-use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
 
 /// The model section of `src` with every key it leaves out taken from its kind's defaults;
 /// `model` (as serde read it) if the file has no `[model].kind` this module knows, or if the
@@ -27,7 +22,7 @@ pub(super) fn with_kind_defaults(src: &str, model: ModelSection) -> ModelSection
     let Some(default) = given
         .get("kind")
         .and_then(|k| k.as_str())
-        .and_then(default_section)
+        .and_then(ModelSection::default_for)
     else {
         return model;
     };
@@ -36,20 +31,6 @@ pub(super) fn with_kind_defaults(src: &str, model: ModelSection) -> ModelSection
     };
     lay_over(&mut merged, given);
     toml::Value::Table(merged).try_into().unwrap_or(model)
-}
-
-/// The default section of a model kind.
-fn default_section(kind: &str) -> Option<ModelSection> {
-    Some(match kind {
-        "ring_tensile" => ModelSection::RingTensile(RingTensileParams::default()),
-        "rope_tensile" => ModelSection::RopeTensile(RopeTensileParams::default()),
-        "rockfall" => ModelSection::Rockfall(Box::<RockfallParams>::default()),
-        "mesh_punch" => ModelSection::MeshPunch(Box::<PunchParams>::default()),
-        "mesh_tensile" => ModelSection::MeshTensile(Box::<MeshRigParams>::default()),
-        "mesh_shear" => ModelSection::MeshShear(Box::<MeshShearParams>::default()),
-        "small_flume" => ModelSection::SmallFlume(Box::<SmallFlumeParams>::default()),
-        _ => return None,
-    })
 }
 
 /// Lays `given` over `base`: tables merge key by key, anything else replaces.
@@ -67,6 +48,7 @@ fn lay_over(base: &mut toml::Table, given: &toml::Table) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ringnet_core::model::mesh_rigs::MeshRigParams;
 
     fn model_of(src: &str) -> ModelSection {
         let doc: toml::Table = toml::from_str(src).unwrap();

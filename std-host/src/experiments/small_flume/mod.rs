@@ -201,7 +201,7 @@ pub fn run(
     };
     let view = GrainView::of(&world, &sizes);
     out.summary = report::summary(&world, &view, &rig, &flow, &logged, beams, &cost);
-    let escaped = view.escaped(p.flume.width_m);
+    let escaped = out.summary["grains_escaped"].as_u64().unwrap_or(0);
     if escaped > 0 {
         eprintln!("warning: {escaped} grains left the flume through a wall (summary.json: grains_escaped)");
     }
