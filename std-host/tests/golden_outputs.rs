@@ -18,11 +18,11 @@
 //!   file that appears or goes missing fails the test.
 //!
 //! Which scenarios run: `rockfall_quick` (the rockfall run, the instruments and their stream:
-//! 3.7 s in the test profile on a busy 2-core machine) and `mesh_tensile_k1` (a quasi-static
-//! rig: 21.6 s) by default, so that the file stays under about 30 s; `ring_tensile` (34 s),
-//! `mesh_tensile_k2` (21 s) and `mesh_shear` (26 s) have their goldens here too but are
-//! ignored by default: `cargo test -p ringnet --test golden_outputs -- --include-ignored`
-//! runs all five (do that before merging a refactor of the tensile or mesh-rig code).
+//! 3.7 s in the test profile on a busy 2-core machine) and the three mesh rigs
+//! `mesh_tensile_k1`, `mesh_tensile_k2` and `mesh_shear` (quasi-static, 2–4 s each) by
+//! default, so that the file stays under about 30 s; `ring_tensile` (34 s) has its golden
+//! here too but is ignored by default: `cargo test -p ringnet --test golden_outputs --
+//! --include-ignored` runs all five (do that before merging a refactor of the tensile code).
 //!
 //! To refresh them deliberately (after a change that is meant to change results): run
 //! `RINGNET_PRINT_GOLDEN=1 cargo test -p ringnet --test golden_outputs -- --nocapture
@@ -208,40 +208,38 @@ fn mesh_tensile_k1() {
     check(
         "mesh_tensile_k1",
         &Golden {
-            digest: "0xaca1175c729b10f3",
+            digest: "0x00dfc413bae8a2be",
             files: &[
-                ("force_displacement.csv", 0xef44521c),
-                ("summary.json", 0x5f368923),
+                ("force_displacement.csv", 0x0dbe4407),
+                ("summary.json", 0x6eabd795),
             ],
         },
     );
 }
 
 #[test]
-#[ignore = "21 s in the test profile on a loaded 2-core machine: run with --include-ignored"]
 fn mesh_tensile_k2() {
     check(
         "mesh_tensile_k2",
         &Golden {
-            digest: "0x4efbea3240e17697",
+            digest: "0x3ced9bb1b49bea5c",
             files: &[
-                ("force_displacement.csv", 0xda23845d),
-                ("summary.json", 0xce577c4c),
+                ("force_displacement.csv", 0xd864c480),
+                ("summary.json", 0x405357c4),
             ],
         },
     );
 }
 
 #[test]
-#[ignore = "26 s in the test profile on a loaded 2-core machine: run with --include-ignored"]
 fn mesh_shear() {
     check(
         "mesh_shear",
         &Golden {
-            digest: "0x0275087094fa67af",
+            digest: "0x9459e24f7c2d06f1",
             files: &[
-                ("force_displacement.csv", 0x333cea47),
-                ("summary.json", 0xffe3a3f3),
+                ("force_displacement.csv", 0x777760c1),
+                ("summary.json", 0x5f1e405a),
             ],
         },
     );

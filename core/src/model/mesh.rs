@@ -6,14 +6,15 @@
 //! one single wire up-left and one up-right to the bottoms of the twists of the next columns,
 //! and its bottom one down-left and one down-right, so that each opening is a hexagon of width
 //! `D` (between its twisted sides) and height `H` (tip to tip). SPEC gives no mesh; the default
-//! is a standard 8 × 10 rockfall mesh (D = 80 mm, H = 100 mm) of 2.7 mm wire with 40 mm
-//! twists (an assumption, documented in docs/wire-mesh.md).
+//! is an 8 × 10 rockfall mesh (D = 80 mm, H = 100 mm) of 2.7 mm wire (an assumption). The
+//! twist length, the wire's apparent modulus and its bending scale are calibrated on the
+//! in-plane rigs' K1, K2 and K_shear ([`super::mesh_rigs`]; docs/wire-mesh.md has the
+//! procedure and the values).
 //!
 //! Elements: every single wire between twists is one [`MeshWireParams`] element (two nodes per
 //! wire piece, as the paper's PFC3D wires); a double-twisted segment is one element with twice
 //! the single wire's properties (area, forces, bending) and its stiffness times
-//! `twist_stiffness_factor` (the twist's helices straighten under load, so it is softer than
-//! two straight wires: a calibration input). The panel is `n·P + b` long in `u` and
+//! `twist_stiffness_factor` (1 by default: two straight wires). The panel is `n·P + b` long in `u` and
 //! `m·D/2` wide in `v` (`m` even), so that its four corners are twist ends.
 //!
 //! Selvedge: the edges are intertwined with a selvedge wire (16 mm, 120 GPa, no bending), a
@@ -42,13 +43,15 @@ pub struct MeshParams {
     pub opening_m: Real,
     /// Opening height H, tip to tip along the twists, m.
     pub height_m: Real,
-    /// Twist length b, m.
+    /// Twist length b, m (calibrated on K1/K2: the hexagon's shape sets the mesh's in-plane
+    /// anisotropy).
     pub twist_m: Real,
     /// Wire diameter, m.
     pub wire_diameter_m: Real,
-    /// Young's modulus of the single wires, Pa (calibrated).
+    /// Apparent Young's modulus of the wires in the mesh, Pa (calibrated on K2).
     pub wire_young_pa: Real,
-    /// Stiffness of a double twist over that of two straight wires (calibrated).
+    /// Stiffness of a double twist over that of two straight wires (1: not calibrated, it
+    /// barely moves K1/K2).
     pub twist_stiffness_factor: Real,
     /// Yield force of a single wire, N.
     pub wire_yield_n: Real,
@@ -79,14 +82,14 @@ impl Default for MeshParams {
             width_m: 3.0,
             opening_m: 0.08,
             height_m: 0.10,
-            twist_m: 0.04,
+            twist_m: 0.0645,
             wire_diameter_m: 0.0027,
-            wire_young_pa: 2.0e11,
+            wire_young_pa: 1.03e11,
             twist_stiffness_factor: 1.0,
             wire_yield_n: 4000.0,
             wire_hardening_ratio: 0.05,
             wire_plateau_n: 5000.0,
-            wire_bending_scale: 1.0,
+            wire_bending_scale: 3.5,
             selvedge_diameter_m: 0.016,
             selvedge_young_pa: 1.2e11,
             selvedge: true,

@@ -1,17 +1,18 @@
 //! The in-plane calibration rigs of the DT mesh (SPEC §6, issue 20): constant-width tensile
-//! tests along the pattern (u, K1) and across it (v, K2), and a rail shear test (K_shear).
+//! tests along the pattern (u, K1) and across it (v, K2), and a shear test (K_shear).
 //!
-//! A panel without selvedge lies in the plane z = 0 (u along x, v along y). Two opposite edges
-//! are clamped: every edge node of one is fixed, every edge node of the other moves at the
-//! pull speed (the tensile tests: away from the fixed clamp; the shear test: along the
-//! clamp), so the clamps keep their width. In the tensile tests the width is held constant
-//! along the whole specimen: the nodes of the two free edges move along the pull only, at
-//! the speed of a uniform stretch (`v·s/L0` at a distance `s` from the fixed clamp), so the
-//! specimen is in uniaxial strain (the hexagons cannot narrow, which would let a pin-jointed
-//! lattice stretch without stretching its wires). The shear test's free edges are free. The
-//! stiffness per unit width is
-//! `K = (F/w)/(δ/L0)`, N/m, with `F` the clamp force, `w` the clamp length and `L0` the
-//! distance between the clamps (the shear test: `δ/L0` is the shear strain).
+//! A panel without selvedge lies in the plane z = 0 (u along x, v along y), its corner
+//! (0, 0) at the origin. Two opposite edges are clamped: every edge node of one is fixed,
+//! every edge node of the other moves at the pull speed (the tensile tests: away from the
+//! fixed clamp; the shear test: along the clamp), so the clamps keep their width. The nodes
+//! of the two side edges follow the clamps' affine field: a node at a distance `s` from the
+//! fixed clamp moves at `v·s/L0`. In the tensile tests that holds the width constant along
+//! the whole specimen (uniaxial strain: the hexagons cannot narrow, which would let a
+//! pin-jointed lattice stretch without stretching its wires); in the shear test it is a
+//! uniform simple shear (a rail shear whose free edges are guided, so that the square
+//! specimen has no stress-free edges). Every boundary node's motion is prescribed, so the
+//! stiffness the host measures from the work of the rig is the mesh's own (kinematic
+//! boundary conditions: it converges from above as the specimen grows).
 
 use super::mesh::{add_mesh, MeshIndex, MeshParams};
 use super::Axes;
@@ -62,7 +63,7 @@ impl Default for MeshRigParams {
             },
             direction: MeshRig::Along,
             pull_speed_mps: 0.01,
-            pull_m: 0.01,
+            pull_m: 0.002,
             global_damping_per_s: 20.0,
         }
     }
@@ -83,6 +84,8 @@ pub struct RigLayout {
     pub clamp_length: Real,
     /// Distance between the clamps L0, m.
     pub gauge: Real,
+    /// The axis from the fixed clamp to the moving one (unit).
+    pub gauge_axis: Vec3,
 }
 
 /// Capacity that fits a rig.
@@ -133,30 +136,27 @@ pub fn build(world: &mut World<'_>, p: &MeshRigParams) -> Result<RigLayout> {
         });
         err?;
     }
-    if p.direction != MeshRig::Shear {
-        let (lateral, gauge_axis) = if p.direction == MeshRig::Along {
-            ([2, 3], 0)
-        } else {
-            ([0, 1], 1)
-        };
-        for edge in lateral {
-            let mut err = Ok(());
-            g.edge(edge, |n| {
-                let i = (mesh.first_node + n) as usize;
-                let at = world.position(i);
-                let s = if gauge_axis == 0 { at.x } else { at.y };
-                let vs = v * (s / gauge);
-                if err.is_ok() {
-                    err = world.edit_node(i, |node| {
-                        node.motion = Motion::Prescribed {
-                            velocity: [vs.x, vs.y, vs.z],
-                            angular_velocity: [0.0; 3],
-                        }
-                    });
-                }
-            });
-            err?;
-        }
+    // The two side edges follow the affine field of the clamps' motion: a node at a distance
+    // `s` from the fixed clamp moves at `v·s/L0` (uniform stretch; uniform simple shear).
+    let (lateral, gauge_axis) = match p.direction {
+        MeshRig::Along => ([2, 3], Vec3::X),
+        MeshRig::Across | MeshRig::Shear => ([0, 1], Vec3::Y),
+    };
+    for edge in lateral {
+        let mut err = Ok(());
+        g.edge(edge, |n| {
+            let i = (mesh.first_node + n) as usize;
+            let vs = v * (world.position(i).dot(gauge_axis) / gauge);
+            if err.is_ok() {
+                err = world.edit_node(i, |node| {
+                    node.motion = Motion::Prescribed {
+                        velocity: [vs.x, vs.y, vs.z],
+                        angular_velocity: [0.0; 3],
+                    }
+                });
+            }
+        });
+        err?;
     }
     Ok(RigLayout {
         mesh,
@@ -165,6 +165,7 @@ pub fn build(world: &mut World<'_>, p: &MeshRigParams) -> Result<RigLayout> {
         direction,
         clamp_length,
         gauge,
+        gauge_axis,
     })
 }
 

@@ -1,15 +1,16 @@
 //! The wire-mesh panel punch test of SPEC §6 (issue 20): a DT mesh panel with its selvedge,
-//! held at its four corners by fence posts (or with its edges fixed, case F), pushed out of
-//! its plane at its centre by a rigid platter.
+//! hung between two fence posts (or with its edges fixed, case F), pushed out of its plane
+//! at its centre by a rigid platter.
 //!
-//! Layout: the panel lies in the plane x = 0, the pattern (the twists) along y, centred on
-//! the origin; the platter moves along +x. SPEC §6 says the selvedge is tied to the base and
-//! head of four fence posts; it gives no drawing. The paper's analytical model loads the
-//! mesh along its diagonals (θ = 45°) in series with the post springs 3EI/L³, so here each
-//! corner of the panel is the head of a post standing perpendicular to the panel (from its
-//! fixed base at x = −L_post): the corner's pull bends the post as a cantilever. The
-//! selvedge is tied to the post heads only (a tie to the base would carry the corner straight
-//! to the ground and bypass the post's bending). This reading is an assumption, stated in
+//! Layout: the panel stands in the plane x = 0, the pattern (the twists) along y, centred on
+//! the origin; the platter moves along +x. SPEC §6 gives no drawing; it says the posts are
+//! 3 m tall (the panel's height), fixed at their bases, and that the selvedge is tied to the
+//! base and head of the posts. So the panel hangs as a fence between two vertical posts
+//! standing at its edges y = ±L/2: its two bottom corners are tied to the posts' (fixed)
+//! bases, its two top corners are the posts' heads, and its selvedges run free between the
+//! corners. Pushed at its centre, the mesh pulls its corners along its diagonals (θ = 45°,
+//! the paper's analytical model): the bases hold, the heads bend the posts as cantilevers
+//! (3EI/L³ in the paper's series spring). This reading is an assumption, stated in
 //! docs/wire-mesh.md.
 //!
 //! The platter is a prescribed rigid body: a sphere node of diameter D (the semi-spheroid of
@@ -89,15 +90,15 @@ pub struct PunchLayout {
     pub mesh: MeshIndex,
     /// The platter node.
     pub platter: u32,
-    /// The posts (none for case F), corners (u, v) = (0, 0), (0, L), (L, 0), (L, L).
-    pub posts: [Option<PostIndex>; 4],
+    /// The posts (none for case F): at the top corners (u, v) = (0, L) and (L, L).
+    pub posts: [Option<PostIndex>; 2],
 }
 
 /// Capacity that fits a punch test.
 pub fn capacity(p: &PunchParams) -> Result<Capacity> {
     let g = super::mesh::MeshGeometry::of(&p.mesh)?;
     let mesh_nodes = g.nodes() as usize;
-    let post_nodes = 4 * (p.post_elements as usize + 1);
+    let post_nodes = 2 * (p.post_elements as usize + 1);
     let nodes = mesh_nodes + post_nodes + 1;
     // Twists, two single wires a twist end at most, the selvedge, the posts.
     let bonds = 3 * mesh_nodes + 2 * (g.rows as usize + g.columns as usize + 4) + post_nodes;
@@ -131,8 +132,7 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
     };
     let origin = Vec3::new(0.0, -0.5 * g.length(), -0.5 * g.width());
     let mesh = add_mesh(world, origin, &axes, &p.mesh, steel)?;
-    let mut posts = [None; 4];
-    let corners = [(false, false), (false, true), (true, false), (true, true)];
+    let mut posts = [None; 2];
     match p.post_case.section() {
         None => {
             for edge in 0..4 {
@@ -156,9 +156,13 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
                 mass_scale: p.mesh.mass_scale,
                 damping_ratio: p.mesh.damping_ratio,
             };
-            for (slot, (top, right)) in posts.iter_mut().zip(corners) {
-                let head = mesh.corner(top, right);
-                *slot = Some(add_post_to(world, head, Vec3::X, &post, steel)?);
+            // v runs up the posts (axes.y = z): the corners v = 0 are tied to the bases, the
+            // corners v = L_v are the heads.
+            for (slot, far_end) in posts.iter_mut().zip([false, true]) {
+                let base = mesh.corner(far_end, false);
+                world.edit_node(base as usize, |node| node.motion = Motion::Fixed)?;
+                let head = mesh.corner(far_end, true);
+                *slot = Some(add_post_to(world, head, Vec3::Z, &post, steel)?);
             }
         }
     }
