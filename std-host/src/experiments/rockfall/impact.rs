@@ -1,13 +1,14 @@
 //! Phase 3, the impact: the full model runs on from the hand-over until
 //! `procedure.after_contact_s` after the first contact. Owns the per-step tracking (first
 //! contact, instrument-window and per-step peaks, elongation, rope tension, bond
-//! utilisation, the energy balance), the time series and the frames.
+//! utilisation, the energy balance); each step goes to the instruments and to the time
+//! series and frames ([`super::series`]).
 
 use super::super::peaks::WindowPeaks;
 use super::super::{core_err, RunSettings, Ticker};
 use super::feed::InstrumentFeed;
-use super::frames::frame;
 use super::probe::{Probe, Reading};
+use super::series::Series;
 use crate::record::{Control, Frame, Table};
 use anyhow::Result;
 use ringnet_core::model::flume::RockfallLayout;
@@ -50,7 +51,8 @@ pub(super) struct Impact {
     pub(super) interrupted: bool,
 }
 
-/// The energy balance's drift and the energy the contacts created, from the output rows.
+/// The energy balance's drift and the energy the contacts created, sampled every output
+/// interval's worth of solver steps from the hand-over.
 #[derive(Default)]
 pub(super) struct EnergyWatch {
     /// The energy balance at the first output row, J.
@@ -59,7 +61,7 @@ pub(super) struct EnergyWatch {
     pub(super) drift_j: f64,
     last_contact_dissipation: Option<f64>,
     /// Energy the contacts gave back beyond what they stored: the negative increments of
-    /// their dissipation between output rows, J.
+    /// their dissipation between those samples, J.
     pub(super) created_rows_j: f64,
     created_ref: Option<f64>,
     /// The same by the core's count of the negative steps since the first row, J.
@@ -121,14 +123,16 @@ pub(super) fn impact(
 ) -> Result<Impact> {
     let boulder = layout.boulder as usize;
     let n_tr = probe.transducers.len();
-    let columns = series_columns(probe);
-    let column_refs: Vec<&str> = columns.iter().map(|c| c.as_str()).collect();
+    // The energy watch samples every output interval's worth of steps from the hand-over.
     let every = (s.run.output_interval_s / s.dt).round().max(1.0) as u64;
-    // Frames on rows: a whole number of output intervals apart.
-    let frame_every = s
-        .run
-        .frame_interval_s
-        .map(|f| every * (f / (every as f64 * s.dt)).round().max(1.0) as u64);
+    let t_handoff = world.time();
+    let mut series = Series::new(
+        probe,
+        s.run.output_interval_s,
+        s.run.frame_interval_s,
+        s.dt,
+        t_handoff - s.release_time,
+    );
     let mut m = Impact {
         first_contact: None,
         contact_wall: None,
@@ -137,15 +141,12 @@ pub(super) fn impact(
         peak_rope_n: 0.0,
         peak_use: (0.0, 0, 0.0),
         energy: EnergyWatch::default(),
-        series: Table::new("timeseries", &column_refs),
+        series: Table::default(),
         frames: Vec::new(),
         interrupted: false,
     };
-    // Means over each output interval for the time series: the impact force, the readings.
-    let mut row_means = WindowPeaks::new(1 + n_tr, every as f64 * s.dt, s.dt);
     let rope_bonds =
         layout.rope.first_bond as usize..(layout.rope.first_bond + layout.rope.bonds) as usize;
-    let t_handoff = world.time();
     let mut k: u64 = 0;
     while world.time() - t_handoff < s.run.duration_s {
         world.step_with(ctl.executor).map_err(core_err)?;
@@ -160,10 +161,6 @@ pub(super) fn impact(
         for i in rope_bonds.clone() {
             m.peak_rope_n = m.peak_rope_n.max(world.bond_axial(i));
         }
-        row_means.push(
-            t,
-            std::iter::once(r.impact_force).chain(r.transducers.iter().copied()),
-        );
         if let Some(t0) = m.first_contact {
             m.after_contact(world, layout, &r, t - t0, &b);
         }
@@ -173,23 +170,9 @@ pub(super) fn impact(
             feed.push(t - s.release_time, &forces, b.pos, &points, r.impact_force)?;
         }
         if k.is_multiple_of(every) {
-            let e = world.energy();
-            m.energy.observe(&e);
-            let row = series_row(
-                t - s.release_time,
-                &b,
-                &r,
-                row_means.last_means(),
-                &e,
-                world,
-            );
-            m.series.push(row);
+            m.energy.observe(&world.energy());
         }
-        if let Some(fe) = frame_every {
-            if k.is_multiple_of(fe) {
-                m.frames.push(frame(world, layout, t - s.release_time));
-            }
-        }
+        series.step(t - s.release_time, world, layout, &b, &r);
         if let Some(t0) = m.first_contact {
             if t - t0 > s.after_contact_s {
                 break;
@@ -204,74 +187,7 @@ pub(super) fn impact(
             break;
         }
     }
+    m.series = series.table;
+    m.frames = series.frames;
     Ok(m)
-}
-
-/// The columns of the `timeseries` table.
-fn series_columns(probe: &Probe) -> Vec<String> {
-    let mut cols: Vec<String> = [
-        "time_s",
-        "boulder_x_m",
-        "boulder_y_m",
-        "boulder_z_m",
-        "boulder_vx_mps",
-        "boulder_vy_mps",
-        "boulder_vz_mps",
-        "boulder_speed_mps",
-        "net_elongation_m",
-        "impact_force_n",
-    ]
-    .iter()
-    .map(|s| s.to_string())
-    .collect();
-    for (id, _, _) in &probe.transducers {
-        cols.push(format!("transducer_{id}_n"));
-    }
-    for c in [
-        "kinetic_j",
-        "bond_strain_j",
-        "contact_strain_j",
-        "gravitational_j",
-        "dissipated_j",
-        "energy_balance_j",
-        "bonds_broken",
-    ] {
-        cols.push(c.to_string());
-    }
-    cols
-}
-
-/// One row of the `timeseries` table at `time_s` since the release; `means` are the impact
-/// force and the transducer readings averaged over the output interval.
-fn series_row(
-    time_s: f64,
-    b: &Node,
-    r: &Reading,
-    means: &[f64],
-    e: &Energy,
-    world: &World<'_>,
-) -> Vec<f64> {
-    let mut row = vec![
-        time_s,
-        b.pos.x,
-        b.pos.y,
-        b.pos.z,
-        b.vel.x,
-        b.vel.y,
-        b.vel.z,
-        b.vel.length(),
-        r.elongation,
-        means[0],
-    ];
-    row.extend(&means[1..]);
-    row.extend([
-        e.kinetic,
-        e.bond_strain,
-        e.contact_strain,
-        e.gravitational,
-        e.dissipated(),
-        e.balance(),
-        world.bonds_broken() as f64,
-    ]);
-    row
 }

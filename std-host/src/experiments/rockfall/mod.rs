@@ -23,7 +23,8 @@
 //!
 //! This module builds the model and runs the phases in turn (modules `settle`, `approach`,
 //! `impact`); `probe` takes the per-step measurements, `feed` passes them to the
-//! instruments, `report` writes the summary and the plots, `frames` the ParaView frames.
+//! instruments, `series` takes the time series and the ParaView frames on the output grid
+//! (`frames` draws a frame), `report` writes the summary and the plots.
 
 mod approach;
 mod feed;
@@ -31,6 +32,7 @@ mod frames;
 mod impact;
 mod probe;
 mod report;
+mod series;
 mod settle;
 
 use super::{build_world, core_err, RunSettings, Ticker};
