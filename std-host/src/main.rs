@@ -205,7 +205,11 @@ fn init_logging(verbose: u8, quiet: u8) {
 
 /// Prints an error and gives its exit status.
 fn fail(e: &anyhow::Error) -> ExitCode {
-    if let Some(se) = e.downcast_ref::<ScenarioError>() {
+    let typed = match ringnet::Error::find(e) {
+        Some(ringnet::Error::Scenario(se)) => Some(se),
+        _ => e.downcast_ref::<ScenarioError>(),
+    };
+    if let Some(se) = typed {
         eprintln!("{se}");
         let n = se.diagnostics.len();
         eprintln!("error: {n} problem{} found", if n == 1 { "" } else { "s" });

@@ -207,7 +207,7 @@ pub fn write_outputs(
 
 /// `ringnet run`: everything from the scenario file to the written outputs.
 pub fn run_file(path: &Path, opts: &RunOptions, cancel: &AtomicBool) -> anyhow::Result<RunReport> {
-    let sc = scenario::load(path)?;
+    let sc = scenario::load(path).map_err(crate::Error::Scenario)?;
     run_scenario(&sc, opts, cancel)
 }
 
@@ -220,7 +220,8 @@ pub fn run_scenario(
     check_out_dir(&opts.out_dir, opts.force)?;
     let created = !opts.out_dir.exists();
     std::fs::create_dir_all(&opts.out_dir)
-        .with_context(|| format!("cannot create output folder {}", opts.out_dir.display()))?;
+        .map_err(|e| crate::Error::io(&opts.out_dir, e))
+        .context("cannot create the output folder")?;
     log::info!(
         "running scenario {:?} from {} for up to {} s",
         sc.meta.name,

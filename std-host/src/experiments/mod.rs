@@ -174,9 +174,9 @@ pub fn build_world<'a, L>(
     params: Params,
     run: &RunSettings,
     build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<L>,
-) -> anyhow::Result<(World<'a>, L, f64)> {
-    let mut world = World::new(storage.buffers(), params).map_err(core_err)?;
-    let built = build(&mut world).map_err(core_err)?;
+) -> crate::Result<(World<'a>, L, f64)> {
+    let mut world = World::new(storage.buffers(), params)?;
+    let built = build(&mut world)?;
     let dt = set_time_step(&mut world, params, run)?;
     Ok((world, built, dt))
 }
@@ -187,28 +187,30 @@ pub fn set_time_step(
     world: &mut World<'_>,
     mut params: Params,
     run: &RunSettings,
-) -> anyhow::Result<f64> {
+) -> crate::Result<f64> {
     params.dt_safety = run.dt_safety;
     params.dt = 1.0;
     world.set_params(params);
     let critical = world.critical_dt();
     params.dt = run.dt_s.unwrap_or(critical);
     world.set_params(params);
-    world.prepare().map_err(core_err)?;
+    world.prepare()?;
     Ok(params.dt)
 }
 
-/// Carries a core error into the host's `anyhow` errors as the typed value: its message is
-/// the core's, and [`core_error`] gets the value back (the scenario checker reads the
-/// parameter's name from it instead of from the text).
-pub fn core_err(e: ringnet_core::Error) -> anyhow::Error {
-    anyhow::Error::new(e)
+/// A core error as the host's [`crate::Error::Model`]: its message is the core's, its
+/// parameter name is data, and [`core_error`] gets it back from an `anyhow` error (the
+/// scenario checker maps the name to the scenario key, not the text).
+pub fn core_err(e: ringnet_core::Error) -> crate::Error {
+    e.into()
 }
 
-/// The core error inside `e`, if it came from the core (through [`core_err`], with any
-/// context added since).
+/// The core error inside `e`, if it came from the core (as [`crate::Error::Model`], with
+/// any context added since).
 pub fn core_error(e: &anyhow::Error) -> Option<ringnet_core::Error> {
-    e.downcast_ref::<ringnet_core::Error>().copied()
+    crate::Error::find(e)
+        .and_then(crate::Error::core)
+        .or_else(|| e.downcast_ref::<ringnet_core::Error>().copied())
 }
 
 /// A problem found by [`validate`]: the key path it is about, the message, and the core's

@@ -81,6 +81,7 @@ pub fn write_recording(
         written.push(path.clone());
         if csv_files {
             let report = decode_to_csv(&path, &dir)
+                .map_err(crate::Error::Stream)
                 .with_context(|| format!("cannot decode {}", path.display()))?;
             if !report.is_complete() {
                 log::warn!("{}: {report}", path.display());

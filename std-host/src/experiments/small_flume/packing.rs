@@ -286,7 +286,7 @@ pub fn flume_time_step(
         dt_s: Some(p.granular_dt_s()),
         ..run.clone()
     };
-    set_time_step(world, params, &fixed)
+    Ok(set_time_step(world, params, &fixed)?)
 }
 
 /// The packing's model: a rigid barrier stands for any (the grains never reach it while
