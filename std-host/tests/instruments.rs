@@ -510,41 +510,53 @@ fn live_tap_hands_the_stream_file_over_as_it_becomes_final() {
     }
 }
 
-#[test]
-fn settings_from_toml() {
-    assert_eq!(
-        InstrumentSettings::from_toml(None).unwrap(),
-        InstrumentSettings::default()
+/// A scenario with `instruments` (TOML text under `[instruments]`, empty: no table).
+fn instruments_of(instruments: &str) -> Result<Option<InstrumentSettings>, Vec<(String, String)>> {
+    let src = format!(
+        "[scenario]\nname = \"i\"\n[run]\nduration_s = 1.0\n[model]\nkind = \"rockfall\"\n{instruments}"
     );
-    let t: toml::Table = toml::from_str(
-        "seed = 4\n[trigger]\nthreshold_n = 20.0\n[cameras.side]\nfps = 2000\nexposure_s = 2e-4\n",
+    ringnet::scenario::parse_str(&src, "i.toml")
+        .map(|s| s.instruments)
+        .map_err(|e| {
+            e.diagnostics
+                .into_iter()
+                .map(|d| (d.path, d.message))
+                .collect()
+        })
+}
+
+/// `[instruments]` is read with its scenario: absent keys keep the barrier test's instruments;
+/// a wrong key, value or type is reported at its key path.
+#[test]
+fn settings_from_a_scenario() {
+    assert_eq!(instruments_of(""), Ok(None));
+    let s = instruments_of(
+        "[instruments]\nseed = 4\n[instruments.trigger]\nthreshold_n = 20.0\n\
+         [instruments.cameras.side]\nfps = 2000\nexposure_s = 2e-4\n",
     )
+    .unwrap()
     .unwrap();
-    let s = InstrumentSettings::from_toml(Some(&t)).unwrap();
     assert_eq!(s.seed, 4);
     assert_eq!(s.trigger.threshold_n, 20.0);
     assert_eq!(s.trigger.pre_s, 0.5);
     assert_eq!(s.cameras.side.fps, 2000);
     assert_eq!(s.cameras.front.fps, 1000);
-    let t: toml::Table = toml::from_str("[cameras.side]\nfsp = 2000\n").unwrap();
-    let e = InstrumentSettings::from_toml(Some(&t))
-        .unwrap_err()
-        .to_string();
-    assert!(
-        e.starts_with("instruments.cameras.side") && e.contains("fsp"),
-        "{e}"
-    );
-    let t: toml::Table = toml::from_str("[trigger]\npre_s = -1.0\n").unwrap();
-    let e = InstrumentSettings::from_toml(Some(&t))
-        .unwrap_err()
-        .to_string();
-    assert!(e.starts_with("instruments.trigger.pre_s:"), "{e}");
-    let t: toml::Table = toml::from_str("[transducers]\nrate_hz = \"fast\"\n").unwrap();
-    let e = InstrumentSettings::from_toml(Some(&t))
-        .unwrap_err()
-        .to_string();
-    assert!(e.starts_with("instruments.transducers.rate_hz:"), "{e}");
-    // Bad ids are refused when the recorder is built.
+    let one = |table: &str| {
+        let e = instruments_of(table).unwrap_err();
+        assert_eq!(e.len(), 1, "{e:?}");
+        e.into_iter().next().unwrap()
+    };
+    let (path, message) = one("[instruments.cameras.side]\nfsp = 2000\n");
+    assert!(path.starts_with("instruments.cameras.side"), "{path}");
+    assert!(message.contains("fsp"), "{message}");
+    let (path, _) = one("[instruments.trigger]\npre_s = -1.0\n");
+    assert_eq!(path, "instruments.trigger.pre_s");
+    let (path, _) = one("[instruments.transducers]\nrate_hz = \"fast\"\n");
+    assert_eq!(path, "instruments.transducers.rate_hz");
+}
+
+#[test]
+fn bad_ids_are_refused_when_the_recorder_is_built() {
     let mut st = InstrumentSettings::default();
     st.trigger.channel = Some(7);
     assert!(Recorder::new(&st, &rig(), &[1, 2]).is_err());

@@ -251,6 +251,12 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["sand_lambda (≥ 1)", "0.5"],
     ),
     (
+        "flume_unknown_release_key.toml",
+        "model.release.mass_kgs",
+        12,
+        &["unknown field `mass_kgs`", "mass_kg"],
+    ),
+    (
         "flume_instruments.toml",
         "instruments",
         11,

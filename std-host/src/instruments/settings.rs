@@ -6,23 +6,6 @@ use ringnet_core::wire::MAX_TARGETS;
 use ringnet_core::Vec3;
 use serde::{Deserialize, Serialize};
 
-/// A problem in an `[instruments]` table: the key path and what is wrong.
-#[derive(Clone, Debug, PartialEq, Eq)]
-pub struct SettingsError {
-    /// Dotted key path from the scenario's root (`instruments.trigger.pre_s`).
-    pub path: String,
-    /// What is wrong, with the value and what is allowed.
-    pub message: String,
-}
-
-impl std::fmt::Display for SettingsError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        write!(f, "{}: {}", self.path, self.message)
-    }
-}
-
-impl std::error::Error for SettingsError {}
-
 /// `[instruments]` of a scenario. Every key is optional; the defaults are the instruments of
 /// the barrier test (SPEC §4–§5).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -256,30 +239,6 @@ impl Default for TrackingSettings {
 }
 
 impl InstrumentSettings {
-    /// Reads an `[instruments]` table on its own (`None`: all defaults), types and values;
-    /// the error names the key path (`instruments.trigger.pre_s`). A scenario file reads
-    /// its table with the rest of the file (`scenario::parse_str`), with line numbers.
-    pub fn from_toml(table: Option<&toml::Table>) -> Result<Self, SettingsError> {
-        let Some(t) = table else {
-            return Ok(Self::default());
-        };
-        let s: Self = serde_path_to_error::deserialize(t.clone()).map_err(|e| {
-            let path = e.path().to_string();
-            SettingsError {
-                path: if path == "." {
-                    "instruments".to_string()
-                } else {
-                    format!("instruments.{path}")
-                },
-                message: e.into_inner().message().trim().to_string(),
-            }
-        })?;
-        match s.validate().into_iter().next() {
-            Some((path, message)) => Err(SettingsError { path, message }),
-            None => Ok(s),
-        }
-    }
-
     /// Value checks the types cannot express: `(key path, message)` per problem.
     pub fn validate(&self) -> Vec<(String, String)> {
         let mut out = Vec::new();

@@ -150,6 +150,7 @@ pub(super) fn model_structure_error(src: &str) -> Option<(String, String)> {
         "mesh_punch" => probe::<ringnet_core::model::punch::PunchParams>(only),
         "mesh_tensile" => probe::<ringnet_core::model::mesh_rigs::MeshRigParams>(only),
         "mesh_shear" => probe::<ringnet_core::model::mesh_rigs::MeshShearParams>(only),
+        "small_flume" => probe::<ringnet_core::model::granular_flume::SmallFlumeParams>(only),
         _ => None,
     }
 }
@@ -232,5 +233,32 @@ pub(super) fn join(a: &str, b: &str) -> String {
         b.to_string()
     } else {
         format!("{a}.{b}")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::model_structure_error;
+    use crate::experiments::ModelSection;
+
+    /// Every kind `[model]` knows is read again as its parameter type, so that a structure
+    /// error keeps its key path (here an unknown table, `model.no_such_table`).
+    #[test]
+    fn every_kind_reports_a_nested_key_at_its_path() {
+        for kind in [
+            "ring_tensile",
+            "rope_tensile",
+            "rockfall",
+            "mesh_punch",
+            "mesh_tensile",
+            "mesh_shear",
+            "small_flume",
+        ] {
+            assert!(ModelSection::default_for(kind).is_some(), "{kind}");
+            let src = format!("[model]\nkind = \"{kind}\"\n[model.no_such_table]\nx = 1\n");
+            let (path, message) = model_structure_error(&src).unwrap_or_else(|| panic!("{kind}"));
+            assert_eq!(path, "model.no_such_table", "{kind}: {message}");
+            assert!(message.contains("no_such_table"), "{kind}: {message}");
+        }
     }
 }
