@@ -4,10 +4,11 @@
 use ringnet_tests::{run_experiment, shipped_scenario};
 
 /// The shortened shipped scenario with a ParaView frame every 10 ms: each frame's time is the
-/// time of a time-series row (frames and rows are both taken every k-th step, 10 ms a
-/// multiple of 1 ms, so they meet to within rounding), and the first contact lies inside the
-/// series. Frames stamped on another clock (the barrier world's, which leaves out the
-/// approach and counts the settle) would be off by seconds.
+/// time of a time-series row (both are instants of the output grid since the release, 10 ms
+/// a multiple of 1 ms), and the first contact lies inside the series. Frames stamped on
+/// another clock (the barrier world's, which leaves out the approach and counts the settle)
+/// would be off by seconds. `std-host/tests/time_bases.rs` checks the same in the written
+/// files, with the instrument stream.
 #[test]
 fn frames_rows_and_first_contact_share_the_release_clock() {
     let (model, mut settings) = shipped_scenario("rockfall_quick");
@@ -19,7 +20,6 @@ fn frames_rows_and_first_contact_share_the_release_clock() {
         .find(|t| t.name == "timeseries")
         .expect("a time series");
     let times: Vec<f64> = series.rows.iter().map(|r| r[0]).collect();
-    let dt = out.summary["dt_s"].as_f64().unwrap();
     assert!(out.frames.len() >= 3, "{} frames", out.frames.len());
     for f in &out.frames {
         let nearest = times
@@ -27,7 +27,7 @@ fn frames_rows_and_first_contact_share_the_release_clock() {
             .map(|t| (t - f.time_s).abs())
             .fold(f64::INFINITY, f64::min);
         assert!(
-            nearest < 0.5 * dt,
+            nearest == 0.0,
             "frame at {} s is {nearest} s from every row ({} … {} s)",
             f.time_s,
             times[0],
