@@ -11,12 +11,19 @@
 //!   whole impact ([`COARSE_STEPS`]: the ball strikes, the net stops it and throws it back
 //!   up, staying draped over it). The firmware times each of its steps
 //!   (`docs/hil.md`, "The twin's worst case").
+//! * The **mesh-panel twin** of the wire-mesh barrier: a 1 m × 1 m DT wire-mesh panel (the
+//!   calibrated mesh of `model::mesh`, no selvedge) in the constant-width tensile rig of
+//!   `model::mesh_rigs`, stretched across the pattern at 1 m/s from a uniform stretch rate
+//!   ([`MESH_TWIN_STEPS`]: 15 mm, 1.5 % strain; the single wires yield at about 1.05 % and
+//!   harden): the wire law's elastic, plastic and hardening branches take part
+//!   (`docs/hil.md`, "The mesh-panel twin").
 //!
 //! Both are a [`CornerHeldNet`], the fixture of a ring net held at its corners and hit by a
 //! ball, which the host's peer benchmark and the thread-count test build too.
 
 use crate::contact::Material;
 use crate::error::Result;
+use crate::model::mesh_rigs::{self, MeshRig, MeshRigParams};
 use crate::model::net::add_net;
 use crate::model::{Axes, NetParams, RingParams};
 use crate::node::{Motion, Node};
@@ -230,18 +237,18 @@ pub const DT: Real = 2.0e-6;
 
 /// Runs the reference model for `steps` steps and returns its digest.
 pub fn reference_digest(steps: u32) -> Result<u64> {
-    digest_after(DemoStorage::new().buffers(), DT, build, steps)
+    digest_after(DemoStorage::new().buffers(), Params::new(DT), build, steps)
 }
 
-/// Builds a model by `build` into a world of `buffers` stepped at `dt`, runs it for `steps`
+/// Builds a model by `build` into a world of `buffers` run with `params`, runs it for `steps`
 /// steps and returns its digest.
 fn digest_after(
     buffers: Buffers<'_>,
-    dt: Real,
+    params: Params,
     build: fn(&mut World<'_>) -> Result<()>,
     steps: u32,
 ) -> Result<u64> {
-    let mut world = World::new(buffers, Params::new(dt))?;
+    let mut world = World::new(buffers, params)?;
     build(&mut world)?;
     world.run(steps)?;
     Ok(world.digest())
@@ -275,8 +282,161 @@ pub const COARSE_BALL_RADIUS_M: Real = 0.15;
 pub fn coarse_digest(steps: u32) -> Result<u64> {
     digest_after(
         CoarseStorage::new().buffers(),
-        COARSE_DT,
+        Params::new(COARSE_DT),
         build_coarse,
         steps,
     )
+}
+
+/// Storage that fits the mesh-panel twin: exactly [`mesh_rigs::capacity`] of
+/// [`mesh_twin_rig`] (352 nodes; 1056 bonds and shapes, 2816 candidate pairs), checked by a
+/// unit test.
+pub type MeshTwinStorage = StaticStorage<352, 1056, 0, 1056, 2816>;
+
+/// Time step of the mesh-panel twin, s: 0.54 of the world's `critical_dt` (9.2 µs, itself 0.8
+/// of the stability limit of the stiffest wire).
+pub const MESH_TWIN_DT: Real = 5.0e-6;
+
+/// Speed of the mesh-panel twin's moving clamp, m/s (a stretch rate of about 1/s: the mesh's
+/// in-plane wave crosses the panel in under a millisecond, so the stretch stays uniform).
+pub const MESH_TWIN_PULL_SPEED_MPS: Real = 1.0;
+
+/// Steps of the mesh-panel twin: 15 ms, 15 mm of clamp travel (1.44 % strain over the 1.04 m
+/// gauge). In f32 the first single wire yields at step 2,077 (1.0 % strain), all 312 of them
+/// by step 2,129; the last 870 steps harden them (largest tension 4.12 kN at the end, the
+/// yield force 4 kN, the plateau 5 kN). About 13 s on QEMU (`docs/hil.md`).
+pub const MESH_TWIN_STEPS: u32 = 3_000;
+
+/// The mesh-panel twin's rig: the calibration rig of [`mesh_rigs`] on its default specimen
+/// (a 1 m × 1 m DT mesh, the calibrated wire, no selvedge), pulled across the pattern.
+///
+/// Across, not along: the stretch across the pattern loads the single wires nearly along
+/// their axis, so they yield at about 1 % strain (along the pattern it takes about 2 %,
+/// twice the steps). No selvedge: the rig prescribes the motion of every edge node, so a
+/// selvedge would only stretch between prescribed nodes (cost, no response).
+pub fn mesh_twin_rig() -> MeshRigParams {
+    MeshRigParams {
+        direction: MeshRig::Across,
+        pull_speed_mps: MESH_TWIN_PULL_SPEED_MPS,
+        pull_m: MESH_TWIN_PULL_SPEED_MPS * MESH_TWIN_DT * MESH_TWIN_STEPS as Real,
+        ..MeshRigParams::default()
+    }
+}
+
+/// Run parameters of the mesh-panel twin: [`MESH_TWIN_DT`], no gravity, the rig's global
+/// damping.
+pub fn mesh_twin_params() -> Params {
+    let mut p = Params::new(MESH_TWIN_DT);
+    p.gravity = Vec3::ZERO;
+    p.global_damping = mesh_twin_rig().global_damping_per_s;
+    p.max_contact_speed = 1.0;
+    p
+}
+
+/// Builds the mesh-panel twin into `world` (empty): the rig of [`mesh_twin_rig`], every free
+/// node starting at the rig's affine velocity field (the uniform stretch rate), so that the
+/// run is the load and not the start-up wave of a clamp jerked to its full speed.
+pub fn build_mesh_twin(world: &mut World<'_>) -> Result<()> {
+    let rig = mesh_rigs::build(world, &mesh_twin_rig())?;
+    let v = rig.direction * MESH_TWIN_PULL_SPEED_MPS;
+    let first = rig.mesh.first_node as usize;
+    for i in first..first + rig.mesh.geometry.nodes() as usize {
+        let s = world.position(i).dot(rig.gauge_axis) / rig.gauge;
+        world.edit_node(i, |n| {
+            if matches!(n.motion, Motion::Free) {
+                n.vel = v * s;
+            }
+        })?;
+    }
+    Ok(())
+}
+
+/// Runs the mesh-panel twin for `steps` steps and returns its digest.
+pub fn mesh_twin_digest(steps: u32) -> Result<u64> {
+    digest_after(
+        MeshTwinStorage::new().buffers(),
+        mesh_twin_params(),
+        build_mesh_twin,
+        steps,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    extern crate std;
+    use super::*;
+    use crate::bond::BondLaw;
+
+    /// Runs `f` on a thread with room for a [`MeshTwinStorage`] on its stack (1.3 MB in f32,
+    /// more in f64: above a test thread's default 2 MiB).
+    fn with_big_stack(f: impl FnOnce() + Send + 'static) {
+        std::thread::Builder::new()
+            .stack_size(64 << 20)
+            .spawn(f)
+            .expect("spawn the test thread")
+            .join()
+            .expect("the test thread panicked");
+    }
+
+    #[test]
+    fn mesh_twin_storage_is_its_rigs_capacity() {
+        let cap = mesh_rigs::capacity(&mesh_twin_rig()).expect("the rig's capacity");
+        with_big_stack(move || {
+            let mut storage = MeshTwinStorage::new();
+            let b = storage.buffers();
+            let held = Capacity {
+                nodes: b.nodes.len(),
+                bonds: b.bonds.len(),
+                walls: b.walls.len(),
+                shapes: b.shapes.len(),
+                pairs: b.pairs.len(),
+            };
+            assert_eq!(held, cap);
+        });
+    }
+
+    /// The twin's load case: the wires stay elastic for most of the run, then yield (every
+    /// single wire: the stretch across the pattern is uniform) and harden, well below their
+    /// plateau; no contact.
+    #[test]
+    fn mesh_twin_stretches_its_wires_past_yield() {
+        with_big_stack(|| {
+            let mut storage = MeshTwinStorage::new();
+            let mut world = World::new(storage.buffers(), mesh_twin_params()).expect("world");
+            build_mesh_twin(&mut world).expect("build the twin");
+            let yielded = |w: &World<'_>| {
+                w.bonds()
+                    .iter()
+                    .filter(
+                        |b| matches!(&b.law, BondLaw::MeshWire(m) if m.plastic_elongation > 0.0),
+                    )
+                    .count()
+            };
+            let mut first_yield = None;
+            let mut contacts = 0;
+            for k in 1..=MESH_TWIN_STEPS {
+                contacts += world.step().expect("step").active_contacts;
+                if first_yield.is_none() && yielded(&world) > 0 {
+                    first_yield = Some(k);
+                }
+            }
+            let first = first_yield.expect("some wire yields within the twin's steps");
+            assert!(
+                (MESH_TWIN_STEPS / 2..MESH_TWIN_STEPS * 9 / 10).contains(&first),
+                "first yield at step {first}"
+            );
+            let p = mesh_twin_rig().mesh;
+            let g = crate::model::mesh::MeshGeometry::of(&p).expect("the lattice");
+            let twists: u32 = (0..=g.columns).map(|k| g.twists(k)).sum();
+            assert_eq!(yielded(&world), world.bonds().len() - twists as usize);
+            let max_tension = (0..world.bonds().len())
+                .map(|b| world.bond_axial(b))
+                .fold(0.0, Real::max);
+            assert!(
+                max_tension > p.wire_yield_n && max_tension < p.wire_plateau_n,
+                "max tension {max_tension} N"
+            );
+            assert_eq!(contacts, 0);
+        });
+    }
 }
