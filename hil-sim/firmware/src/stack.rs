@@ -42,6 +42,46 @@ pub fn used(sp: usize) -> usize {
 extern "C" {
     /// Top of the stack (cortex-m-rt's linker script: the end of RAM).
     static _stack_start: u32;
+    /// End of the static data (cortex-m-rt's linker script: `.data`, `.bss` and `.uninit`
+    /// lie below it; 4-aligned).
+    static __sheap: u32;
+}
+
+/// Fills all the RAM between the end of the static data and `MARGIN` below the stack pointer
+/// with the pattern; returns `sp`. For stacks larger than [`WINDOW`] (a model's storage on
+/// the stack). Call first in `main`, before any interrupt is enabled.
+#[allow(dead_code)] // the mesh twin's binary, not the monitoring firmware
+#[inline(never)]
+pub fn paint_free() -> usize {
+    let sp = cortex_m::register::msp::read() as usize;
+    let mut a = core::ptr::addr_of!(__sheap) as usize;
+    while a < sp - MARGIN {
+        // SAFETY: the address lies in RAM between the end of all static data (`__sheap`) and
+        // the stack pointer, so it holds no Rust object (there is no heap); no interrupt is
+        // enabled yet and this loop makes no calls, so nothing else uses that memory while it
+        // is written.
+        unsafe { core::ptr::write_volatile(a as *mut u32, PATTERN) };
+        a += 4;
+    }
+    sp
+}
+
+/// The deepest stack use below `sp` (what [`paint_free`] returned) since then, in bytes, and
+/// the bytes of free RAM still holding the pattern below it (0: the stack reached the static
+/// data).
+#[allow(dead_code)] // the mesh twin's binary, not the monitoring firmware
+pub fn used_free(sp: usize) -> (usize, usize) {
+    let bottom = core::ptr::addr_of!(__sheap) as usize;
+    let mut a = bottom;
+    while a < sp - MARGIN {
+        // SAFETY: a volatile read of a word of RAM inside the painted range (see
+        // `paint_free`); it may hold stale stack data, which is only compared with the pattern.
+        if unsafe { core::ptr::read_volatile(a as *const u32) } != PATTERN {
+            break;
+        }
+        a += 4;
+    }
+    (sp - a, a - bottom)
 }
 
 /// Bytes between the top of the stack and `sp` (the frames above `main`'s stack pointer:
