@@ -11,7 +11,8 @@
 //! with `ringnet_core_f32::demo::reference_digest(steps)` computed here on the host.
 //!
 //! The coarse twin's timing binary (`ringnet-twin-timing`) runs under `-icount` and is held to
-//! its instruction bound per step, and to the host's digest.
+//! its instruction bound per step, and to the host's digest; the mesh-panel twin's binary
+//! (`ringnet-mesh-twin`) logs the same `digest=` line for `demo::mesh_twin_digest(steps)`.
 //!
 //! Needs `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target; `.ci/run`
 //! installs all three. A missing tool is a failure, not a skip.
@@ -24,8 +25,8 @@ const TARGET: &str = "thumbv7em-none-eabihf";
 const QEMU: &str = "qemu-system-arm";
 const DEFMT_PRINT: &str = "defmt-print";
 /// Seconds QEMU may run before `timeout` kills it (the monitoring firmware's run takes about
-/// 3 s; the twin's timing run 12 s alone under `-icount`, up to three times that while other
-/// QEMUs share the cores under `cargo test`).
+/// 3 s; the twin's timing run 12 s alone under `-icount`, the mesh twin 13 s, up to three
+/// times that while other QEMUs share the cores under `cargo test`).
 const QEMU_TIMEOUT_S: &str = "120";
 
 fn workspace_root() -> PathBuf {
@@ -259,6 +260,42 @@ fn coarse_twin_matches_the_host_and_stays_within_its_instruction_bound() {
     assert!(
         first <= TWIN_FIRST_STEP_BOUND,
         "the twin's first step takes {first} instructions, bound {TWIN_FIRST_STEP_BOUND}: {twin}"
+    );
+}
+
+/// The mesh-panel twin (`demo::mesh_twin_digest`: a 1 m × 1 m DT wire mesh stretched across
+/// the pattern past its wires' yield, `docs/hil.md`) on the Cortex-M4F: its digest equals the
+/// host's f32 digest, and its storage, on the stack, left part of the RAM untouched (the
+/// stack did not run into the static data). About 13 s of QEMU.
+#[test]
+fn mesh_twin_matches_the_host_f32_digest() {
+    require_tool(QEMU);
+    require_tool(DEFMT_PRINT);
+    let elf = build_firmware_bin("ringnet-mesh-twin");
+    let text = run_on_qemu(&elf);
+    let (digest, steps, precision) = parse_digest_line(&text);
+    assert_eq!(precision, ringnet_core_f32::real::PRECISION);
+    assert_eq!(steps, ringnet_core_f32::demo::MESH_TWIN_STEPS);
+    // The twin's storage (1.3 MB) lives on the stack, above a test thread's default 2 MiB.
+    let host = std::thread::Builder::new()
+        .stack_size(16 << 20)
+        .spawn(move || ringnet_core_f32::demo::mesh_twin_digest(steps))
+        .expect("spawn the host twin's thread")
+        .join()
+        .expect("the host twin's thread panicked")
+        .expect("host mesh twin");
+    assert_eq!(
+        digest, host,
+        "firmware (Cortex-M4F, QEMU) mesh twin digest {digest:#018x} != host f32 digest \
+         {host:#018x} after {steps} steps; firmware output:\n{text}"
+    );
+    let stack = text
+        .lines()
+        .find(|l| l.starts_with("stack twin="))
+        .unwrap_or_else(|| panic!("no `stack twin=` line in the output:\n{text}"));
+    assert!(
+        number(stack, "free_left=") > 0,
+        "the twin's stack reached the static data: {stack}"
     );
 }
 
