@@ -20,8 +20,9 @@
 //! whatever its bytes, makes this module panic (see `tests/scenario_errors.rs`).
 //!
 //! This module owns the scenario's types, its errors and the entry points; [`position`] the
-//! text positions, [`structure`] stages 1 and 2, [`values`] stage 3, [`defaults`] the
-//! kind's defaults under a nested table that gives only some of its keys.
+//! text positions, [`structure`] stages 1 and 2 (with [`probe`], a second reading whose
+//! errors are data: key path and kind), [`values`] stage 3, [`defaults`] the kind's
+//! defaults under a nested table that gives only some of its keys.
 
 use crate::experiments::{self, ModelSection, RunSettings};
 use crate::instruments::InstrumentSettings;
@@ -139,6 +140,7 @@ impl ScenarioError {
 
 mod defaults;
 mod position;
+mod probe;
 mod structure;
 mod values;
 
@@ -206,9 +208,15 @@ pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
                 .first()
                 .is_some_and(|d| d.path == "model" || d.path.starts_with("model."));
             if in_model {
-                if let Some((path, message)) = model_structure_error(src) {
+                if let Some((path, e)) = model_structure_error(src) {
+                    let message = one_line(&e.message);
                     return Err(ScenarioError::one(structure_diag(
-                        src, file, path, message, None,
+                        src,
+                        file,
+                        path,
+                        message,
+                        None,
+                        Some(e.kind),
                     )));
                 }
             }
