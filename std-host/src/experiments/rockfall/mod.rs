@@ -35,7 +35,7 @@ mod report;
 mod series;
 mod settle;
 
-use super::{build_world, core_err, RunSettings, Ticker};
+use super::{build_world, RunSettings, Ticker};
 use crate::instruments::InstrumentSettings;
 use crate::record::{Control, RunOutput};
 use anyhow::Result;
@@ -57,20 +57,19 @@ fn params(damping: f64) -> Params {
     p
 }
 
-/// Builds the model in scratch storage and checks it (parameters, capacity, time step, and
-/// one step to see that no parts were built into each other).
+/// Builds the model in scratch storage and checks it without stepping it: parameters,
+/// capacity, time step (the world's `prepare`), and the initial contact forces that
+/// `prepare` computes, to see that no parts were built into each other.
 pub fn check(p: &RockfallParams, run: &RunSettings) -> Result<()> {
     let mut storage = VecStorage::new(capacity(p));
     let damping = p.procedure.settle_damping_per_s;
-    let (mut world, _, _) =
-        build_world(&mut storage, params(damping), run, |w| flume::build(w, p))?;
-    world.step().map_err(core_err)?;
+    let (world, _, _) = build_world(&mut storage, params(damping), run, |w| flume::build(w, p))?;
     refuse_initial_overlap(&world)
 }
 
-/// Largest contact force the parts of the model may press on each other with at its first
-/// step, N. The hanging net starts at rest and clear of itself, so its first-step contact
-/// forces are those of its weight (below 100 N); parts built into each other push apart with
+/// Largest contact force the parts of the model may press on each other with as built, N.
+/// The hanging net starts at rest and clear of itself, so its initial contact forces are at
+/// most those of its weight (below 100 N); parts built into each other push apart with
 /// 100 kN and more and would blow the net apart in the settle phase.
 const INITIAL_CONTACT_LIMIT_N: f64 = 1000.0;
 
@@ -96,7 +95,8 @@ fn part_name(tag: u32) -> String {
     }
 }
 
-/// Refuses a model whose parts were built into each other (after its first step).
+/// Refuses a model whose parts were built into each other: reads the contact forces of the
+/// prepared world (its initial force pass, before any step).
 fn refuse_initial_overlap(world: &World<'_>) -> Result<()> {
     let shapes = world.shapes();
     let worst = world
@@ -111,7 +111,7 @@ fn refuse_initial_overlap(world: &World<'_>) -> Result<()> {
             anyhow::bail!(
                 concat!(
                     "the model starts with {} and {} inside each other ({:.0} kN of contact ",
-                    "force at the first step, limit {:.0} kN): the layout puts them there. On ",
+                    "force as built, limit {:.0} kN): the layout puts them there. On ",
                     "a wide post frame (model.flume.post_frame_width_m, post_frame_height_m) ",
                     "the rope's legs from the corner hoops can pass through a corner ring's ",
                     "shackle: use SPEC's frame (2.48 × 1.48) or 0 (straight rope)"

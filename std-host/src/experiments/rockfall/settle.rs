@@ -35,9 +35,10 @@ pub(super) fn settle(
 ) -> Result<Option<Settled>> {
     let check_every = (0.01 / dt).round().max(1.0) as u64;
     let mut calm = 0;
-    // The first step shows whether parts were built into each other.
-    world.step_with(ctl.executor).map_err(core_err)?;
+    // The prepared world's contact forces show whether parts were built into each other.
     refuse_initial_overlap(world)?;
+    // The first step is not counted for the calm check or the progress ticker.
+    world.step_with(ctl.executor).map_err(core_err)?;
     while world.time() < proc_.settle_max_s {
         world.step_with(ctl.executor).map_err(core_err)?;
         if world.steps() % check_every == 0 {
