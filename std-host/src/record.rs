@@ -64,6 +64,43 @@ pub struct PlotSpec {
     pub curves: Vec<Curve>,
 }
 
+/// A line segment of a [`SegmentPicture`]: its ends in the picture's plane and the value it
+/// is coloured by.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Segment {
+    /// One end, (horizontal, vertical), m.
+    pub a: (f64, f64),
+    /// The other end, m.
+    pub b: (f64, f64),
+    /// The value it is coloured by (e.g. a wire's tension, N).
+    pub value: f64,
+}
+
+/// A PNG picture of line segments (the wires of a panel, say) coloured by a value on a
+/// colour scale from 0 to the largest value, with a colour bar; equal scales on both axes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SegmentPicture {
+    /// File name, e.g. `wire_tensions.png`.
+    pub file: String,
+    /// Title.
+    pub title: String,
+    /// Horizontal axis label with unit.
+    pub x_label: String,
+    /// Vertical axis label with unit.
+    pub y_label: String,
+    /// Draw the horizontal axis growing to the left (a view that looks along an axis whose
+    /// right-handed frame puts the horizontal coordinate that way).
+    pub x_leftwards: bool,
+    /// The colour bar's label with unit, e.g. `tension (kN)`.
+    pub value_label: String,
+    /// The factor from the segments' values to the colour bar's unit (1e-3 for N → kN).
+    pub value_scale: f64,
+    /// The segments.
+    pub segments: Vec<Segment>,
+    /// Circles drawn as outlines: (centre horizontal, centre vertical, radius), m.
+    pub circles: Vec<(f64, f64, f64)>,
+}
+
 /// One polyline body (net, rope, boulder) at one instant, for ParaView.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct PolyBody {
@@ -97,6 +134,8 @@ pub struct RunOutput {
     pub summary: Map<String, Value>,
     /// Plots to draw.
     pub plots: Vec<PlotSpec>,
+    /// Segment pictures to draw (written with the plots).
+    pub pictures: Vec<SegmentPicture>,
     /// ParaView frames.
     pub frames: Vec<Frame>,
     /// The run was stopped early (Ctrl-C): outputs are marked incomplete.

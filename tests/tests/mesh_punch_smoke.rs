@@ -51,4 +51,26 @@ fn short_punch_runs_and_reports_its_figures() {
     assert_eq!(curve.columns, ["displacement_m", "force_n"]);
     assert!(curve.rows.len() > 10);
     assert!(out.summary["digest"].as_str().unwrap().starts_with("0x"));
+    // The picture of the final wire tensions: every element of the panel, its largest
+    // tension within the plateau, drawn into a PNG.
+    let pic = out
+        .pictures
+        .iter()
+        .find(|p| p.file == "wire_tensions.png")
+        .expect("no wire_tensions.png picture");
+    assert_eq!(pic.segments.len() as f64, num("bonds"));
+    let top = pic.segments.iter().map(|s| s.value).fold(0.0, f64::max);
+    assert!(
+        top > 0.0 && top <= 1.05 * 2.0 * plateau,
+        "largest tension {top} N"
+    );
+    assert_eq!(pic.circles.len(), 1);
+    assert!((pic.circles[0].2 - 0.5 * num("platter_diameter_m")).abs() < 1e-12);
+    let dir = std::env::temp_dir().join(format!("mesh_punch_smoke_{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = dir.join("wire_tensions.png");
+    ringnet::output::picture::write_picture(&png, pic).unwrap();
+    let bytes = std::fs::read(&png).unwrap();
+    assert!(bytes.starts_with(b"\x89PNG"), "not a PNG");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

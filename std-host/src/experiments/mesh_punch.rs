@@ -13,6 +13,7 @@
 use super::tensile::slope;
 use super::{build_world, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
+use crate::record::{Segment, SegmentPicture};
 use anyhow::Result;
 use ringnet_core::model::punch::{self, platter_speed, push_time, ramp_time};
 use ringnet_core::model::punch::{PunchLayout, PunchParams};
@@ -131,7 +132,10 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
             break;
         }
     }
-    out.frames.push(frame(&world, &layout));
+    let last = frame(&world, &layout);
+    let travel = world.position(platter).x - x0;
+    out.pictures.push(tension_picture(&last, p, travel));
+    out.frames.push(last);
     out.summary = punch_summary(&world, p, dt, started, &push, &curve);
     let quasi_static_ok = push.ratio_max <= KINETIC_LIMIT;
     out.plots.push(PlotSpec {
@@ -386,5 +390,42 @@ fn frame(w: &World<'_>, layout: &PunchLayout) -> Frame {
                 cell_data: vec![],
             },
         ],
+    }
+}
+
+/// The picture of the wire tensions over the panel in a frame `f` (from [`frame`]) at the
+/// platter's `travel`, m, seen along the push (+x: y grows to the left, z up): every wire,
+/// selvedge and post element coloured by its axial tension, and the platter's outline.
+fn tension_picture(f: &Frame, p: &PunchParams, travel: f64) -> SegmentPicture {
+    let (panel, platter) = (&f.bodies[0], &f.bodies[1]);
+    let yz = |i: u32| {
+        let q = panel.points[i as usize];
+        (q[1], q[2])
+    };
+    let tension = &panel.cell_data[0].1;
+    let segments = panel
+        .lines
+        .iter()
+        .zip(tension)
+        .map(|(&[a, b], &value)| Segment {
+            a: yz(a),
+            b: yz(b),
+            value,
+        })
+        .collect();
+    let c = platter.points[0];
+    SegmentPicture {
+        file: "wire_tensions.png".into(),
+        title: format!(
+            "Wire tensions at {:.3} m of push, posts {:?}, D/L = {:.3}",
+            travel, p.post_case, p.platter_ratio
+        ),
+        x_label: "y (m), seen along the push (+x)".into(),
+        y_label: "z (m)".into(),
+        x_leftwards: true,
+        value_label: "axial tension (kN)".into(),
+        value_scale: 1e-3,
+        segments,
+        circles: vec![(c[1], c[2], platter.point_data[0].1[0])],
     }
 }

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | `summary.json` | always |
 //! | `<table>.csv` | `[output] csv` (default true) |
-//! | `<plot>.png` | `[output] plots` (default true) |
+//! | `<plot>.png`, `<picture>.png` | `[output] plots` (default true) |
 //! | `paraview/<body>.pvd`, `paraview/<body>_<frame>.vtp` | `[output] paraview` (default true) and the run made frames |
 //! | `streams/…`: instrument stream, its per-sensor CSV files, measured-vs-truth tables | the run has instruments; see [`recording`] |
 //!
@@ -12,6 +12,7 @@
 
 pub mod atomic;
 pub mod csv;
+pub mod picture;
 pub mod plot;
 pub mod recording;
 pub mod summary;
@@ -91,6 +92,17 @@ pub fn write_all(
             let stem = p.file.strip_suffix(".png").unwrap_or(&p.file);
             let path = out_dir.join(vtk::file_stem(stem) + ".png");
             match plot::write_plot(&path, p, &out.tables) {
+                Ok(()) => written.push(path),
+                Err(e) => {
+                    log::warn!("{e:#}");
+                    first_err.get_or_insert(e);
+                }
+            }
+        }
+        for p in &out.pictures {
+            let stem = p.file.strip_suffix(".png").unwrap_or(&p.file);
+            let path = out_dir.join(vtk::file_stem(stem) + ".png");
+            match picture::write_picture(&path, p) {
                 Ok(()) => written.push(path),
                 Err(e) => {
                     log::warn!("{e:#}");

@@ -17,7 +17,7 @@ static REGISTER: Once = Once::new();
 /// Plot size in pixels.
 pub const SIZE: (u32, u32) = (1024, 640);
 
-fn ensure_font() {
+pub(super) fn ensure_font() {
     REGISTER.call_once(|| {
         // The embedded font is a valid TTF; if it were not, text would be missing and
         // drawing would report the error.
@@ -49,7 +49,7 @@ fn curve_points(
         .collect())
 }
 
-fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
+pub(super) fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) || lo > hi {
         return (0.0, 1.0);
     }
@@ -63,7 +63,7 @@ fn padded_range(lo: f64, hi: f64) -> (f64, f64) {
 
 /// A tick label: the value to 6 significant digits in its shortest form (`20000`, not
 /// `20000.0`; `0.3`, not `0.30000000000000004`).
-fn tick(v: f64) -> String {
+pub(super) fn tick(v: f64) -> String {
     let v: f64 = format!("{v:.5e}").parse().unwrap_or(v);
     if v == 0.0 {
         "0".into()
@@ -72,10 +72,13 @@ fn tick(v: f64) -> String {
     }
 }
 
-/// The factor and axis title a force axis is drawn with: kN where the forces reach 10 kN.
+/// The factor and axis title a force axis (N, or N/m) is drawn with: kN (kN/m) where the
+/// values reach 10 k.
 fn force_axis(label: &str, lo: f64, hi: f64) -> (f64, String) {
-    match label.strip_suffix("(N)") {
-        Some(head) if lo.abs().max(hi.abs()) >= 1e4 => (1e-3, format!("{head}(kN)")),
+    let large = lo.abs().max(hi.abs()) >= 1e4;
+    match (label.strip_suffix("(N)"), label.strip_suffix("(N/m)")) {
+        (Some(head), _) if large => (1e-3, format!("{head}(kN)")),
+        (_, Some(head)) if large => (1e-3, format!("{head}(kN/m)")),
         _ => (1.0, label.to_string()),
     }
 }
@@ -189,6 +192,10 @@ mod tick_tests {
         assert_eq!(
             force_axis("force (N)", 0.0, 900.0),
             (1.0, "force (N)".into())
+        );
+        assert_eq!(
+            force_axis("F/D (N/m)", 0.0, 2e5),
+            (1e-3, "F/D (kN/m)".into())
         );
         assert_eq!(
             force_axis("energy (J)", 0.0, 2e4),
