@@ -120,12 +120,29 @@ pub fn sweep_table(plan: &SweepPlan, results: &[RunResult]) -> (Vec<String>, Vec
     (header, rows)
 }
 
-/// Summary figures plotted against each swept numeric parameter.
+/// Summary figures plotted against each swept numeric parameter (those that the summaries
+/// have): the rockfall barrier's, then the wire-mesh punch test's (its F/D against D/L, one
+/// curve per post case, is the punch study's plot).
 pub const PLOTTED: &[&str] = &[
     "peak_impact_force_n",
     "peak_transducer_force_n",
     "max_elongation_m",
+    "final_force_over_diameter_n_per_m",
+    "initial_stiffness_n_per_m",
 ];
+
+/// The y axis's title of a sweep plot of `figure`: a title with its unit for the figures that
+/// have one here (a force axis in N or N/m is drawn in kN or kN/m from 10 k on), else the
+/// figure's name.
+fn axis_title(figure: &str) -> String {
+    match figure {
+        "final_force_over_diameter_n_per_m" => {
+            "final force over platter diameter, F/D (N/m)".into()
+        }
+        "initial_stiffness_n_per_m" => "initial stiffness, X < 0.1 m (N/m)".into(),
+        _ => figure.to_string(),
+    }
+}
 /// Most curves in one sweep plot (one per combination of the other parameters).
 pub const MAX_CURVES: usize = 20;
 
@@ -297,7 +314,7 @@ pub(super) fn write_sweep_plots(
                     format!("{y} against {}", p.key)
                 },
                 x_label: p.key.clone(),
-                y_label: y.to_string(),
+                y_label: axis_title(y),
                 curves: tables
                     .iter()
                     .map(|t| Curve {
