@@ -13,8 +13,6 @@ fn short_punch_runs_and_reports_its_figures() {
         panic!("mesh_punch_A1_D1-6 is not a mesh_punch scenario");
     };
     p.push_m = 0.05;
-    // At constant speed (the shipped paced push takes minutes: docs/wire-mesh.md).
-    p.pace_kinetic_ratio = 0.0;
     let push_time = (p.push_m + p.ramp_m) / p.push_speed_mps;
     run.duration_s = 1.05 * push_time;
     run.frame_interval_s = None;

@@ -52,15 +52,8 @@ pub struct PunchParams {
     pub push_m: Real,
     /// Platter speed, m/s.
     pub push_speed_mps: Real,
-    /// The platter's speed ramps up (smoothly) over this much travel from rest, m (a push at
-    /// constant speed only).
+    /// The platter's speed ramps up (smoothly) over this much travel from rest, m.
     pub ramp_m: Real,
-    /// A paced push: the platter's speed is steered so that the model's kinetic energy stays
-    /// near this share of the external work, between `min_push_speed_mps` and
-    /// `push_speed_mps` (0: no pacing, a constant push speed after the ramp).
-    pub pace_kinetic_ratio: Real,
-    /// The slowest speed of a paced push, m/s.
-    pub min_push_speed_mps: Real,
     /// Global damping, 1/s.
     pub global_damping_per_s: Real,
 }
@@ -78,8 +71,6 @@ impl Default for PunchParams {
             push_m: 0.5,
             push_speed_mps: 0.25,
             ramp_m: 0.02,
-            pace_kinetic_ratio: 0.004,
-            min_push_speed_mps: 0.002,
             global_damping_per_s: 0.0,
         }
     }
@@ -128,17 +119,6 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
     }
     if !(p.push_m > 0.0) || !(p.push_speed_mps > 0.0) || !(p.ramp_m >= 0.0) {
         return bad("push_m / push_speed_mps (> 0), ramp_m (≥ 0)", p.push_m);
-    }
-    if !(p.pace_kinetic_ratio >= 0.0) || !(p.pace_kinetic_ratio < 1.0) {
-        return bad("pace_kinetic_ratio (0 ≤ ratio < 1)", p.pace_kinetic_ratio);
-    }
-    if p.pace_kinetic_ratio > 0.0
-        && !(p.min_push_speed_mps > 0.0 && p.min_push_speed_mps <= p.push_speed_mps)
-    {
-        return bad(
-            "min_push_speed_mps (0 < min ≤ push_speed_mps)",
-            p.min_push_speed_mps,
-        );
     }
     if !(p.post_length_m > 0.0) || p.post_elements == 0 {
         return bad("post_length_m (> 0) / post_elements (≥ 1)", p.post_length_m);
@@ -222,7 +202,7 @@ pub fn platter_speed(p: &PunchParams, t: Real) -> Real {
     }
 }
 
-/// The time the push takes (ramp included) at constant speed, s; a paced push takes longer.
+/// The time the push takes (ramp included), s.
 pub fn push_time(p: &PunchParams) -> Real {
     (p.push_m + p.ramp_m) / p.push_speed_mps
 }

@@ -86,7 +86,6 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
             "work_j",
             "kinetic_j",
             "kinetic_over_work",
-            "platter_speed_mps",
         ],
     );
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
@@ -95,7 +94,7 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         .map(|f| (f / dt).round().max(1.0) as u64);
     let mut out = RunOutput::default();
     let mut ticker = Ticker::new(2000);
-    let mut pace = Pace::new(p);
+    let mut speed_level = -1i64;
     let total_steps = (run.duration_s / dt).ceil() as u64;
     let mut step = 0u64;
     while step < total_steps {
@@ -103,7 +102,7 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         if x >= p.push_m {
             break;
         }
-        pace.set_speed(&mut world, p, platter)?;
+        set_ramp_speed(&mut world, p, platter, &mut speed_level)?;
         world.step_with(ctl.executor).map_err(core_err)?;
         step += 1;
         let x = world.position(platter).x - x0;
@@ -112,17 +111,8 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         if step.is_multiple_of(every) {
             let kinetic = world.kinetic_energy();
             let ratio = push.row(&world, p, x, kinetic);
-            pace.steer(p, kinetic, push.work);
             curve.push(vec![x, force]);
-            series.push(vec![
-                world.time(),
-                x,
-                force,
-                push.work,
-                kinetic,
-                ratio,
-                pace.set,
-            ]);
+            series.push(vec![world.time(), x, force, push.work, kinetic, ratio]);
         }
         if frame_every.is_some_and(|f| step.is_multiple_of(f)) {
             out.frames.push(frame(&world, &layout));
@@ -156,15 +146,6 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
     });
     out.tables.push(curve);
     out.tables.push(series);
-    if out.summary["push_complete"] != true && !out.interrupted {
-        eprintln!(
-            "warning: the platter travelled {:.3} m of its {} m in run.duration_s = {} s (a \
-             paced push slows down while the work is small): raise run.duration_s",
-            out.summary["travel_m"].as_f64().unwrap_or(0.0),
-            p.push_m,
-            run.duration_s
-        );
-    }
     if !quasi_static_ok {
         eprintln!(
             "warning: the punch test was not quasi-static: kinetic energy reached {:.2} % of \
@@ -176,68 +157,25 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
     Ok(out)
 }
 
-/// The platter's speed: at constant speed, the start-up ramp in 20 speed levels (each
-/// change re-prepares the model), each at the ramp's speed at the middle of its interval,
-/// then the push speed; paced (`pace_kinetic_ratio > 0`), from the slowest speed on, steered
-/// at every output row by at most ±25 % towards the speed at which the kinetic energy over
-/// the work would be the target (the kinetic energy of a quasi-static push goes as the
-/// square of its speed).
-struct Pace {
-    /// The ramp's level set last (−1 before the first), constant speed only.
-    level: i64,
-    /// The paced speed, m/s, and the speed last set on the platter.
-    speed: f64,
-    set: f64,
-}
-
-impl Pace {
-    fn new(p: &PunchParams) -> Self {
-        Pace {
-            level: -1,
-            speed: p.min_push_speed_mps,
-            set: f64::NAN,
-        }
-    }
-
-    /// Steers the paced speed from an output row's kinetic energy and work.
-    fn steer(&mut self, p: &PunchParams, kinetic: f64, work: f64) {
-        if p.pace_kinetic_ratio <= 0.0 {
-            return;
-        }
-        let factor = if work > 0.0 && kinetic > 0.0 {
-            (p.pace_kinetic_ratio * work / kinetic)
-                .sqrt()
-                .clamp(0.8, 1.25)
-        } else if work > 0.0 {
-            1.25
+/// Sets the platter's speed for the present time: the ramp in 20 speed levels (each change
+/// re-prepares the model), each at the ramp's speed at the middle of its interval, then the
+/// push speed. `level` is the level set last (−1 before the first).
+fn set_ramp_speed(
+    world: &mut World<'_>,
+    p: &PunchParams,
+    platter: usize,
+    level: &mut i64,
+) -> Result<()> {
+    let t = world.time();
+    let tr = ramp_time(p);
+    let now = if t >= tr { 20 } else { (20.0 * t / tr) as i64 };
+    if now != *level {
+        *level = now;
+        let v = if now >= 20 {
+            p.push_speed_mps
         } else {
-            0.8
+            platter_speed(p, (now as f64 + 0.5) / 20.0 * tr)
         };
-        self.speed = (self.speed * factor).clamp(p.min_push_speed_mps, p.push_speed_mps);
-    }
-
-    /// Sets the platter's speed for the present time, if it changed (by 2 % when paced).
-    fn set_speed(&mut self, world: &mut World<'_>, p: &PunchParams, platter: usize) -> Result<()> {
-        let v = if p.pace_kinetic_ratio > 0.0 {
-            if (self.speed / self.set - 1.0).abs() < 0.02 {
-                return Ok(());
-            }
-            self.speed
-        } else {
-            let t = world.time();
-            let tr = ramp_time(p);
-            let now = if t >= tr { 20 } else { (20.0 * t / tr) as i64 };
-            if now == self.level {
-                return Ok(());
-            }
-            self.level = now;
-            if now >= 20 {
-                p.push_speed_mps
-            } else {
-                platter_speed(p, (now as f64 + 0.5) / 20.0 * tr)
-            }
-        };
-        self.set = v;
         world
             .edit_node(platter, |n| {
                 n.motion = Motion::Prescribed {
@@ -246,8 +184,8 @@ impl Pace {
                 }
             })
             .map_err(core_err)?;
-        Ok(())
     }
+    Ok(())
 }
 
 /// What a punch tracks from step to step.
@@ -336,11 +274,6 @@ fn punch_summary(
     s.insert("platter_diameter_m".into(), json!(d));
     s.insert("platter_ratio".into(), json!(p.platter_ratio));
     s.insert("travel_m".into(), json!(travel));
-    s.insert(
-        "push_complete".into(),
-        json!(travel >= p.push_m - 0.01 * p.ramp_m.max(1e-3)),
-    );
-    s.insert("pace_kinetic_ratio".into(), json!(p.pace_kinetic_ratio));
     s.insert(
         "initial_stiffness_n_per_m".into(),
         json!(slope(&xs, &ys, 0.0, 0.1)),
