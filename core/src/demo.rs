@@ -323,14 +323,10 @@ pub fn mesh_twin_rig() -> MeshRigParams {
     }
 }
 
-/// Run parameters of the mesh-panel twin: [`MESH_TWIN_DT`], no gravity, the rig's global
-/// damping.
+/// Run parameters of the mesh-panel twin: the rig's ([`mesh_rigs::params`]) at
+/// [`MESH_TWIN_DT`].
 pub fn mesh_twin_params() -> Params {
-    let mut p = Params::new(MESH_TWIN_DT);
-    p.gravity = Vec3::ZERO;
-    p.global_damping = mesh_twin_rig().global_damping_per_s;
-    p.max_contact_speed = 1.0;
-    p
+    mesh_rigs::params(&mesh_twin_rig(), MESH_TWIN_DT)
 }
 
 /// Builds the mesh-panel twin into `world` (empty): the rig of [`mesh_twin_rig`], every free

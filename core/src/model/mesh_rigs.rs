@@ -21,7 +21,7 @@ use crate::error::{Error, Result};
 use crate::node::Motion;
 use crate::real::{Real, Vec3};
 use crate::storage::Capacity;
-use crate::world::World;
+use crate::world::{Params, World};
 use serde::{Deserialize, Serialize};
 
 /// Which rig.
@@ -99,6 +99,16 @@ pub fn capacity(p: &MeshRigParams) -> Result<Capacity> {
         shapes: 3 * nodes,
         pairs: 8 * nodes,
     })
+}
+
+/// The run parameters of a rig at a time step `dt`: no gravity, the rig's global damping,
+/// contacts slow (the wires barely touch).
+pub fn params(p: &MeshRigParams, dt: Real) -> Params {
+    let mut q = Params::new(dt);
+    q.gravity = Vec3::ZERO;
+    q.global_damping = p.global_damping_per_s;
+    q.max_contact_speed = 1.0;
+    q
 }
 
 /// Builds a rig (the edges' motions set; the moving clamp at the pull speed).

@@ -13,18 +13,15 @@ use super::{build_world, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::model::mesh_rigs::{self, MeshRig, MeshRigParams, RigLayout};
-use ringnet_core::{BondLaw, Params, Vec3, VecStorage, World};
+use ringnet_core::{BondLaw, Params, VecStorage, World};
 use serde_json::{json, Map};
 
 /// Where the stiffness fit starts, as a share of the travel.
 const FIT_FROM: f64 = 0.25;
 
+/// The rig's run parameters at a placeholder step (the time step is set after the build).
 fn params(p: &MeshRigParams) -> Params {
-    let mut q = Params::new(1e-6);
-    q.gravity = Vec3::ZERO;
-    q.global_damping = p.global_damping_per_s;
-    q.max_contact_speed = 1.0;
-    q
+    mesh_rigs::params(p, 1e-6)
 }
 
 /// Builds the rig in scratch storage and checks it.
@@ -50,11 +47,11 @@ pub fn run(p: &MeshRigParams, run: &RunSettings, ctl: &mut Control<'_>) -> Resul
     let (mut world, rig, dt) =
         build_world(&mut storage, params(p), run, |w| mesh_rigs::build(w, p))?;
     let boundary = boundary_weights(&world, &rig);
-    let moving: Vec<usize> = boundary
-        .iter()
-        .filter(|(_, w)| *w > 0.999)
-        .map(|(i, _)| *i)
-        .collect();
+    let mut moving = Vec::new();
+    rig.mesh.geometry.edge(rig.moving_edge, |n| {
+        moving.push((rig.mesh.first_node + n) as usize)
+    });
+    moving.sort_unstable();
     let start = world.position(moving[0]);
     let mut curve = Table::new(
         "force_displacement",
@@ -119,7 +116,7 @@ pub fn run(p: &MeshRigParams, run: &RunSettings, ctl: &mut Control<'_>) -> Resul
         file: "force_displacement.png".into(),
         title: format!("Mesh calibration rig: {name}"),
         x_label: "clamp displacement (m)".into(),
-        y_label: "clamp force (N)".into(),
+        y_label: "rig force (N)".into(),
         curves: vec![Curve {
             table: "force_displacement".into(),
             x: "displacement_m".into(),
