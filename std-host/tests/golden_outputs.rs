@@ -181,7 +181,7 @@ fn rockfall_quick() {
                 ("streams/transducer_8.csv", 0x5ece297a),
                 ("streams/transducer_9.csv", 0xfb034785),
                 ("summary.json", 0x7c08f965),
-                ("timeseries.csv", 0xea32f0e1),
+                ("timeseries.csv", 0x17de72bb),
             ],
         },
     );

@@ -3,10 +3,23 @@
 
 use super::{full, World, MAX_MATERIALS};
 use crate::broadphase::{BondKey, BroadEntry, Grid};
+use crate::contact::geometry::closest_between_segments;
 use crate::contact::{ContactPair, Geometry, PairKind, Shape};
 use crate::error::{Result, Store};
 use crate::node::{col, flags, NodeInfo};
 use crate::real::{Real, Vec3};
+
+/// Squared distance between two shapes that are spheres or segments (a sphere's `b` is its
+/// `a`, so it is read as a segment of zero length).
+fn shape_distance2(sx: &Shape, sy: &Shape, pos_of: &impl Fn(u32) -> Vec3) -> Real {
+    let ends = |sh: &Shape| {
+        let a = pos_of(sh.a);
+        (a, if sh.is_segment() { pos_of(sh.b) } else { a })
+    };
+    let ((p0, p1), (q0, q1)) = (ends(sx), ends(sy));
+    let (s, t) = closest_between_segments(p0, p1, q0, q1);
+    ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)).length_squared()
+}
 
 /// A fresh candidate pair of shapes `x < y`.
 fn shape_pair(x: u32, y: u32, shapes: &[Shape]) -> ContactPair {
@@ -159,6 +172,17 @@ impl World<'_> {
                     let d = pos_of(sx.a) - pos_of(sy.a);
                     let reach = sx.radius + sy.radius + margin_of(sx.a) + margin_of(sy.a);
                     if !(d.length_squared() < reach * reach) {
+                        return;
+                    }
+                } else if !sx.is_triangle() && !sy.is_triangle() {
+                    // A segment's box is loose (a long capsule across the axes): keep the pair
+                    // only if the shapes come within their margins. No point of a segment
+                    // moves farther than its ends' larger margin before the next rebuild.
+                    let reach = sx.radius
+                        + sy.radius
+                        + margin_of(sx.a).max(margin_of(sx.b))
+                        + margin_of(sy.a).max(margin_of(sy.b));
+                    if !(shape_distance2(sx, sy, &pos_of) < reach * reach) {
                         return;
                     }
                 }

@@ -235,3 +235,44 @@ fn rolling_resistance_stops_a_ball_on_an_incline_at_the_closed_form_distance() {
     assert!(rel(travelled, want) < 0.03, "stopped after {travelled} m, closed form {want} m");
     assert!(speed < 1e-3, "still moving at {speed} m/s after 1.5× the stopping time");
 }
+
+/// The broad phase keeps a pair of wire segments only if they come within their margins,
+/// not because their boxes overlap: a long segment across the axes has a box far larger
+/// than its capsule. A diagonal segment from (0, 0, 0) to (1, 1, 0) and a 5 cm
+/// segment parallel to it, inside its box but 0.141 m from its line, make no candidate pair;
+/// moved next to the line (a 1 mm gap between the 5 mm capsules, within the two 1 mm margins
+/// of the default 2 mm skin) they make one, and they touch when moved onto it. Before the
+/// exact test the far pair was a candidate that the narrow phase rejected every step.
+#[test]
+fn far_segments_in_overlapping_boxes_are_not_candidates() {
+    use rc::BondSpec;
+    let candidates = |short_at: [f64; 2]| -> (usize, bool) {
+        let mut st = storage(4, 2, 0, 2, 8);
+        let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
+        w.add_material(steel(0.0, 0.5)).unwrap();
+        // Free nodes (a pair of four immovable nodes is never a candidate); nothing moves them.
+        let node = |x: f64, y: f64| Node::new(Vec3::new(x as Real, y as Real, 0.0), 0.005, 0.01, 1e-6);
+        for (x, y) in [(0.0, 0.0), (1.0, 1.0)] {
+            w.add_node(node(x, y)).unwrap();
+        }
+        // The short segment: parallel to the diagonal, 0.05 m long, centred at `short_at`.
+        let [cx, cy] = short_at;
+        let h = 0.025 / 2f64.sqrt();
+        w.add_node(node(cx - h, cy - h)).unwrap();
+        w.add_node(node(cx + h, cy + h)).unwrap();
+        let bar = || BondSpec::Beam(rc::BeamParams::elastic(2.0e11, 0.3, 0.005));
+        w.add_bond(0, 1, bar(), 0.005, 0).unwrap();
+        w.add_bond(2, 3, bar(), 0.005, 0).unwrap();
+        w.step().unwrap();
+        (w.pairs().len(), w.pairs().iter().any(|p| p.touching))
+    };
+    // Far: the short segment parallel to the diagonal, 0.2/√2 = 0.141 m off it (its box is
+    // inside the diagonal's).
+    assert_eq!(candidates([0.9, 0.7]), (0, false), "a far segment inside the box");
+    // Near: 11 mm between the lines, 1 mm between the capsules (r = 5 mm each).
+    let off = 0.011 / 2f64.sqrt();
+    assert_eq!(candidates([0.5 + off, 0.5 - off]), (1, false), "a segment within the margins");
+    // Touching: 9 mm between the lines.
+    let off = 0.009 / 2f64.sqrt();
+    assert_eq!(candidates([0.5 + off, 0.5 - off]), (1, true), "a touching segment");
+}
