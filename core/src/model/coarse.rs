@@ -52,6 +52,9 @@ pub struct CoarseRing {
     /// Hardening of the coarse ring's hinges, in plastic moments per radian of plastic
     /// rotation (a corner node folds through far more than a fine ring's hinge does).
     pub hinge_hardening: Real,
+    /// Linear contact stiffness of every wire contact (ring, rope, shackle, boulder), N/m;
+    /// 0 keeps the Hertz contact of the fine tier.
+    pub contact_stiffness_n_per_m: Real,
 }
 
 impl Default for CoarseRing {
@@ -65,6 +68,7 @@ impl Default for CoarseRing {
             bending_scale: 1.0,
             moment_scale: 1.0,
             hinge_hardening: 0.0,
+            contact_stiffness_n_per_m: 0.0,
         }
     }
 }
@@ -120,5 +124,38 @@ mod tests {
             (perimeter / circle - 1.0).abs() < 1e-6,
             "{perimeter} vs {circle}"
         );
+    }
+
+    /// `contact_stiffness_n_per_m` makes every barrier contact (steel on steel, granite on
+    /// steel) a linear one of exactly that stiffness, in the coarse tier only.
+    #[test]
+    fn the_linear_contact_has_the_set_stiffness_in_the_coarse_tier_only() {
+        use crate::contact::{NormalKind, PairLaw};
+        use crate::model::flume::add_materials;
+        use crate::model::params::Materials;
+        use crate::storage::StaticStorage;
+        use crate::world::{Params, World};
+        let mut p = coarse(CoarseRing {
+            contact_stiffness_n_per_m: 2.0e7,
+            ..CoarseRing::default()
+        });
+        for (model, want) in [(RingModel::Coarse, Some(2.0e7)), (RingModel::Fine, None)] {
+            p.model = model;
+            let mut st = StaticStorage::<4, 4, 1, 4, 4>::new();
+            let mut w = World::new(st.buffers(), Params::new(1e-6)).unwrap();
+            let (steel, granite) =
+                add_materials(&mut w, &Materials::default(), p.linear_contact()).unwrap();
+            let m = w.materials();
+            for (a, b) in [(steel, steel), (granite, steel)] {
+                let law = PairLaw::combine(&m[a as usize], &m[b as usize], None);
+                match want {
+                    Some(k) => {
+                        assert_eq!(law.kind, NormalKind::Linear);
+                        assert!((law.stiffness - k).abs() <= 1e-6 * k, "{}", law.stiffness);
+                    }
+                    None => assert_eq!(law.kind, NormalKind::Hertz),
+                }
+            }
+        }
     }
 }

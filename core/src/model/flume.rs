@@ -34,7 +34,7 @@ use super::{
     default_transducers, radians, Axes, BoulderParams, FlumeParams, Materials, NetParams,
     RingParams, RopeParams, ShackleParams, TransducerSite,
 };
-use crate::contact::{Material, PairOverride};
+use crate::contact::{Material, NormalLaw, PairOverride};
 use crate::error::{Error, Result, Store};
 use crate::node::{Motion, Node};
 use crate::real::{m, Real, Vec3};
@@ -223,27 +223,41 @@ fn perimeter_count(net: &NetParams) -> usize {
 }
 
 /// Adds the contact materials and the pair overrides; returns (steel, granite).
-pub fn add_materials(world: &mut World<'_>, mats: &Materials) -> Result<(u8, u8)> {
+pub fn add_materials(
+    world: &mut World<'_>,
+    mats: &Materials,
+    linear_stiffness: Real,
+) -> Result<(u8, u8)> {
+    // Two springs of 2k in series make a pair of stiffness k.
+    let law = |m: Material| {
+        if linear_stiffness > 0.0 {
+            Material {
+                law: NormalLaw::Linear {
+                    normal_stiffness: 2.0 * linear_stiffness,
+                    tangential_ratio: 1.0,
+                },
+                ..m
+            }
+        } else {
+            m
+        }
+    };
     let ss = mats.steel_steel;
-    let steel = world.add_material(
-        Material::hertz(
-            mats.steel.young_pa,
-            mats.steel.poisson,
-            ss.friction,
-            ss.restitution,
-        )
-        .with_rolling(ss.rolling),
-    )?;
+    let steel = world.add_material(law(Material::hertz(
+        mats.steel.young_pa,
+        mats.steel.poisson,
+        ss.friction,
+        ss.restitution,
+    )
+    .with_rolling(ss.rolling)))?;
     let gs = mats.granite_steel;
-    let granite = world.add_material(
-        Material::hertz(
-            mats.granite.young_pa,
-            mats.granite.poisson,
-            gs.friction,
-            gs.restitution,
-        )
-        .with_rolling(gs.rolling),
-    )?;
+    let granite = world.add_material(law(Material::hertz(
+        mats.granite.young_pa,
+        mats.granite.poisson,
+        gs.friction,
+        gs.restitution,
+    )
+    .with_rolling(gs.rolling)))?;
     world.set_pair(PairOverride {
         a: steel,
         b: granite,
@@ -400,7 +414,7 @@ fn rope_slack(waypoints: &[Vec3], corners: &[Vec3; 4]) -> Real {
 pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout> {
     check(p)?;
     let frame = RigFrame::new(&p.flume);
-    let (steel, granite) = add_materials(world, &p.materials)?;
+    let (steel, granite) = add_materials(world, &p.materials, p.ring.linear_contact())?;
     let base_wall = add_flume(world, &p.flume, &frame, steel, 7.0)?;
     let ax = frame.net;
     let r = 0.5 * p.ring.diameter_m;

@@ -167,6 +167,14 @@ impl RingParams {
     pub fn is_coarse(&self) -> bool {
         self.model == super::RingModel::Coarse
     }
+    /// The linear contact stiffness of the coarse tier, N/m (0: Hertz).
+    pub fn linear_contact(&self) -> Real {
+        if self.is_coarse() {
+            self.coarse.contact_stiffness_n_per_m
+        } else {
+            0.0
+        }
+    }
     /// Nodes per ring of the model in use.
     pub fn node_count(&self) -> u32 {
         if self.is_coarse() {

@@ -80,7 +80,7 @@ pub fn beam(p: &RingParams) -> BeamParams {
 pub fn check(p: &RingParams) -> Result<()> {
     let c = &p.coarse;
     let factor = |x: Real| x > 0.0 && x.is_finite();
-    let checks: [(&'static str, Real, bool); 14] = [
+    let checks: [(&'static str, Real, bool); 15] = [
         (
             "ring.nodes (6 to 1000)",
             p.nodes as Real,
@@ -115,6 +115,11 @@ pub fn check(p: &RingParams) -> Result<()> {
             "ring.coarse.moment_scale (> 0)",
             c.moment_scale,
             factor(c.moment_scale),
+        ),
+        (
+            "ring.coarse.contact_stiffness_n_per_m (>= 0)",
+            c.contact_stiffness_n_per_m,
+            c.contact_stiffness_n_per_m >= 0.0 && c.contact_stiffness_n_per_m.is_finite(),
         ),
         ("ring.diameter_m", p.diameter_m, p.diameter_m > 0.0),
         (

@@ -62,7 +62,8 @@ fn approach(
     let mut storage = VecStorage::new(cap);
     let mut w = World::new(storage.buffers(), params(0.0)).map_err(core_err)?;
     let frame = flume::RigFrame::new(&p.flume);
-    let (steel, granite) = add_materials(&mut w, &p.materials).map_err(core_err)?;
+    let (steel, granite) =
+        add_materials(&mut w, &p.materials, p.ring.linear_contact()).map_err(core_err)?;
     add_flume(
         &mut w,
         &p.flume,
