@@ -148,7 +148,7 @@ fn stream(
     writeln!(
         msg,
         "stream ready at t = {:.6} s simulated: opening link {}",
-        first.sim_us as f64 * 1e-6,
+        first.sim_us as f64 / 1e6,
         opts.link
     )?;
     msg.flush()?;

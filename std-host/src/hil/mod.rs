@@ -197,8 +197,8 @@ pub fn run_hil(
         schedule.frame_count(),
         schedule.filtered_out,
         schedule.byte_count(),
-        schedule.duration_us() as f64 * 1e-6,
-        schedule.t0_us as f64 * 1e-6,
+        schedule.duration_us() as f64 / 1e6,
+        schedule.t0_us as f64 / 1e6,
         opts.link,
         opts.speed
     )?;
@@ -224,7 +224,7 @@ pub fn run_hil(
         slots: schedule.slots.len(),
         bytes: schedule.byte_count(),
         t0_us: schedule.t0_us,
-        duration_s: schedule.duration_us() as f64 * 1e-6,
+        duration_s: schedule.duration_us() as f64 / 1e6,
         filtered_out: schedule.filtered_out,
     };
     conclude(
@@ -409,7 +409,7 @@ fn write_reply(msg: &mut dyn Write, o: &HilOutcome) -> anyhow::Result<()> {
             if host.triggered {
                 format!(
                     "{:.6} s on sensor {}",
-                    host.onset_us as f64 * 1e-6,
+                    host.onset_us as f64 / 1e6,
                     host.onset_sensor
                 )
             } else {
@@ -490,7 +490,7 @@ fn write_event(
     peaks: &BTreeMap<u16, (f64, u64)>,
     acc: Option<&ringnet_hil::Accounting>,
 ) -> std::io::Result<()> {
-    let us = |t: u64| format!("{:.6} s", t as f64 * 1e-6);
+    let us = |t: u64| format!("{:.6} s", t as f64 / 1e6);
     writeln!(msg, "firmware event report:")?;
     if e.triggered {
         writeln!(

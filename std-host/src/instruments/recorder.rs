@@ -357,7 +357,7 @@ impl Recorder {
         // Tables and summary.
         let mut tables = Vec::new();
         let mut summary = stream_summary(s, &self.links, &logged);
-        let trigger_s = logged.event.map(|e| e.t_us as f64 * 1e-6);
+        let trigger_s = logged.event.map(|e| e.t_us as f64 / 1e6);
         transducer_tables(
             &self.links,
             &logged.cals,
@@ -431,7 +431,7 @@ impl Link {
         *max_since = max_since.max(f);
         sensor
             .update(t, f, |s| {
-                let tk = s.t_us as f64 * 1e-6;
+                let tk = s.t_us as f64 / 1e6;
                 let truth = if t > tp {
                     fp + (f - fp) * ((tk - tp) / (t - tp)).clamp(0.0, 1.0)
                 } else {
@@ -536,7 +536,7 @@ fn stream_summary(s: &InstrumentSettings, links: &[Link], logged: &Logged) -> Ma
     summary.insert("trigger_enabled".into(), s.trigger.enabled.into());
     summary.insert("triggered".into(), logged.event.is_some().into());
     if let Some(e) = logged.event {
-        summary.insert("trigger_time_s".into(), (e.t_us as f64 * 1e-6).into());
+        summary.insert("trigger_time_s".into(), (e.t_us as f64 / 1e6).into());
         let name = links
             .iter()
             .find(|l| l.id == e.sensor)
@@ -546,7 +546,7 @@ fn stream_summary(s: &InstrumentSettings, links: &[Link], logged: &Logged) -> Ma
         let first = logged.recorded.first().map_or(e.t_us, |x| x.timestamp_us());
         summary.insert(
             "recorded_pre_trigger_s".into(),
-            ((e.t_us - first.min(e.t_us)) as f64 * 1e-6).into(),
+            ((e.t_us - first.min(e.t_us)) as f64 / 1e6).into(),
         );
         if logged.overwritten > 0 {
             summary.insert("pre_trigger_overwritten".into(), logged.overwritten.into());

@@ -53,7 +53,7 @@ pub(super) fn transducer_tables(
                 t.push(vec![s.t_us as f64, s.raw as f64, x, s.flags as f64, *truth]);
                 if x > peak {
                     peak = x;
-                    peak_t = s.t_us as f64 * 1e-6;
+                    peak_t = s.t_us as f64 / 1e6;
                 }
                 true_peak = true_peak.max(*true_max);
                 true_at_samples = true_at_samples.max(*truth);

@@ -86,7 +86,7 @@ pub(super) fn tracking(
     };
     let times: Vec<f64> = frames
         .iter()
-        .map(|(f, _)| f.t_us as f64 * 1e-6 + half_exp)
+        .map(|(f, _)| f.t_us as f64 / 1e6 + half_exp)
         .collect();
     let boulder: Vec<Option<Vec3>> = frames.iter().map(|(f, _)| point(f, 0)).collect();
     let speed = fitted_speeds(frames, &times, &boulder, window);

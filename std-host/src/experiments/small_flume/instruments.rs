@@ -175,7 +175,7 @@ impl FlumeInstruments {
         };
         self.load_cell
             .update(t, force_n, |s| {
-                let truth = lerp(fp, force_n, s.t_us as f64 * 1e-6);
+                let truth = lerp(fp, force_n, s.t_us as f64 / 1e6);
                 items.push(Item::Sample { s, truth });
             })
             .map_err(core_err)?;
@@ -185,7 +185,7 @@ impl FlumeInstruments {
             let h = heights[k];
             laser
                 .update(t, h, |s| {
-                    let ts = s.t_us as f64 * 1e-6;
+                    let ts = s.t_us as f64 / 1e6;
                     let truth = if t > tp {
                         hp + (h - hp) * (ts - tp) / (t - tp)
                     } else {
@@ -208,7 +208,7 @@ impl FlumeInstruments {
             let exposure = cfg.exposure_s;
             let items = &mut self.items;
             cam.update(t, &[target], &[], |f| {
-                let mid = f.t_us as f64 * 1e-6 + 0.5 * exposure;
+                let mid = f.t_us as f64 / 1e6 + 0.5 * exposure;
                 let truth = if t > tp {
                     xp + (front_x - xp) * (mid - tp) / (t - tp)
                 } else {
@@ -240,7 +240,7 @@ impl FlumeInstruments {
         let cam_cfgs = [self.cams[0].1, self.cams[1].1];
         let recorded = triggered(self.items, tared)?;
         let trigger_s = recorded.iter().find_map(|it| match it {
-            Item::Trigger(e) => Some(e.t_us as f64 * 1e-6),
+            Item::Trigger(e) => Some(e.t_us as f64 / 1e6),
             _ => None,
         });
         // The stream: header, sensors, the recorded items with the logger's own counters, end.
@@ -372,7 +372,7 @@ impl Sheets {
         tared: Calibration,
         lasers: [Calibration; 2],
     ) {
-        let t = s.t_us as f64 * 1e-6;
+        let t = s.t_us as f64 / 1e6;
         if s.sensor == LOAD_CELL_ID {
             let v = tared.gain as f64 * s.raw as f64 + tared.offset as f64;
             self.load.push([t, v, truth]);
@@ -430,7 +430,7 @@ impl Sheets {
             ],
         );
         for (t_us, r) in &self.lasers {
-            laser_table.push(vec![*t_us as f64 * 1e-6, r[0], r[1], r[2], r[3]]);
+            laser_table.push(vec![*t_us as f64 / 1e6, r[0], r[1], r[2], r[3]]);
         }
         let mut front = Table::new(
             "front_tracking",
@@ -451,7 +451,7 @@ impl Sheets {
             } else {
                 seen.iter().sum::<f64>() / seen.len() as f64
             };
-            let t = *t_us as f64 * 1e-6;
+            let t = *t_us as f64 / 1e6;
             if measured.is_finite() {
                 front_track.push((t, measured));
             }
