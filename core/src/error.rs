@@ -59,10 +59,18 @@ pub enum Error {
     },
     /// A parameter is out of its allowed range.
     InvalidParameter {
-        /// The parameter's name.
+        /// The parameter: for a model's parameters (`RockfallParams`, `RingTensileParams`,
+        /// …) exactly its field path in them, which is its key path in a scenario's `[model]`
+        /// section (`boulder.diameter_m`, `net.rows`); for the world's own checks the field
+        /// of the value given to it (`dt`, `global_damping`, `material.young`). One name,
+        /// no remarks: what it must be is `constraint`.
         name: &'static str,
         /// Its value.
         value: Real,
+        /// What it must be, as a phrase that follows the name (`must be > 0`, `must be 6 to
+        /// 1000`, `must be at most flume.width_m, so that the boulder fits between the side
+        /// walls`).
+        constraint: &'static str,
     },
     /// An index refers to an item that does not exist.
     InvalidIndex {
@@ -88,14 +96,18 @@ impl core::fmt::Display for Error {
                 f,
                 "time step dt = {dt:e} s exceeds the critical time step {critical:e} s; set dt <= {critical:e} or use automatic dt"
             ),
-            Error::InvalidParameter { name, value } => {
+            Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            } => {
                 // Plain digits for ordinary values, an exponent for huge or tiny ones (a
                 // plain 1e308 would print 309 digits).
                 let a = value.abs();
                 if a >= 1e16 || (a < 1e-6 && a > 0.0) {
-                    write!(f, "parameter `{name}` has an invalid value {value:e}")
+                    write!(f, "parameter `{name}` has an invalid value {value:e}: {constraint}")
                 } else {
-                    write!(f, "parameter `{name}` has an invalid value {value}")
+                    write!(f, "parameter `{name}` has an invalid value {value}: {constraint}")
                 }
             }
             Error::InvalidIndex { what, index } => write!(f, "no {what} with index {index}"),

@@ -102,6 +102,7 @@ mod tests {
         let core = ringnet_core::Error::InvalidParameter {
             name: "boulder.diameter_m",
             value: -1.0,
+            constraint: "must be > 0",
         };
         let e = Error::from(core);
         assert_eq!(e.to_string(), core.to_string());

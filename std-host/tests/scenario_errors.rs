@@ -248,7 +248,7 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         "flume_lambda_below_one.toml",
         "model.release.sand_lambda",
         9,
-        &["sand_lambda (≥ 1)", "0.5"],
+        &["sand_lambda", "must be finite and ≥ 1", "got 0.5"],
     ),
     (
         "flume_unknown_release_key.toml",
@@ -401,6 +401,65 @@ fn model_checks_that_concern_run_settings_point_at_run() {
     let d = &e.diagnostics[0];
     assert_eq!((d.path.as_str(), d.line), ("run.dt_s", 4), "{e}");
     assert!(d.message.contains("critical time step"), "{e}");
+}
+
+/// The core names the parameter it refuses as a key path of the model section (or, for the
+/// world's own checks, by a name the experiment maps to the key it set it from): each such
+/// refusal is reported at the key the file spells, with the value and what it must be, and a
+/// `[run]` value the world refuses too is reported once, at its key.
+#[test]
+fn core_checks_are_reported_at_the_scenario_key() {
+    let head = "[scenario]\nname = \"x\"\n[run]\nduration_s = 1.0\n[model]\n";
+    let cases: &[(&str, &str, &[&str])] = &[
+        (
+            "kind = \"rockfall\"\n[model.net]\ncolumns = 0\n",
+            "model.net.columns",
+            &["invalid value 0", "must be at least 1", "got 0"],
+        ),
+        (
+            "kind = \"ring_tensile\"\nbar_radius_m = 0.0\n",
+            "model.bar_radius_m",
+            &["must be > 0", "got 0.0"],
+        ),
+        (
+            "kind = \"mesh_tensile\"\n[model.mesh]\ntwist_m = 0.0\n",
+            "model.mesh.twist_m",
+            &["must be > 0"],
+        ),
+        (
+            "kind = \"rope_tensile\"\n[model.rope]\nsegment_m = 0.0\n",
+            "model.rope.segment_m",
+            &["must be > 0"],
+        ),
+        // The world's damping, set from the kind's own key.
+        (
+            "kind = \"rockfall\"\n[model.procedure]\nsettle_damping_per_s = -2.0\n",
+            "model.procedure.settle_damping_per_s",
+            &["must be finite and ≥ 0", "got -2.0"],
+        ),
+        // The rig's pull speed is the shear test's `shear_speed_mps`.
+        (
+            "kind = \"mesh_shear\"\nshear_speed_mps = -0.5\n",
+            "model.shear_speed_mps",
+            &["must be > 0", "got -0.5"],
+        ),
+    ];
+    for &(model, key, words) in cases {
+        let src = format!("{head}{model}");
+        let e = scenario::parse_str(&src, "k.toml").unwrap_err();
+        assert_eq!(e.diagnostics.len(), 1, "{e}");
+        let d = &e.diagnostics[0];
+        assert_eq!(d.path, key, "{e}");
+        for w in words {
+            assert!(d.message.contains(w), "{w:?} missing from: {e}");
+        }
+    }
+    // A non-finite `run.dt_s` is one problem, at its key (the world refuses it as `dt`).
+    let src = "[scenario]\nname = \"x\"\n[run]\ndt_s = inf\nduration_s = 0.01\n\
+               [model]\nkind = \"ring_tensile\"\n";
+    let e = scenario::parse_str(src, "dt.toml").unwrap_err();
+    let paths: Vec<_> = e.diagnostics.iter().map(|d| d.path.as_str()).collect();
+    assert_eq!(paths, ["run.dt_s"], "{e}");
 }
 
 /// A core check whose parameter is not in the file points at the enclosing table and shows

@@ -300,48 +300,67 @@ pub fn boulder_node(b: &BoulderParams, frame: &RigFrame, granite: u8) -> Node {
 pub fn check(p: &RockfallParams) -> Result<()> {
     ring::check(&p.ring)?;
     super::net::check(&p.net, &p.ring)?;
-    let bad = |name: &'static str, value: Real| Err(Error::InvalidParameter { name, value });
+    let bad = |name: &'static str, value: Real, constraint: &'static str| {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        })
+    };
     if !(p.boulder.diameter_m > 0.0) {
-        return bad("boulder.diameter_m", p.boulder.diameter_m);
+        return bad("boulder.diameter_m", p.boulder.diameter_m, "must be > 0");
     }
     // Its own range first, so that an absurd diameter is not reported as a bad release point.
     if !(p.boulder.diameter_m <= p.flume.width_m) {
         return bad(
-            "boulder.diameter_m (the boulder must fit between the side walls: at most flume.width_m)",
+            "boulder.diameter_m",
             p.boulder.diameter_m,
+            "must be at most flume.width_m, so that the boulder fits between the side walls",
         );
     }
     if !(p.boulder.release_distance_m > 0.5 * p.boulder.diameter_m + 0.1) {
         return bad(
-            "boulder.release_distance_m (the boulder must start clear of the net)",
+            "boulder.release_distance_m",
             p.boulder.release_distance_m,
+            "must exceed half boulder.diameter_m by more than 0.1 m, so that the boulder starts clear of the net",
         );
     }
     if !(p.flume.slope_deg > 0.0 && p.flume.slope_deg < 80.0) {
-        return bad("flume.slope_deg", p.flume.slope_deg);
+        return bad(
+            "flume.slope_deg",
+            p.flume.slope_deg,
+            "must be between 0 and 80 (both excluded)",
+        );
     }
     let vertical = 90.0 - p.flume.slope_deg;
     if !(p.flume.barrier_angle_deg >= vertical - 1e-6 && p.flume.barrier_angle_deg <= 135.0) {
         return bad(
-            "flume.barrier_angle_deg (from 90 − slope, vertical, to 135)",
+            "flume.barrier_angle_deg",
             p.flume.barrier_angle_deg,
+            "must be from 90 − flume.slope_deg (vertical) to 135",
         );
     }
     if p.net.rows < 2 {
-        return bad("net.rows (a barrier needs at least 2)", p.net.rows as Real);
+        return bad(
+            "net.rows",
+            p.net.rows as Real,
+            "must be at least 2 for a barrier",
+        );
     }
     if p.boulder.offset_m.abs() > 0.5 * p.flume.width_m - 0.5 * p.boulder.diameter_m {
         return bad(
-            "boulder.offset_m (the boulder must fit between the side walls)",
+            "boulder.offset_m",
             p.boulder.offset_m,
+            "must be at most (flume.width_m − boulder.diameter_m) / 2 either way, so that the boulder fits between the side walls",
         );
     }
     for t in p.transducers.iter() {
         for rc in [t.ring_a, t.ring_b] {
             if rc[0] >= p.net.rows || rc[1] >= p.net.columns {
                 return bad(
-                    "transducers.ring (row, column out of the net)",
+                    "transducers",
                     rc[0].max(rc[1]) as Real,
+                    "must name rings in the net (a ring_a or ring_b [row, column] is out of the net)",
                 );
             }
         }
@@ -352,25 +371,31 @@ pub fn check(p: &RockfallParams) -> Result<()> {
 /// How far the corner hoops sit outside the rope's rectangle round the net (half width
 /// `half_w`, height `height`): across, and (top hoops) upwards, m.
 fn post_offsets(f: &FlumeParams, half_w: Real, height: Real) -> Result<(Real, Real)> {
-    let offset = |frame: Real, rect: Real, name: &'static str| {
+    let offset = |frame: Real, rect: Real, name: &'static str, constraint: &'static str| {
         if frame == 0.0 {
             Ok(0.0)
         } else if frame >= rect - 1e-9 && frame <= 20.0 {
             Ok((frame - rect).max(0.0))
         } else {
-            Err(Error::InvalidParameter { name, value: frame })
+            Err(Error::InvalidParameter {
+                name,
+                value: frame,
+                constraint,
+            })
         }
     };
     Ok((
         0.5 * offset(
             f.post_frame_width_m,
             2.0 * half_w,
-            "flume.post_frame_width_m (0, or at least the width of the rope's rectangle round the net: 1.87 m for the default 4 × 7 net; up to 20)",
+            "flume.post_frame_width_m",
+            "must be 0, or at least the width of the rope's rectangle round the net (1.87 m for the default 4 × 7 net) and at most 20",
         )?,
         offset(
             f.post_frame_height_m,
             height,
-            "flume.post_frame_height_m (0, or at least the height of the rope's rectangle round the net: 0.90 m for the default 4 × 7 net; up to 20)",
+            "flume.post_frame_height_m",
+            "must be 0, or at least the height of the rope's rectangle round the net (0.90 m for the default 4 × 7 net) and at most 20",
         )?,
     ))
 }

@@ -172,11 +172,24 @@ pub fn add_panel(
     p: &PanelParams,
     tag: u32,
 ) -> Result<PanelIndex> {
-    if p.nodes_x < 2 || p.nodes_y < 2 || !(p.width > 0.0) || !(p.height > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "panel (≥ 2 × 2 nodes, positive size)",
-            value: p.nodes_x.min(p.nodes_y) as Real,
-        });
+    let bad = |name, value, constraint| {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        })
+    };
+    if p.nodes_x < 2 {
+        return bad("panel.nodes_x", p.nodes_x as Real, "must be at least 2");
+    }
+    if p.nodes_y < 2 {
+        return bad("panel.nodes_y", p.nodes_y as Real, "must be at least 2");
+    }
+    if !(p.width > 0.0) {
+        return bad("panel.width", p.width, "must be > 0");
+    }
+    if !(p.height > 0.0) {
+        return bad("panel.height", p.height, "must be > 0");
     }
     let unit = |v: Vec3| (v.length_squared() - 1.0).abs() < 1e-6;
     if !unit(axes.x)
@@ -186,8 +199,9 @@ pub fn add_panel(
         || (axes.x.cross(axes.y).dot(axes.z) - 1.0).abs() > 1e-6
     {
         return Err(Error::InvalidParameter {
-            name: "panel axes (orthonormal, z = x × y)",
+            name: "axes",
             value: axes.x.dot(axes.y),
+            constraint: "must be orthonormal with z = x × y (the value is x · y)",
         });
     }
     let (nx, ny) = (p.nodes_x, p.nodes_y);

@@ -119,18 +119,38 @@ pub struct MeshGeometry {
 impl MeshGeometry {
     /// The lattice of `p` (checked).
     pub fn of(p: &MeshParams) -> Result<Self> {
-        let bad = |name, value| Err(Error::InvalidParameter { name, value });
-        if !(p.twist_m > 0.0) || !(p.height_m > p.twist_m) {
-            return bad("mesh.height_m (> twist_m > 0)", p.height_m);
+        let bad = |name, value, constraint| {
+            Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            })
+        };
+        if !(p.twist_m > 0.0) {
+            return bad("mesh.twist_m", p.twist_m, "must be > 0");
+        }
+        if !(p.height_m > p.twist_m) {
+            return bad("mesh.height_m", p.height_m, "must be above mesh.twist_m");
         }
         if !(p.opening_m > 0.0) {
-            return bad("mesh.opening_m", p.opening_m);
+            return bad("mesh.opening_m", p.opening_m, "must be > 0");
         }
         let period = p.height_m + p.twist_m;
         let rows = m::floor_clamped((p.length_m - p.twist_m) / period + 0.5);
         let columns = 2 * m::floor_clamped(p.width_m / p.opening_m + 0.5);
-        if rows < 1 || columns < 2 {
-            return bad("mesh.length_m / width_m (at least one opening)", p.length_m);
+        if rows < 1 {
+            return bad(
+                "mesh.length_m",
+                p.length_m,
+                "must hold at least one opening (at least mesh.twist_m + (mesh.height_m + mesh.twist_m) / 2)",
+            );
+        }
+        if columns < 2 {
+            return bad(
+                "mesh.width_m",
+                p.width_m,
+                "must hold at least one opening (at least mesh.opening_m / 2)",
+            );
         }
         Ok(MeshGeometry {
             period,

@@ -113,11 +113,14 @@ pub fn params(p: &MeshRigParams, dt: Real) -> Params {
 
 /// Builds a rig (the edges' motions set; the moving clamp at the pull speed).
 pub fn build(world: &mut World<'_>, p: &MeshRigParams) -> Result<RigLayout> {
-    if !(p.pull_speed_mps > 0.0) || !(p.pull_m > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "pull_speed_mps / pull_m (both > 0)",
-            value: p.pull_speed_mps.min(p.pull_m),
-        });
+    for (name, value) in [("pull_speed_mps", p.pull_speed_mps), ("pull_m", p.pull_m)] {
+        if !(value > 0.0) {
+            return Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint: "must be > 0",
+            });
+        }
     }
     let steel = world.add_material(Material::hertz(2.0e11, 0.3, 0.2, 0.5))?;
     let mesh = add_mesh(world, Vec3::ZERO, &Axes::WORLD, &p.mesh, steel)?;

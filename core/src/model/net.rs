@@ -119,48 +119,55 @@ pub fn column_pitch(p: &NetParams, ring: &RingParams) -> Real {
 
 /// Checks net parameters.
 pub fn check(p: &NetParams, ring: &RingParams) -> Result<()> {
-    if p.rows < 1 || p.columns < 1 {
-        return Err(Error::InvalidParameter {
-            name: "net.rows/columns",
-            value: p.rows.min(p.columns) as Real,
-        });
+    let bad = |name, value, constraint| {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        })
+    };
+    if p.rows < 1 {
+        return bad("net.rows", p.rows as Real, "must be at least 1");
+    }
+    if p.columns < 1 {
+        return bad("net.columns", p.columns as Real, "must be at least 1");
     }
     if !(p.slack >= 0.0 && p.slack < 0.6) {
-        return Err(Error::InvalidParameter {
-            name: "net.slack",
-            value: p.slack,
-        });
+        return bad("net.slack", p.slack, "must be ≥ 0 and below 0.6");
     }
     // Linked rings must overlap, and diagonal neighbours must not.
     let d = ring.diameter_m;
     let row_pitch = d * (1.0 - p.slack);
     if !(p.column_pitch_m > 0.5 * d && p.column_pitch_m < d) {
-        return Err(Error::InvalidParameter {
-            name: "net.column_pitch_m",
-            value: p.column_pitch_m,
-        });
+        return bad(
+            "net.column_pitch_m",
+            p.column_pitch_m,
+            "must be between half the ring diameter and the ring diameter (ring.diameter_m), so that neighbours link",
+        );
     }
     // Rings two rows apart must stay clear of each other (they do not link).
     if p.rows > 2 && !(2.0 * row_pitch > d + 2.0 * ring.capsule_radius() + 0.001) {
-        return Err(Error::InvalidParameter {
-            name:
-                "net.slack (rings two rows apart would touch: slack below 0.487 for 300 mm rings)",
-            value: p.slack,
-        });
+        return bad(
+            "net.slack",
+            p.slack,
+            "must be smaller, or rings two rows apart touch (below 0.487 for 300 mm rings)",
+        );
     }
     // Horizontal neighbours must still overlap (and so link) at the widened pitch.
     let pitch = column_pitch(p, ring);
     if !(pitch < d - 2.0 * ring.capsule_radius()) {
-        return Err(Error::InvalidParameter {
-            name: "net.slack (no column pitch keeps diagonal rings apart and neighbours linked)",
-            value: p.slack,
-        });
+        return bad(
+            "net.slack",
+            p.slack,
+            "must be smaller (no column pitch keeps diagonal rings apart and neighbours linked)",
+        );
     }
     if p.rows.saturating_mul(p.columns) > 10_000 {
-        return Err(Error::InvalidParameter {
-            name: "net.rows × net.columns (at most 10000 rings)",
-            value: (p.rows as Real) * (p.columns as Real),
-        });
+        return bad(
+            "net.rows",
+            p.rows as Real,
+            "must keep net.rows × net.columns at most 10000 rings",
+        );
     }
     Ok(())
 }

@@ -113,15 +113,34 @@ pub fn capacity(p: &PunchParams) -> Result<Capacity> {
 
 /// Builds the punch test.
 pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
-    let bad = |name, value| Err(Error::InvalidParameter { name, value });
+    let bad = |name, value, constraint| {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        })
+    };
     if !(p.platter_ratio > 0.0) || p.platter_ratio > 1.0 {
-        return bad("platter_ratio (0 < D/L ≤ 1)", p.platter_ratio);
+        return bad(
+            "platter_ratio",
+            p.platter_ratio,
+            "must be > 0 and at most 1 (platter diameter / panel side)",
+        );
     }
-    if !(p.push_m > 0.0) || !(p.push_speed_mps > 0.0) || !(p.ramp_m >= 0.0) {
-        return bad("push_m / push_speed_mps (> 0), ramp_m (≥ 0)", p.push_m);
+    if !(p.push_m > 0.0) {
+        return bad("push_m", p.push_m, "must be > 0");
     }
-    if !(p.post_length_m > 0.0) || p.post_elements == 0 {
-        return bad("post_length_m (> 0) / post_elements (≥ 1)", p.post_length_m);
+    if !(p.push_speed_mps > 0.0) {
+        return bad("push_speed_mps", p.push_speed_mps, "must be > 0");
+    }
+    if !(p.ramp_m >= 0.0) {
+        return bad("ramp_m", p.ramp_m, "must be ≥ 0");
+    }
+    if !(p.post_length_m > 0.0) {
+        return bad("post_length_m", p.post_length_m, "must be > 0");
+    }
+    if p.post_elements == 0 {
+        return bad("post_elements", 0.0, "must be at least 1");
     }
     let steel = world.add_material(Material::hertz(2.1e11, 0.3, p.platter_friction, 0.5))?;
     let g = super::mesh::MeshGeometry::of(&p.mesh)?;

@@ -80,65 +80,100 @@ pub fn beam(p: &RingParams) -> BeamParams {
 pub fn check(p: &RingParams) -> Result<()> {
     let c = &p.coarse;
     let factor = |x: Real| x > 0.0 && x.is_finite();
-    let checks: [(&'static str, Real, bool); 14] = [
+    const POSITIVE: &str = "must be finite and > 0";
+    let checks: [(&'static str, Real, bool, &'static str); 14] = [
         (
-            "ring.nodes (6 to 1000)",
+            "ring.nodes",
             p.nodes as Real,
             p.nodes >= 6 && p.nodes <= 1000,
+            "must be 6 to 1000",
         ),
         (
-            "ring.coarse.nodes (6 to 12)",
+            "ring.coarse.nodes",
             c.nodes as Real,
             c.nodes >= 6 && c.nodes <= 12,
+            "must be 6 to 12",
         ),
         (
-            "ring.coarse.radius_scale (0.9 to 1.2)",
+            "ring.coarse.radius_scale",
             c.radius_scale,
             (0.9..=1.2).contains(&c.radius_scale),
+            "must be 0.9 to 1.2",
         ),
         (
-            "ring.coarse.axial_scale (> 0)",
+            "ring.coarse.axial_scale",
             c.axial_scale,
             factor(c.axial_scale),
+            POSITIVE,
         ),
         (
-            "ring.coarse.bending_scale (> 0)",
+            "ring.coarse.bending_scale",
             c.bending_scale,
             factor(c.bending_scale),
+            POSITIVE,
         ),
         (
-            "ring.coarse.hinge_hardening (>= 0)",
+            "ring.coarse.hinge_hardening",
             c.hinge_hardening,
             c.hinge_hardening >= 0.0 && c.hinge_hardening.is_finite(),
+            "must be finite and ≥ 0",
         ),
         (
-            "ring.coarse.moment_scale (> 0)",
+            "ring.coarse.moment_scale",
             c.moment_scale,
             factor(c.moment_scale),
+            POSITIVE,
         ),
-        ("ring.diameter_m", p.diameter_m, p.diameter_m > 0.0),
+        (
+            "ring.diameter_m",
+            p.diameter_m,
+            p.diameter_m > 0.0,
+            POSITIVE,
+        ),
         (
             "ring.wire_diameter_m",
             p.wire_diameter_m,
             p.wire_diameter_m > 0.0,
+            POSITIVE,
         ),
-        ("ring.bond_radius_m", p.bond_radius_m, p.bond_radius_m > 0.0),
-        ("ring.bond_young_pa", p.bond_young_pa, p.bond_young_pa > 0.0),
-        ("ring.windings", p.windings as Real, p.windings >= 1),
         (
-            "ring.wire_yield_strength_pa (> 0)",
+            "ring.bond_radius_m",
+            p.bond_radius_m,
+            p.bond_radius_m > 0.0,
+            POSITIVE,
+        ),
+        (
+            "ring.bond_young_pa",
+            p.bond_young_pa,
+            p.bond_young_pa > 0.0,
+            POSITIVE,
+        ),
+        (
+            "ring.windings",
+            p.windings as Real,
+            p.windings >= 1,
+            "must be at least 1",
+        ),
+        (
+            "ring.wire_yield_strength_pa",
             p.wire_yield_strength_pa,
             p.wire_yield_strength_pa > 0.0,
+            POSITIVE,
         ),
         (
-            "ring.wire_tensile_strength_pa (> 0)",
+            "ring.wire_tensile_strength_pa",
             p.wire_tensile_strength_pa,
             p.wire_tensile_strength_pa > 0.0,
+            POSITIVE,
         ),
     ];
-    for (name, value, ok) in checks {
+    for (name, value, ok, constraint) in checks {
         if !ok || !value.is_finite() {
-            return Err(Error::InvalidParameter { name, value });
+            return Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            });
         }
     }
     Ok(())

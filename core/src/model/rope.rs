@@ -121,11 +121,20 @@ pub fn add_shackle(
     let (ring_at, rope_at) = shackle_offsets(s, ring);
     if ring_at >= 0.0
         || rope_at - ring_at < ring.capsule_radius() + 0.5 * rope.diameter_m + CLEARANCE_M
-        || 0.5 * s.width_m - s.rod_radius_m <= 0.5 * rope.diameter_m
     {
         return Err(Error::InvalidParameter {
-            name: "shackle size (too small for ring wire and rope)",
+            name: "shackle.length_m",
             value: s.length_m,
+            constraint: "must be larger, so that the ring wire and the rope fit in the shackle; \
+                         a thinner shackle.rod_radius_m, ring wire or rope also helps",
+        });
+    }
+    if 0.5 * s.width_m - s.rod_radius_m <= 0.5 * rope.diameter_m {
+        return Err(Error::InvalidParameter {
+            name: "shackle.width_m",
+            value: s.width_m,
+            constraint: "must be larger, so that the rope fits between the shackle's rods; a \
+                         thinner shackle.rod_radius_m or rope also helps",
         });
     }
     let center = ring_point - outward * ring_at;
@@ -215,11 +224,21 @@ pub fn add_rope(
     material: u8,
     tag: u32,
 ) -> Result<RopeIndex> {
-    if waypoints.len() < 2 || !(p.segment_m > 0.0) || !(p.diameter_m > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "rope (needs 2 waypoints, segment_m > 0, diameter_m > 0)",
-            value: waypoints.len() as Real,
-        });
+    let bad = |name, value, constraint| {
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        })
+    };
+    if waypoints.len() < 2 {
+        return bad("waypoints", waypoints.len() as Real, "must be at least 2");
+    }
+    if !(p.segment_m > 0.0) {
+        return bad("rope.segment_m", p.segment_m, "must be > 0");
+    }
+    if !(p.diameter_m > 0.0) {
+        return bad("rope.diameter_m", p.diameter_m, "must be > 0");
     }
     let r = 0.5 * p.diameter_m;
     let area = PI * r * r;

@@ -162,7 +162,13 @@ pub struct Camera {
 impl Camera {
     /// A camera with stream id `id`; its noise is stream `id` of `seed`.
     pub fn new(id: u16, cfg: CameraConfig, seed: u64) -> Result<Self> {
-        let bad = |name, value| Err(Error::InvalidParameter { name, value });
+        let bad = |name, value, constraint| {
+            Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            })
+        };
         if cfg.targets as usize > MAX_TARGETS {
             return Err(Error::CapacityFull {
                 store: Store::Buffer,
@@ -170,19 +176,25 @@ impl Camera {
             });
         }
         if cfg.targets == 0 {
-            return bad("targets", 0.0);
+            return bad("targets", 0.0, "must be at least 1");
         }
         if cfg.fps == 0 || !(cfg.exposure_s >= 0.0 && cfg.exposure_s <= 1.0 / cfg.fps as Real) {
-            return bad("exposure_s", cfg.exposure_s);
+            return bad(
+                "exposure_s",
+                cfg.exposure_s,
+                "must be 0 to one frame (1 / fps, fps ≥ 1)",
+            );
         }
-        if !(cfg.fx > 0.0 && cfg.fy > 0.0 && cfg.fx.is_finite() && cfg.fy.is_finite()) {
-            return bad("fx/fy", cfg.fx);
+        for (name, f) in [("fx", cfg.fx), ("fy", cfg.fy)] {
+            if !(f > 0.0 && f.is_finite()) {
+                return bad(name, f, "must be finite and > 0");
+            }
         }
         if cfg.subpixel == 0 {
-            return bad("subpixel", 0.0);
+            return bad("subpixel", 0.0, "must be at least 1");
         }
         if !(cfg.noise_px >= 0.0 && cfg.noise_px.is_finite()) {
-            return bad("noise_px", cfg.noise_px);
+            return bad("noise_px", cfg.noise_px, "must be finite and ≥ 0");
         }
         let q = cfg.orientation.normalize();
         Ok(Camera {
@@ -253,6 +265,7 @@ impl Camera {
             return Err(Error::InvalidParameter {
                 name: "targets",
                 value: targets.len() as Real,
+                constraint: "must be as many as the camera was made for",
             });
         }
         let mut cur = [Proj::default(); MAX_TARGETS];
@@ -261,6 +274,7 @@ impl Camera {
                 return Err(Error::InvalidParameter {
                     name: "targets",
                     value: p.x + p.y + p.z,
+                    constraint: "must be finite points",
                 });
             }
             *c = self.observe(p, occluders);

@@ -46,12 +46,14 @@ impl LowPass {
             return Err(Error::InvalidParameter {
                 name: "filter_order",
                 value: order as Real,
+                constraint: "must be 0 to 4",
             });
         }
         if order > 0 && !(cutoff_hz.is_finite() && cutoff_hz > 0.0) {
             return Err(Error::InvalidParameter {
                 name: "cutoff_hz",
                 value: cutoff_hz,
+                constraint: "must be finite and > 0 when filter_order is above 0",
             });
         }
         let mut sections = [Section::default(); 2];

@@ -84,21 +84,35 @@ pub struct Laser {
 impl Laser {
     /// A sensor with stream id `id`; its noise is stream `id` of `seed`.
     pub fn new(id: u16, cfg: LaserConfig, seed: u64) -> Result<Self> {
-        let bad = |name, value| Err(Error::InvalidParameter { name, value });
+        let bad = |name, value, constraint| {
+            Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            })
+        };
         if !(cfg.resolution_m.is_finite() && cfg.resolution_m > 0.0) {
-            return bad("resolution_m", cfg.resolution_m);
+            return bad("resolution_m", cfg.resolution_m, "must be finite and > 0");
         }
         if !(cfg.min_range_m >= 0.0
             && cfg.max_range_m > cfg.min_range_m
             && cfg.max_range_m.is_finite())
         {
-            return bad("max_range_m", cfg.max_range_m);
+            return bad(
+                "max_range_m",
+                cfg.max_range_m,
+                "must be finite and above min_range_m (which must be ≥ 0)",
+            );
         }
         if cfg.max_range_m / cfg.resolution_m > i32::MAX as Real {
-            return bad("resolution_m", cfg.resolution_m);
+            return bad(
+                "resolution_m",
+                cfg.resolution_m,
+                "must be at least max_range_m / (2^31 − 1)",
+            );
         }
         if !(cfg.noise_m.is_finite() && cfg.noise_m >= 0.0) {
-            return bad("noise_m", cfg.noise_m);
+            return bad("noise_m", cfg.noise_m, "must be finite and ≥ 0");
         }
         Ok(Laser {
             id,
@@ -123,6 +137,7 @@ impl Laser {
             return Err(Error::InvalidParameter {
                 name: "surface_height_m",
                 value: surface_height_m,
+                constraint: "must be finite",
             });
         }
         let d = self.cfg.distance(surface_height_m);

@@ -127,6 +127,7 @@ impl SampleClock {
             return Err(Error::InvalidParameter {
                 name: "rate_hz",
                 value: 0.0,
+                constraint: "must be at least 1",
             });
         }
         Ok(SampleClock {
@@ -176,6 +177,7 @@ pub(crate) fn check_time(t_s: Real, prev: Option<Real>) -> Result<()> {
         Err(Error::InvalidParameter {
             name: "t_s",
             value: t_s,
+            constraint: "must be finite, ≥ 0 and after the previous sample's time",
         })
     }
 }

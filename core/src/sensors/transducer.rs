@@ -122,29 +122,48 @@ impl AnalogConfig {
     }
 
     fn validate(&self) -> Result<()> {
-        let bad = |name, value| Err(Error::InvalidParameter { name, value });
+        let bad = |name, value, constraint| {
+            Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            })
+        };
         let pos = |x: Real| x.is_finite() && x > 0.0;
         let nonneg = |x: Real| x.is_finite() && x >= 0.0;
         if !(2..=32).contains(&self.adc_bits) {
-            return bad("adc_bits", self.adc_bits as Real);
+            return bad("adc_bits", self.adc_bits as Real, "must be 2 to 32");
         }
         if !pos(self.adc_range_v) {
-            return bad("adc_range_v", self.adc_range_v);
+            return bad("adc_range_v", self.adc_range_v, "must be finite and > 0");
         }
         if !(self.volts_per_unit.is_finite() && self.volts_per_unit != 0.0) {
-            return bad("volts_per_unit", self.volts_per_unit);
+            return bad(
+                "volts_per_unit",
+                self.volts_per_unit,
+                "must be finite and non-zero",
+            );
         }
         if !pos(self.capacity) {
-            return bad("capacity", self.capacity);
+            return bad("capacity", self.capacity, "must be finite and > 0");
         }
-        if !self.offset_v.is_finite() || !self.drift_v_per_s.is_finite() {
-            return bad("offset_v/drift_v_per_s", self.offset_v + self.drift_v_per_s);
+        for (name, v) in [
+            ("offset_v", self.offset_v),
+            ("drift_v_per_s", self.drift_v_per_s),
+        ] {
+            if !v.is_finite() {
+                return bad(name, v, "must be finite");
+            }
         }
         if !nonneg(self.noise_v_rms) {
-            return bad("noise_v_rms", self.noise_v_rms);
+            return bad("noise_v_rms", self.noise_v_rms, "must be finite and ≥ 0");
         }
         if !nonneg(self.random_walk_v_per_sqrt_s) {
-            return bad("random_walk_v_per_sqrt_s", self.random_walk_v_per_sqrt_s);
+            return bad(
+                "random_walk_v_per_sqrt_s",
+                self.random_walk_v_per_sqrt_s,
+                "must be finite and ≥ 0",
+            );
         }
         Ok(())
     }
@@ -218,6 +237,7 @@ impl AnalogSensor {
             return Err(Error::InvalidParameter {
                 name: "value",
                 value,
+                constraint: "must be finite",
             });
         }
         let (tp, yp, y) = match self.t_prev {

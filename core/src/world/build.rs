@@ -13,10 +13,22 @@ impl World<'_> {
     /// Adds a contact material; returns its index.
     pub fn add_material(&mut self, material: Material) -> Result<u8> {
         check_positive("material.young", material.young)?;
-        check_range("material.poisson", material.poisson, -1.0, 0.5)?;
-        check_range("material.friction", material.friction, 0.0, Real::MAX)?;
-        check_range("material.restitution", material.restitution, 1e-6, 1.0)?;
-        check_range("material.rolling", material.rolling, 0.0, Real::MAX)?;
+        check_range(
+            "material.poisson",
+            material.poisson,
+            -1.0,
+            0.5,
+            "must be -1 to 0.5",
+        )?;
+        check_non_negative("material.friction", material.friction)?;
+        check_range(
+            "material.restitution",
+            material.restitution,
+            1e-6,
+            1.0,
+            "must be 1e-6 to 1",
+        )?;
+        check_non_negative("material.rolling", material.rolling)?;
         let idx = self.materials.len() as u8;
         self.materials
             .push(material)
@@ -27,8 +39,14 @@ impl World<'_> {
 
     /// Sets measured friction, restitution and rolling resistance for a pair of materials.
     pub fn set_pair(&mut self, over: PairOverride) -> Result<()> {
-        check_range("pair.friction", over.friction, 0.0, Real::MAX)?;
-        check_range("pair.restitution", over.restitution, 1e-6, 1.0)?;
+        check_non_negative("pair.friction", over.friction)?;
+        check_range(
+            "pair.restitution",
+            over.restitution,
+            1e-6,
+            1.0,
+            "must be 1e-6 to 1",
+        )?;
         self.overrides
             .push(over)
             .map_err(|_| full(Store::Materials, MAX_OVERRIDES))?;
@@ -77,6 +95,7 @@ impl World<'_> {
             return Err(Error::InvalidParameter {
                 name: "wall.normal",
                 value: Real::NAN,
+                constraint: "must be finite, as must wall.point",
             });
         }
         let cap = self.walls.len();
@@ -114,6 +133,7 @@ impl World<'_> {
         let (ref_a, ref_b, l0) = make_reference(&na, &nb).ok_or(Error::InvalidParameter {
             name: "bond.length",
             value: 0.0,
+            constraint: "must be > 0 (the bond's two nodes are at the same point)",
         })?;
         let m_red = reduced_mass(&na, &nb);
         let law = match spec {
@@ -122,10 +142,16 @@ impl World<'_> {
                 check_positive("beam.shear_modulus", p.shear_modulus)?;
                 check_positive("beam.radius", p.radius)?;
                 check_positive("beam.shear_coefficient", p.shear_coefficient)?;
-                check_range("beam.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
+                check_non_negative("beam.damping_ratio", p.damping_ratio)?;
                 // Above 1: a calibrated element stiffer in bending than its circle (the coarse ring).
-                check_range("beam.bending_scale", p.bending_scale, 1e-9, 1e3)?;
-                check_range("beam.hinge_hardening", p.hinge_hardening, 0.0, Real::MAX)?;
+                check_range(
+                    "beam.bending_scale",
+                    p.bending_scale,
+                    1e-9,
+                    1e3,
+                    "must be 1e-9 to 1000",
+                )?;
+                check_non_negative("beam.hinge_hardening", p.hinge_hardening)?;
                 BondLaw::Beam(BeamBond::new(p, l0, m_red))
             }
             BondSpec::Parallel(p) => {
@@ -137,7 +163,13 @@ impl World<'_> {
             }
             BondSpec::Brake(p) => {
                 check_positive("brake.k1", p.k1)?;
-                check_range("brake.k2", p.k2, 0.0, p.k1 * (1.0 - 1e-9))?;
+                check_range(
+                    "brake.k2",
+                    p.k2,
+                    0.0,
+                    p.k1 * (1.0 - 1e-9),
+                    "must be ≥ 0 and below brake.k1",
+                )?;
                 check_positive("brake.activation_force", p.activation_force)?;
                 BondLaw::Brake(BrakeBond::new(p, m_red))
             }
@@ -146,19 +178,32 @@ impl World<'_> {
                 check_positive("mesh_wire.radius", p.radius)?;
                 check_positive("mesh_wire.strands", p.strands)?;
                 check_positive("mesh_wire.yield_force", p.yield_force)?;
-                check_range("mesh_wire.hardening_ratio", p.hardening_ratio, 0.0, 0.999)?;
+                check_range(
+                    "mesh_wire.hardening_ratio",
+                    p.hardening_ratio,
+                    0.0,
+                    0.999,
+                    "must be 0 to 0.999",
+                )?;
                 check_range(
                     "mesh_wire.plateau_force",
                     p.plateau_force,
                     p.yield_force,
                     Real::MAX,
+                    "must be finite and at least mesh_wire.yield_force",
                 )?;
-                check_range("mesh_wire.bending_scale", p.bending_scale, 0.0, 1e6)?;
-                check_range("mesh_wire.damping_ratio", p.damping_ratio, 0.0, Real::MAX)?;
+                check_range(
+                    "mesh_wire.bending_scale",
+                    p.bending_scale,
+                    0.0,
+                    1e6,
+                    "must be 0 to 1e6",
+                )?;
+                check_non_negative("mesh_wire.damping_ratio", p.damping_ratio)?;
                 BondLaw::MeshWire(MeshWireBond::new(p, l0, m_red))
             }
         };
-        check_range("bond.capsule_radius", capsule_radius, 0.0, Real::MAX)?;
+        check_non_negative("bond.capsule_radius", capsule_radius)?;
         let cap = self.bonds.len();
         let slot = self
             .bonds
@@ -225,15 +270,34 @@ pub(super) fn check_positive(name: &'static str, value: Real) -> Result<()> {
     if value > 0.0 && value.is_finite() {
         Ok(())
     } else {
-        Err(Error::InvalidParameter { name, value })
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint: "must be finite and > 0",
+        })
     }
 }
 
-pub(super) fn check_range(name: &'static str, value: Real, lo: Real, hi: Real) -> Result<()> {
+pub(super) fn check_non_negative(name: &'static str, value: Real) -> Result<()> {
+    check_range(name, value, 0.0, Real::MAX, "must be finite and ≥ 0")
+}
+
+/// `lo <= value <= hi`, else the error with `constraint` (which states the range).
+pub(super) fn check_range(
+    name: &'static str,
+    value: Real,
+    lo: Real,
+    hi: Real,
+    constraint: &'static str,
+) -> Result<()> {
     if value >= lo && value <= hi {
         Ok(())
     } else {
-        Err(Error::InvalidParameter { name, value })
+        Err(Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        })
     }
 }
 

@@ -18,8 +18,9 @@ impl<'a> World<'a> {
     pub fn attach_membranes(&mut self, buffers: MembraneBuffers<'a>) -> Result<()> {
         if self.membrane.n_triangles > 0 {
             return Err(Error::InvalidParameter {
-                name: "attach_membranes (triangles already added)",
+                name: "triangles",
                 value: self.membrane.n_triangles as Real,
+                constraint: "must be 0 (attach the membrane buffers before adding any triangle)",
             });
         }
         let t = buffers.triangles.len();
@@ -41,10 +42,22 @@ impl World<'_> {
     /// capacity; the world's shape buffer needs a slot per triangle too (at prepare).
     pub fn add_triangle(&mut self, nodes: [u32; 3], spec: TriangleSpec) -> Result<u32> {
         check_positive("triangle.young", spec.young)?;
-        check_range("triangle.poisson", spec.poisson, -0.999, 0.499)?;
+        check_range(
+            "triangle.poisson",
+            spec.poisson,
+            -0.999,
+            0.499,
+            "must be -0.999 to 0.499",
+        )?;
         check_positive("triangle.thickness", spec.thickness)?;
         check_positive("triangle.areal_density", spec.areal_density)?;
-        check_range("triangle.damping_ratio", spec.damping_ratio, 0.0, 100.0)?;
+        check_range(
+            "triangle.damping_ratio",
+            spec.damping_ratio,
+            0.0,
+            100.0,
+            "must be 0 to 100",
+        )?;
         for &n in &nodes {
             if n as usize >= self.n_nodes {
                 return Err(Error::InvalidIndex {
@@ -55,8 +68,9 @@ impl World<'_> {
         }
         let [a, b, c] = nodes;
         let bad = Error::InvalidParameter {
-            name: "triangle (degenerate or repeated nodes)",
+            name: "triangle.nodes",
             value: 0.0,
+            constraint: "must be three distinct nodes not on one line",
         };
         if a == b || b == c || a == c {
             return Err(bad);

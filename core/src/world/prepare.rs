@@ -2,7 +2,7 @@
 //! index, the bonds' hot columns, the incidence lists, the time step against the critical
 //! one, the neighbour list and the initial forces.
 
-use super::build::{check_material, check_positive, check_range};
+use super::build::{check_material, check_non_negative, check_positive, check_range};
 use super::{full, World, MAX_MATERIALS};
 use crate::bond::{param, BondLaw};
 use crate::broadphase::BondKey;
@@ -17,17 +17,19 @@ use crate::real::{Quat, Real};
 pub(super) fn check_node(node: &Node) -> Result<()> {
     check_positive("node.mass", node.mass)?;
     check_positive("node.inertia", node.inertia)?;
-    check_range("node.radius", node.radius, 0.0, Real::MAX)?;
+    check_non_negative("node.radius", node.radius)?;
     if !node.pos.is_finite() || !node.vel.is_finite() || !node.angvel.is_finite() {
         return Err(Error::InvalidParameter {
             name: "node.position",
             value: Real::NAN,
+            constraint: "must be finite, as must the velocity and angular velocity",
         });
     }
     if !node.rot.is_finite() || !((node.rot.length_squared() - 1.0).abs() < 1e-4) {
         return Err(Error::InvalidParameter {
-            name: "node.rotation (a unit quaternion)",
+            name: "node.rotation",
             value: node.rot.length_squared(),
+            constraint: "must be a unit quaternion (the value is its squared length)",
         });
     }
     Ok(())
@@ -40,15 +42,22 @@ impl World<'_> {
     pub fn prepare(&mut self) -> Result<()> {
         let p = self.params;
         check_positive("dt", p.dt)?;
-        check_range("skin", p.skin, 0.0, Real::MAX)?;
-        check_range("margin_steps", p.margin_steps, 0.0, 1e6)?;
-        check_range("global_damping", p.global_damping, 0.0, Real::MAX)?;
+        check_non_negative("skin", p.skin)?;
+        check_range("margin_steps", p.margin_steps, 0.0, 1e6, "must be 0 to 1e6")?;
+        check_non_negative("global_damping", p.global_damping)?;
         check_positive("max_contact_speed", p.max_contact_speed)?;
-        check_range("dt_safety", p.dt_safety, 1e-6, 1.0)?;
+        check_range(
+            "dt_safety",
+            p.dt_safety,
+            1e-6,
+            1.0,
+            "must be 1e-6 to 1 (a fraction of the critical step)",
+        )?;
         if !p.gravity.is_finite() {
             return Err(Error::InvalidParameter {
                 name: "gravity",
                 value: Real::NAN,
+                constraint: "must be finite",
             });
         }
         let nm = self.materials.len();

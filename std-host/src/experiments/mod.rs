@@ -86,6 +86,28 @@ impl ModelSection {
             _ => return None,
         })
     }
+
+    /// The scenario key (from the document root) of a parameter the core names by something
+    /// other than its key path in this model section: a parameter the world checks itself
+    /// (`dt`, `dt_safety`, `global_damping`, set from the key given here), or one of the
+    /// rig's that `mesh_shear` names by its own key (`pull_speed_mps` is `shear_speed_mps`).
+    /// `None` when `name` is the section's own key path (or no key of the file, such as
+    /// `dt` when `run` has no `dt_s`: the automatic step is the model's).
+    pub fn core_key(&self, name: &str, run: &RunSettings) -> Option<&'static str> {
+        Some(match (name, self) {
+            ("dt", _) if run.dt_s.is_some() => "run.dt_s",
+            ("dt_safety", _) => "run.dt_safety",
+            // The rockfall check prepares its world with the settling damping.
+            ("global_damping", Self::Rockfall(_)) => "model.procedure.settle_damping_per_s",
+            // The small flume's world dampings are its packing's (checked by the core as
+            // `packing.damping_per_s`) and fixed ones.
+            ("global_damping", Self::SmallFlume(_)) => return None,
+            ("global_damping", _) => "model.global_damping_per_s",
+            ("pull_speed_mps", Self::MeshShear(_)) => "model.shear_speed_mps",
+            ("pull_m", Self::MeshShear(_)) => "model.shear_m",
+            _ => return None,
+        })
+    }
 }
 
 /// Checks a model section before a run (values the types cannot express): returns each

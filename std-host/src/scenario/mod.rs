@@ -237,24 +237,20 @@ pub fn parse_str(src: &str, file: &str) -> Result<Scenario, ScenarioError> {
             core,
         } = problem;
         let top = path.split(['.', '[']).next().unwrap_or("");
-        let mut path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
+        let path = if ["scenario", "run", "model", "instruments", "output"].contains(&top) {
             path
         } else {
             join("model", &path)
         };
-        let mut effective = None;
-        if path == "model" {
-            if let Some((p, v)) = core.and_then(|e| core_parameter_path(&sections, &e)) {
-                path = p;
-                effective = v;
-            }
-        }
-        issues.push(Issue {
+        let at_key = core
+            .filter(|_| path == "model")
+            .and_then(|e| core_issue(&sections, &parsed.model, &parsed.run, &e));
+        issues.push(at_key.unwrap_or(Issue {
             path,
             message,
             allowed: None,
-            effective,
-        });
+            effective: None,
+        }));
     }
     // One message per key (the generic number checks come first).
     let mut seen = Vec::new();

@@ -105,81 +105,62 @@ pub(super) fn check_numbers(doc: &Spanned<DeTable<'_>>, issues: &mut Vec<Issue>)
     }
 }
 
-/// The key a core error about the model section is about. The core names a parameter by its
-/// path in the model section (`boulder.diameter_m`), sometimes with a remark in parentheses,
-/// or two names for one check (`net.rows/columns`, `pull_speed_mps / bar_radius_m`; then the
-/// one whose value is the reported one); a name that is no model key may be a `[run]` key
-/// (`dt_safety`), a name may lack the key's unit (`global_damping` for
-/// `global_damping_per_s`), and a time step above the critical one is `run.dt_s`.
-/// `sections`: `{"model": ..., "run": ...}` as serde writes them, defaults included. Returns
-/// the key path (`model.<name>` for the longest leading part of the name that is a key) and
-/// the key's value if it is a number, string or boolean (shown for a key that is not in the
-/// file); `None` for errors that name no parameter.
-pub(super) fn core_parameter_path(
+/// A core error about the model section as an issue at the key it is about, or `None` for
+/// errors that name no key of the file. The core names a model parameter by its key path in
+/// the model section (`boulder.diameter_m`, `net.rows`: the issue is at `model.<name>`); a
+/// parameter the world checks itself (`dt`, `global_damping`), or one this kind spells
+/// differently, is at the key [`ModelSection::core_key`] gives; a time step above the
+/// critical one is at `run.dt_s`. Names are looked up as they are, never taken apart.
+/// `sections`: `{"model": ..., "run": ...}` as serde writes them, defaults included; the
+/// key's value is kept if it is a number, string or boolean (shown for a key that is not in
+/// the file). The message is the core's constraint with its value (the key is the
+/// diagnostic's).
+pub(super) fn core_issue(
     sections: &serde_json::Value,
+    model: &ModelSection,
+    run: &RunSettings,
     error: &ringnet_core::Error,
-) -> Option<(String, Option<String>)> {
-    let (name, reported) = match *error {
-        ringnet_core::Error::TimeStepTooLarge { .. } => {
-            let dt = sections["run"]["dt_s"].as_f64().map(|v| format!("{v:?}"));
-            return Some(("run.dt_s".into(), dt));
+) -> Option<Issue> {
+    let (path, message) = match *error {
+        ringnet_core::Error::TimeStepTooLarge { .. } => ("run.dt_s".to_string(), error.to_string()),
+        ringnet_core::Error::InvalidParameter {
+            name,
+            value,
+            constraint,
+        } => {
+            let path = model
+                .core_key(name, run)
+                .map_or_else(|| join("model", name), String::from);
+            // As the core writes it: an exponent for huge or tiny values.
+            let a = value.abs();
+            let value = if a >= 1e16 || (a < 1e-6 && a > 0.0) {
+                format!("{value:e}")
+            } else {
+                format!("{value}")
+            };
+            (path, format!("invalid value {value}: {constraint}"))
         }
-        ringnet_core::Error::InvalidParameter { name, value } => (name, value),
         _ => return None,
     };
-    let name = name.split(" (").next().unwrap_or(name);
-    let mut names: Vec<String> = Vec::new();
-    for (i, n) in name.split('/').map(str::trim).enumerate() {
-        let n = n.split([' ', ',']).next().unwrap_or("");
-        match (i, names.first().and_then(|f| f.rsplit_once('.'))) {
-            // `net.rows/columns`: the second name is a sibling of the first.
-            (1.., Some((parent, _))) if !n.contains('.') => names.push(format!("{parent}.{n}")),
-            _ => names.push(n.to_string()),
-        }
+    // (`null`: a non-finite number, or `run.dt_s` left out.)
+    let value = path.split('.').try_fold(sections, |v, key| v.get(key));
+    if value.is_none() && matches!(error, ringnet_core::Error::InvalidParameter { .. }) {
+        // No key of the scenario (a world-level name such as `material.young`): the issue
+        // stays at `model`, with the core's whole message.
+        return None;
     }
-    let resolve = |section: &str, name: &str| -> Option<(String, &serde_json::Value)> {
-        let mut cur = sections.get(section)?;
-        let mut path = section.to_string();
-        for key in name.split('.').filter(|k| !k.is_empty()) {
-            // The core's name may lack the unit (`global_damping` for `global_damping_per_s`).
-            let unit = format!("{key}_");
-            let found = cur.get(key).map(|v| (key.to_string(), v)).or_else(|| {
-                let mut with_unit = cur
-                    .as_object()?
-                    .iter()
-                    .filter(|(k, _)| k.starts_with(&unit));
-                match (with_unit.next(), with_unit.next()) {
-                    (Some((k, v)), None) => Some((k.clone(), v)),
-                    _ => None,
-                }
-            });
-            match found {
-                Some((k, v)) => {
-                    cur = v;
-                    path = join(&path, &k);
-                }
-                None => break,
-            }
-        }
-        (path != section).then_some((path, cur))
-    };
-    let mut found: Vec<(String, &serde_json::Value)> =
-        names.iter().filter_map(|n| resolve("model", n)).collect();
-    if found.is_empty() {
-        found = names.iter().filter_map(|n| resolve("run", n)).collect();
-    }
-    let (path, value) = found
-        .iter()
-        .find(|(_, v)| v.as_f64() == Some(reported))
-        .or(found.first())?
-        .clone();
-    let value = match value {
-        serde_json::Value::Number(n) => Some(n.to_string()),
-        serde_json::Value::String(s) => Some(format!("{s:?}")),
-        serde_json::Value::Bool(b) => Some(b.to_string()),
+    let effective = match value {
+        Some(serde_json::Value::Number(n)) => Some(n.to_string()),
+        Some(serde_json::Value::String(s)) => Some(format!("{s:?}")),
+        Some(serde_json::Value::Bool(b)) => Some(b.to_string()),
         _ => None,
     };
-    Some((path, value))
+    Some(Issue {
+        path,
+        message,
+        allowed: None,
+        effective,
+    })
 }
 
 /// Most output rows one run may plan (`duration_s / output_interval_s`).
@@ -313,10 +294,8 @@ pub(super) fn issue_to_diag(
     };
     let mut msg = issue.message.clone();
     let mut extra = Vec::new();
-    if !msg.contains("got ") {
-        if let Some(g) = got {
-            extra.push(format!("got {g}"));
-        }
+    if let Some(g) = got {
+        extra.push(format!("got {g}"));
     }
     if let Some(a) = &issue.allowed {
         extra.push(format!("allowed: {a}"));

@@ -300,150 +300,238 @@ pub mod tags {
 impl SmallFlumeParams {
     /// Checks the values the types cannot express.
     pub fn check(&self) -> Result<()> {
-        let bad = |name, value| Err(Error::InvalidParameter { name, value });
+        let bad = |name, value, constraint| {
+            Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint,
+            })
+        };
         let pos = |x: Real| x.is_finite() && x > 0.0;
         let f = &self.flume;
         if !pos(f.length_m) {
-            return bad("flume.length_m (> 0)", f.length_m);
+            return bad("flume.length_m", f.length_m, "must be finite and > 0");
         }
         if !pos(f.width_m) {
-            return bad("flume.width_m (> 0)", f.width_m);
+            return bad("flume.width_m", f.width_m, "must be finite and > 0");
         }
         if !(f.slope_deg > 0.0 && f.slope_deg < 80.0) {
-            return bad("flume.slope_deg (0 < θ < 80)", f.slope_deg);
+            return bad(
+                "flume.slope_deg",
+                f.slope_deg,
+                "must be between 0 and 80 (both excluded)",
+            );
         }
         let r = &self.reservoir;
         if !(pos(r.length_m) && r.length_m < 0.5 * f.length_m) {
             return bad(
-                "reservoir.length_m (0 < L < flume.length_m / 2)",
+                "reservoir.length_m",
                 r.length_m,
+                "must be > 0 and below flume.length_m / 2",
             );
         }
         if !pos(r.gate_height_m) {
-            return bad("reservoir.gate_height_m (> 0)", r.gate_height_m);
+            return bad(
+                "reservoir.gate_height_m",
+                r.gate_height_m,
+                "must be finite and > 0",
+            );
         }
         if !pos(r.opening_m) {
-            return bad("reservoir.opening_m (> 0)", r.opening_m);
+            return bad("reservoir.opening_m", r.opening_m, "must be finite and > 0");
         }
         if !pos(r.gate_open_s) {
-            return bad("reservoir.gate_open_s (> 0)", r.gate_open_s);
+            return bad(
+                "reservoir.gate_open_s",
+                r.gate_open_s,
+                "must be finite and > 0",
+            );
         }
         let g = &self.release;
         if !pos(g.mass_kg) {
-            return bad("release.mass_kg (> 0)", g.mass_kg);
+            return bad("release.mass_kg", g.mass_kg, "must be finite and > 0");
         }
         if !(0.0..=1.0).contains(&g.sand_fraction) {
-            return bad("release.sand_fraction (0 to 1)", g.sand_fraction);
+            return bad("release.sand_fraction", g.sand_fraction, "must be 0 to 1");
         }
-        for (name, d) in [
-            (
-                "release.sand_diameter_m (0 < smallest ≤ largest)",
-                g.sand_diameter_m,
-            ),
-            (
-                "release.gravel_diameter_m (0 < smallest ≤ largest)",
-                g.gravel_diameter_m,
-            ),
+        for (name, d, constraint) in [
+            ("release.sand_diameter_m", g.sand_diameter_m, "must be [smallest, largest] with 0 < smallest ≤ largest (the value is the smallest)"),
+            ("release.gravel_diameter_m", g.gravel_diameter_m, "must be [smallest, largest] with 0 < smallest ≤ largest (the value is the smallest)"),
         ] {
             if !(pos(d[0]) && d[1].is_finite() && d[1] >= d[0]) {
-                return bad(name, d[0]);
+                return bad(name, d[0], constraint);
             }
         }
         if !pos(g.density_kg_m3) {
-            return bad("release.density_kg_m3 (> 0)", g.density_kg_m3);
+            return bad(
+                "release.density_kg_m3",
+                g.density_kg_m3,
+                "must be finite and > 0",
+            );
         }
         if !(g.sand_lambda >= 1.0 && g.sand_lambda.is_finite()) {
-            return bad("release.sand_lambda (≥ 1)", g.sand_lambda);
+            return bad(
+                "release.sand_lambda",
+                g.sand_lambda,
+                "must be finite and ≥ 1",
+            );
         }
         if !(g.gravel_lambda >= 1.0 && g.gravel_lambda.is_finite()) {
-            return bad("release.gravel_lambda (≥ 1)", g.gravel_lambda);
+            return bad(
+                "release.gravel_lambda",
+                g.gravel_lambda,
+                "must be finite and ≥ 1",
+            );
         }
         let c = &self.contact;
         if !(c.max_overlap > 0.0 && c.max_overlap <= 0.1) {
-            return bad("contact.max_overlap (0 < δ/d ≤ 0.1)", c.max_overlap);
+            return bad(
+                "contact.max_overlap",
+                c.max_overlap,
+                "must be > 0 and at most 0.1 (overlap / diameter)",
+            );
         }
         if !pos(c.design_speed_mps) {
-            return bad("contact.design_speed_mps (> 0)", c.design_speed_mps);
+            return bad(
+                "contact.design_speed_mps",
+                c.design_speed_mps,
+                "must be finite and > 0",
+            );
         }
         if !pos(c.tangential_ratio) {
-            return bad("contact.tangential_ratio (> 0)", c.tangential_ratio);
+            return bad(
+                "contact.tangential_ratio",
+                c.tangential_ratio,
+                "must be finite and > 0",
+            );
         }
-        for (name, v) in [
-            ("contact.rolling (≥ 0)", c.rolling),
-            ("contact.friction_grain (≥ 0)", c.friction_grain),
-            ("contact.friction_wall (≥ 0)", c.friction_wall),
+        for (name, v, constraint) in [
+            ("contact.rolling", c.rolling, "must be finite and ≥ 0"),
+            (
+                "contact.friction_grain",
+                c.friction_grain,
+                "must be finite and ≥ 0",
+            ),
+            (
+                "contact.friction_wall",
+                c.friction_wall,
+                "must be finite and ≥ 0",
+            ),
         ] {
             if !(v.is_finite() && v >= 0.0) {
-                return bad(name, v);
+                return bad(name, v, constraint);
             }
         }
-        for (name, e) in [
-            ("contact.restitution_grain (0 < e ≤ 1)", c.restitution_grain),
-            ("contact.restitution_base (0 < e ≤ 1)", c.restitution_base),
-            ("contact.restitution_rigid (0 < e ≤ 1)", c.restitution_rigid),
+        for (name, e, constraint) in [
             (
-                "contact.restitution_embankment (0 < e ≤ 1)",
+                "contact.restitution_grain",
+                c.restitution_grain,
+                "must be > 0 and at most 1",
+            ),
+            (
+                "contact.restitution_base",
+                c.restitution_base,
+                "must be > 0 and at most 1",
+            ),
+            (
+                "contact.restitution_rigid",
+                c.restitution_rigid,
+                "must be > 0 and at most 1",
+            ),
+            (
+                "contact.restitution_embankment",
                 c.restitution_embankment,
+                "must be > 0 and at most 1",
             ),
         ] {
             if !(e > 0.0 && e <= 1.0) {
-                return bad(name, e);
+                return bad(name, e, constraint);
             }
         }
         let b = &self.barrier;
         if !pos(b.height_m) {
-            return bad("barrier.height_m (> 0)", b.height_m);
+            return bad("barrier.height_m", b.height_m, "must be finite and > 0");
         }
         if b.kind == BarrierKind::Net {
             let n = &b.net;
             if !pos(n.modulus_pa) {
-                return bad("barrier.net.modulus_pa (> 0)", n.modulus_pa);
+                return bad(
+                    "barrier.net.modulus_pa",
+                    n.modulus_pa,
+                    "must be finite and > 0",
+                );
             }
             if !(n.poisson > -1.0 && n.poisson < 0.5) {
-                return bad("barrier.net.poisson (−1 < ν < 0.5)", n.poisson);
+                return bad(
+                    "barrier.net.poisson",
+                    n.poisson,
+                    "must be between −1 and 0.5 (both excluded)",
+                );
             }
             if !pos(n.thickness_m) {
-                return bad("barrier.net.thickness_m (> 0)", n.thickness_m);
+                return bad(
+                    "barrier.net.thickness_m",
+                    n.thickness_m,
+                    "must be finite and > 0",
+                );
             }
             if !pos(n.areal_density_kg_m2) {
                 return bad(
-                    "barrier.net.areal_density_kg_m2 (> 0)",
+                    "barrier.net.areal_density_kg_m2",
                     n.areal_density_kg_m2,
+                    "must be finite and > 0",
                 );
             }
             if !(n.damping_ratio.is_finite() && n.damping_ratio >= 0.0) {
-                return bad("barrier.net.damping_ratio (≥ 0)", n.damping_ratio);
-            }
-            if !(n.element_m > 0.0 && n.element_m <= 0.5 * b.height_m.min(f.width_m)) {
                 return bad(
-                    "barrier.net.element_m (0 < edge ≤ half the net)",
-                    n.element_m,
+                    "barrier.net.damping_ratio",
+                    n.damping_ratio,
+                    "must be finite and ≥ 0",
                 );
             }
+            if !(n.element_m > 0.0 && n.element_m <= 0.5 * b.height_m.min(f.width_m)) {
+                return bad("barrier.net.element_m", n.element_m, "must be > 0 and at most half of the smaller of barrier.height_m and flume.width_m");
+            }
             if !(n.restitution > 0.0 && n.restitution <= 1.0) {
-                return bad("barrier.net.restitution (0 < e ≤ 1)", n.restitution);
+                return bad(
+                    "barrier.net.restitution",
+                    n.restitution,
+                    "must be > 0 and at most 1",
+                );
             }
         }
         if b.kind == BarrierKind::Embankment {
             if !(b.crown_m >= 0.0 && b.crown_m.is_finite()) {
-                return bad("barrier.crown_m (≥ 0)", b.crown_m);
+                return bad("barrier.crown_m", b.crown_m, "must be finite and ≥ 0");
             }
             if !(b.face_deg > 10.0 && b.face_deg <= 90.0) {
-                return bad("barrier.face_deg (10 < angle ≤ 90)", b.face_deg);
+                return bad(
+                    "barrier.face_deg",
+                    b.face_deg,
+                    "must be above 10 and at most 90",
+                );
             }
         }
         let p = &self.packing;
         if !(p.spacing >= 1.0 && p.spacing <= 3.0) {
-            return bad("packing.spacing (1 to 3)", p.spacing);
+            return bad("packing.spacing", p.spacing, "must be 1 to 3");
         }
         if !(p.damping_per_s.is_finite() && p.damping_per_s >= 0.0) {
-            return bad("packing.damping_per_s (≥ 0)", p.damping_per_s);
+            return bad(
+                "packing.damping_per_s",
+                p.damping_per_s,
+                "must be finite and ≥ 0",
+            );
         }
         if !pos(p.rest_speed_mps) {
-            return bad("packing.rest_speed_mps (> 0)", p.rest_speed_mps);
+            return bad(
+                "packing.rest_speed_mps",
+                p.rest_speed_mps,
+                "must be finite and > 0",
+            );
         }
         if !pos(p.max_s) {
-            return bad("packing.max_s (> 0)", p.max_s);
+            return bad("packing.max_s", p.max_s, "must be finite and > 0");
         }
         Ok(())
     }

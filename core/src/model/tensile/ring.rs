@@ -119,11 +119,17 @@ pub fn contact_speed_bound(p: &RingTensileParams) -> Real {
 
 /// Builds a ring tensile test: rings in the xy plane (rows up y), bars along z.
 pub fn build(world: &mut World<'_>, p: &RingTensileParams) -> Result<TensileLayout> {
-    if !(p.pull_speed_mps > 0.0) || !(p.bar_radius_m > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "pull_speed_mps / bar_radius_m",
-            value: p.pull_speed_mps.min(p.bar_radius_m),
-        });
+    for (name, value) in [
+        ("pull_speed_mps", p.pull_speed_mps),
+        ("bar_radius_m", p.bar_radius_m),
+    ] {
+        if !(value > 0.0) {
+            return Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint: "must be > 0",
+            });
+        }
     }
     let steel = world.add_material(Material::hertz(p.young_pa, 0.3, p.friction, p.restitution))?;
     let (rows, cols) = match p.group {

@@ -51,11 +51,17 @@ pub fn capacity(p: &RopeTensileParams) -> Capacity {
 /// Builds a straight rope along x from the origin, first node fixed, last node pulled at
 /// `pull_speed_mps` along +x.
 pub fn build(world: &mut World<'_>, p: &RopeTensileParams) -> Result<RopeIndex> {
-    if !(p.length_m > 0.0) || !(p.pull_speed_mps > 0.0) {
-        return Err(Error::InvalidParameter {
-            name: "length_m / pull_speed_mps (both > 0)",
-            value: p.length_m.min(p.pull_speed_mps),
-        });
+    for (name, value) in [
+        ("length_m", p.length_m),
+        ("pull_speed_mps", p.pull_speed_mps),
+    ] {
+        if !(value > 0.0) {
+            return Err(Error::InvalidParameter {
+                name,
+                value,
+                constraint: "must be > 0",
+            });
+        }
     }
     let steel = world.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
     let rope = add_rope(
