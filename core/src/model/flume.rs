@@ -228,36 +228,22 @@ pub fn add_materials(
     mats: &Materials,
     linear_stiffness: Real,
 ) -> Result<(u8, u8)> {
-    // Two springs of 2k in series make a pair of stiffness k.
-    let law = |m: Material| {
-        if linear_stiffness > 0.0 {
-            Material {
-                law: NormalLaw::Linear {
-                    normal_stiffness: 2.0 * linear_stiffness,
-                    tangential_ratio: 1.0,
-                },
-                ..m
+    // Hertz, or a linear spring: two springs of 2k in series make a pair of stiffness k.
+    let material = |m: &super::params::MaterialParams, pair: &super::params::PairParams| {
+        let hertz = Material::hertz(m.young_pa, m.poisson, pair.friction, pair.restitution);
+        let law = if linear_stiffness > 0.0 {
+            NormalLaw::Linear {
+                normal_stiffness: 2.0 * linear_stiffness,
+                tangential_ratio: 1.0,
             }
         } else {
-            m
-        }
+            NormalLaw::Hertz
+        };
+        Material { law, ..hertz }.with_rolling(pair.rolling)
     };
-    let ss = mats.steel_steel;
-    let steel = world.add_material(law(Material::hertz(
-        mats.steel.young_pa,
-        mats.steel.poisson,
-        ss.friction,
-        ss.restitution,
-    )
-    .with_rolling(ss.rolling)))?;
+    let steel = world.add_material(material(&mats.steel, &mats.steel_steel))?;
     let gs = mats.granite_steel;
-    let granite = world.add_material(law(Material::hertz(
-        mats.granite.young_pa,
-        mats.granite.poisson,
-        gs.friction,
-        gs.restitution,
-    )
-    .with_rolling(gs.rolling)))?;
+    let granite = world.add_material(material(&mats.granite, &gs))?;
     world.set_pair(PairOverride {
         a: steel,
         b: granite,
