@@ -21,6 +21,25 @@ fn shape_distance2(sx: &Shape, sy: &Shape, pos_of: &impl Fn(u32) -> Vec3) -> Rea
     ((p0 + (p1 - p0) * s) - (q0 + (q1 - q0) * t)).length_squared()
 }
 
+/// True if two shapes whose boxes overlap can come into contact before the next rebuild:
+/// two spheres or a segment and a sphere or segment within their radii and margins (a
+/// segment's box is loose: a long capsule across the axes has a box far larger than itself,
+/// and no point of a segment moves farther than its ends' larger margin before a rebuild).
+/// Pairs with a triangle are kept on their boxes.
+fn may_touch(
+    sx: &Shape,
+    sy: &Shape,
+    pos_of: &impl Fn(u32) -> Vec3,
+    margin_of: &impl Fn(u32) -> Real,
+) -> bool {
+    if sx.is_triangle() || sy.is_triangle() {
+        return true;
+    }
+    let margin = |sh: &Shape| margin_of(sh.a).max(margin_of(sh.b));
+    let reach = sx.radius + sy.radius + margin(sx) + margin(sy);
+    shape_distance2(sx, sy, pos_of) < reach * reach
+}
+
 /// A fresh candidate pair of shapes `x < y`.
 fn shape_pair(x: u32, y: u32, shapes: &[Shape]) -> ContactPair {
     let (sx, sy) = (&shapes[x as usize], &shapes[y as usize]);
@@ -166,25 +185,8 @@ impl World<'_> {
             grid.neighbours(e, |j| {
                 let y = grid.entry(j).shape;
                 let sy = &shapes[y as usize];
-                // Two spheres: the boxes of diagonal neighbours overlap, their spheres do not
-                // come within the margins (compared on squares).
-                if sx.is_sphere() && sy.is_sphere() {
-                    let d = pos_of(sx.a) - pos_of(sy.a);
-                    let reach = sx.radius + sy.radius + margin_of(sx.a) + margin_of(sy.a);
-                    if !(d.length_squared() < reach * reach) {
-                        return;
-                    }
-                } else if !sx.is_triangle() && !sy.is_triangle() {
-                    // A segment's box is loose (a long capsule across the axes): keep the pair
-                    // only if the shapes come within their margins. No point of a segment
-                    // moves farther than its ends' larger margin before the next rebuild.
-                    let reach = sx.radius
-                        + sy.radius
-                        + margin_of(sx.a).max(margin_of(sx.b))
-                        + margin_of(sy.a).max(margin_of(sy.b));
-                    if !(shape_distance2(sx, sy, &pos_of) < reach * reach) {
-                        return;
-                    }
+                if !may_touch(sx, sy, &pos_of, &margin_of) {
+                    return;
                 }
                 if excluded(x, y, shapes, info, keys, |b| bonds[b as usize].broken) {
                     return;
