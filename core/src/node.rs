@@ -239,8 +239,10 @@ pub mod col {
     pub const CONTACTS: usize = 29;
     /// Energy global damping has taken from the node since the start, J.
     pub const DAMPING_WORK: usize = 30;
+    /// Energy local damping has taken from the node since the start, J.
+    pub const LOCAL_WORK: usize = 31;
     /// Number of columns.
-    pub const COUNT: usize = 31;
+    pub const COUNT: usize = 32;
     /// [`CHAIN`] of a node without bonds.
     pub const NO_BONDS: f64 = -2.0;
     /// [`CHAIN`] of a node the node pass takes alone.

@@ -31,6 +31,8 @@ pub struct Energy {
     pub dissipated_bond: Real,
     /// Dissipated by global damping (cumulative).
     pub dissipated_global: Real,
+    /// Dissipated by local (non-viscous) damping (cumulative).
+    pub dissipated_local: Real,
     /// Dissipated by plastic flow of brakes and beam hinges (cumulative).
     pub dissipated_plastic: Real,
     /// Strain energy that bonds held when they broke, released with them (cumulative).
@@ -45,6 +47,7 @@ impl Energy {
         self.dissipated_contact
             + self.dissipated_bond
             + self.dissipated_global
+            + self.dissipated_local
             + self.dissipated_plastic
             + self.dissipated_fracture
             + self.dissipated_membrane
@@ -97,6 +100,7 @@ impl World<'_> {
             e.kinetic += 0.5 * mass * v.length_squared() + 0.5 * inertia * w.length_squared();
             e.gravitational -= mass * g.dot(Vec3::from_array(c.get3(col::POS, i)));
             e.dissipated_global += c.get(col::DAMPING_WORK, i);
+            e.dissipated_local += c.get(col::LOCAL_WORK, i);
             e.boundary_work += n.boundary_work;
         }
         let st = &self.bond_state;

@@ -9,8 +9,9 @@
 //!    then the membrane elements' loads from their nodes ([`crate::membrane`]);
 //! 4. **contacts**: narrow phase and law of each candidate pair;
 //! 5. **nodes**: each node gathers gravity, global damping, its bonds' loads (in bond order),
-//!    its membrane elements' loads (in element order) and its contacts' loads (in pair order)
-//!    and takes the second half velocity step ([`nodepass`]).
+//!    its membrane elements' loads (in element order) and its contacts' loads (in pair order),
+//!    takes the local damping off the sum and takes the second half velocity step
+//!    ([`nodepass`]).
 //!
 //! Stages 1 and 3–5 run block by block on an [`Executor`] (threads on the host): the nodes,
 //! the bonds and the pairs are cut into contiguous blocks, every item keeps its own
@@ -55,6 +56,12 @@ pub struct Params {
     /// Mass-proportional damping of free nodes' velocities and spins, 1/s (0: none): a force
     /// `−c·m·v` and a torque `−c·I·ω`.
     pub global_damping: Real,
+    /// Cundall's local (non-viscous) damping coefficient α, 0 ≤ α < 1 (0: none): each
+    /// component of a free node's force (and of a rotating node's torque) gets
+    /// `−α·|F_i|·sign(v_i)` after every load is gathered. It acts on the unbalanced force
+    /// only, so a node carried at a steady velocity is not braked (as mass-proportional
+    /// damping would); for quasi-static loading (PFC's default scheme, α = 0.7 there).
+    pub local_damping: Real,
     /// Skin distance of the neighbour list, m: each node may move half of it (or more, if it
     /// is fast: [`Params::margin_steps`]) before the list is rebuilt.
     pub skin: Real,
@@ -69,13 +76,14 @@ pub struct Params {
 }
 
 impl Params {
-    /// Defaults: gravity −9.81 m/s² along z, no damping, 2 mm skin, margins for 50 steps,
+    /// Defaults: gravity −9.81 m/s² along z, no damping (global or local), 2 mm skin, margins for 50 steps,
     /// 10 m/s, safety 0.8.
     pub fn new(dt: Real) -> Self {
         Params {
             dt,
             gravity: Vec3::new(0.0, 0.0, -9.81),
             global_damping: 0.0,
+            local_damping: 0.0,
             skin: 0.002,
             margin_steps: 50.0,
             max_contact_speed: 10.0,

@@ -163,6 +163,8 @@ pub(super) struct NodePass<'w> {
     pub membrane_incidence: &'w [u32],
     pub gravity: Vec3,
     pub damping: Real,
+    /// Local damping coefficient α ([`super::Params::local_damping`]).
+    pub local: Real,
     pub dt: Real,
     /// Take the second half kick (not when preparing).
     pub kick: bool,
@@ -182,7 +184,8 @@ fn boundary_power(n: &NodeInfo, f: Vec3, t: Vec3, v: Vec3, w: Vec3) -> Real {
 
 impl NodePass<'_> {
     /// Every node's pass in `block`: new forces (gravity, applied loads, global damping, then
-    /// bond loads in bond order, then contact loads in pair order), the boundary power before
+    /// bond loads in bond order, then contact loads in pair order, then the local damping of
+    /// the sum), the boundary power before
     /// and after, the second half kick; returns true if a node went non-finite.
     pub(super) fn run(&self, block: &mut NodeBlock<'_>) -> bool {
         pass_stage(self, block)
@@ -290,6 +293,11 @@ impl NodePass<'_> {
                 W::from_array(t[2]),
             );
         }
+        let (force, torque) = if self.local > 0.0 {
+            self.local_lanes(c, force, torque, v, w)
+        } else {
+            (force, torque)
+        };
         put3(c, col::FORCE, force);
         put3(c, col::TORQUE, torque);
         if !self.kick {
@@ -307,6 +315,46 @@ impl NodePass<'_> {
         let all = p.dot(p) + v.dot(v) + w.dot(w);
         let ok = W::or(all.lt(W::splat(Real::INFINITY)), inv_i.le(zero));
         !W::all_of(ok)
+    }
+
+    /// The local damping of a group's four nodes, lane by lane with [`local_node`] (the
+    /// single path's operations): the damped force and torque; the work goes to the group's
+    /// [`col::LOCAL_WORK`].
+    #[inline(always)]
+    fn local_lanes<W: Wide>(
+        &self,
+        c: &mut Group<{ col::COUNT }>,
+        force: V3<W>,
+        torque: V3<W>,
+        v: V3<W>,
+        w: V3<W>,
+    ) -> (V3<W>, V3<W>) {
+        let arrays = |x: V3<W>| [x.x.to_array(), x.y.to_array(), x.z.to_array()];
+        let (mut f, mut t) = (arrays(force), arrays(torque));
+        let (va, wa) = (arrays(v), arrays(w));
+        for k in 0..LANES {
+            let at = |a: &[[Real; LANES]; 3]| Vec3::new(a[0][k], a[1][k], a[2][k]);
+            let (fk, tk, work) = local_node(
+                at(&f),
+                at(&t),
+                at(&va),
+                at(&wa),
+                c[col::MASS][k],
+                c[col::INERTIA][k],
+                self.local,
+            );
+            (f[0][k], f[1][k], f[2][k]) = (fk.x, fk.y, fk.z);
+            (t[0][k], t[1][k], t[2][k]) = (tk.x, tk.y, tk.z);
+            c[col::LOCAL_WORK][k] += work * self.dt;
+        }
+        let wide = |a: [[Real; LANES]; 3]| {
+            V3::new(
+                W::from_array(a[0]),
+                W::from_array(a[1]),
+                W::from_array(a[2]),
+            )
+        };
+        (wide(f), wide(t))
     }
 
     /// Adds the contact loads of incidence range `r` to `force`, `torque` (in pair order).
@@ -421,7 +469,12 @@ impl NodePass<'_> {
                 self.triangles[k].force[slot]
             };
         }
-        let (force, torque) = self.add_contacts(n.incidence.contacts, force, torque);
+        let (mut force, mut torque) = self.add_contacts(n.incidence.contacts, force, torque);
+        if self.local > 0.0 {
+            let work;
+            (force, torque, work) = local_node(force, torque, v, w, mass, inertia, self.local);
+            c.set(col::LOCAL_WORK, i, c.get(col::LOCAL_WORK, i) + work * dt);
+        }
         c.set3(col::FORCE, i, force.to_array());
         c.set3(col::TORQUE, i, torque.to_array());
         if boundary {
@@ -443,6 +496,50 @@ impl NodePass<'_> {
         }
         false
     }
+}
+
+/// Cundall's local damping of one component: the force `f` less `α·|f|·sign(v)` (none at
+/// `v = 0`), and the power it takes, `α·|f|·|v|` ≥ 0.
+#[inline(always)]
+fn local_component(f: Real, v: Real, alpha: Real) -> (Real, Real) {
+    let d = alpha * f.abs();
+    if v > 0.0 {
+        (f - d, d * v)
+    } else if v < 0.0 {
+        (f + d, -(d * v))
+    } else {
+        (f, 0.0)
+    }
+}
+
+/// The local damping of one node with `mass` and `inertia` ([`col::MASS`], [`col::INERTIA`]:
+/// 0 unless it is integrated): its force and torque damped component by component against
+/// its velocity `v` and spin `w`, and the power taken, W (translation, then rotation).
+#[inline(always)]
+fn local_node(
+    force: Vec3,
+    torque: Vec3,
+    v: Vec3,
+    w: Vec3,
+    mass: Real,
+    inertia: Real,
+    alpha: Real,
+) -> (Vec3, Vec3, Real) {
+    let mut power = 0.0;
+    let mut damp = |x: Vec3, u: Vec3| {
+        let (fx, px) = local_component(x.x, u.x, alpha);
+        let (fy, py) = local_component(x.y, u.y, alpha);
+        let (fz, pz) = local_component(x.z, u.z, alpha);
+        power += px + py + pz;
+        Vec3::new(fx, fy, fz)
+    };
+    let force = if mass > 0.0 { damp(force, v) } else { force };
+    let torque = if inertia > 0.0 {
+        damp(torque, w)
+    } else {
+        torque
+    };
+    (force, torque, power)
 }
 
 /// Field `c` of bonds `idx`.

@@ -43,6 +43,12 @@ impl World<'_> {
         check_range("skin", p.skin, 0.0, Real::MAX)?;
         check_range("margin_steps", p.margin_steps, 0.0, 1e6)?;
         check_range("global_damping", p.global_damping, 0.0, Real::MAX)?;
+        if !(p.local_damping >= 0.0 && p.local_damping < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "local_damping (0 ≤ α < 1)",
+                value: p.local_damping,
+            });
+        }
         check_positive("max_contact_speed", p.max_contact_speed)?;
         check_range("dt_safety", p.dt_safety, 1e-6, 1.0)?;
         if !p.gravity.is_finite() {

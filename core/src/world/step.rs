@@ -233,6 +233,7 @@ impl World<'_> {
                 membrane_incidence: &*self.membrane.incidence,
                 gravity: self.params.gravity,
                 damping: self.params.global_damping,
+                local: self.params.local_damping,
                 dt,
                 kick,
             };
