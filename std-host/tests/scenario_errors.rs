@@ -199,6 +199,12 @@ const CASES: &[(&str, &str, usize, &[&str])] = &[
         &["global_damping", "got -1.0"],
     ),
     (
+        "mesh_punch_local_damping.toml",
+        "model.local_damping",
+        12,
+        &["local_damping (0 ≤ α < 1)", "got 1.0"],
+    ),
+    (
         "ring_negative_wire_yield.toml",
         "model.ring.wire_yield_strength_pa",
         12,

@@ -1,5 +1,5 @@
 //! The punch study's sweep outputs (issue 20) on a tiny sweep: 2 post cases × 2 platter sizes
-//! on the shipped `mesh_punch_A1_D1-6` scenario with the push cut to 2 cm
+//! on the shipped `mesh_punch_A1_D1-6` scenario with the push cut to 2 cm at constant speed
 //! (the full 48-run study is `examples/sweeps/punch_posts_platters.toml`, not CI's):
 //! `sweep.csv` has one row per case with the punch figures, and F/D is plotted against D/L,
 //! one curve per post case.
@@ -9,7 +9,7 @@ use std::path::Path;
 use std::sync::atomic::AtomicBool;
 use toml::Value;
 
-/// The shipped scenario with a 2 cm push, no frames, in `dir/base.toml`.
+/// The shipped scenario with a 2 cm push at constant speed, no frames, in `dir/base.toml`.
 fn write_short_base(dir: &Path) {
     let shipped =
         Path::new(env!("CARGO_MANIFEST_DIR")).join("../examples/scenarios/mesh_punch_A1_D1-6.toml");
@@ -17,6 +17,8 @@ fn write_short_base(dir: &Path) {
     let model = doc["model"].as_table_mut().unwrap();
     model.insert("push_m".into(), Value::Float(0.02));
     model.insert("ramp_m".into(), Value::Float(0.01));
+    // At the shipped top speed, not paced (the shipped paced push takes minutes).
+    model.insert("pace_kinetic_ratio".into(), Value::Float(0.0));
     let run = doc["run"].as_table_mut().unwrap();
     run.insert("duration_s".into(), Value::Float(1.0));
     run.remove("frame_interval_s");
@@ -81,6 +83,9 @@ fn a_punch_sweep_tabulates_its_cases_and_plots_f_over_d_against_d_over_l() {
         "max_wire_tension_n",
         "max_post_head_deflection_m",
         "kinetic_over_work_max",
+        "max_wire_tension_over_plateau",
+        "damping_over_work",
+        "checks_failed",
     ]
     .map(col);
     let cases: Vec<(&str, &str)> = rows.iter().map(|r| (r[case], r[ratio])).collect();

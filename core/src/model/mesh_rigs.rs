@@ -50,6 +50,8 @@ pub struct MeshRigParams {
     pub pull_m: Real,
     /// Global damping, 1/s.
     pub global_damping_per_s: Real,
+    /// Local damping coefficient α, 0 ≤ α < 1 ([`crate::world::Params::local_damping`]).
+    pub local_damping: Real,
 }
 
 impl Default for MeshRigParams {
@@ -65,6 +67,7 @@ impl Default for MeshRigParams {
             pull_speed_mps: 0.01,
             pull_m: 0.002,
             global_damping_per_s: 20.0,
+            local_damping: 0.0,
         }
     }
 }
@@ -107,6 +110,7 @@ pub fn params(p: &MeshRigParams, dt: Real) -> Params {
     let mut q = Params::new(dt);
     q.gravity = Vec3::ZERO;
     q.global_damping = p.global_damping_per_s;
+    q.local_damping = p.local_damping;
     q.max_contact_speed = 1.0;
     q
 }
@@ -192,6 +196,8 @@ pub struct MeshShearParams {
     pub shear_m: Real,
     /// Global damping, 1/s.
     pub global_damping_per_s: Real,
+    /// Local damping coefficient α, 0 ≤ α < 1 ([`crate::world::Params::local_damping`]).
+    pub local_damping: Real,
 }
 
 impl Default for MeshShearParams {
@@ -202,6 +208,7 @@ impl Default for MeshShearParams {
             shear_speed_mps: r.pull_speed_mps,
             shear_m: r.pull_m,
             global_damping_per_s: r.global_damping_per_s,
+            local_damping: r.local_damping,
         }
     }
 }
@@ -215,6 +222,7 @@ impl MeshShearParams {
             pull_speed_mps: self.shear_speed_mps,
             pull_m: self.shear_m,
             global_damping_per_s: self.global_damping_per_s,
+            local_damping: self.local_damping,
         }
     }
 }

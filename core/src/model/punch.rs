@@ -52,10 +52,20 @@ pub struct PunchParams {
     pub push_m: Real,
     /// Platter speed, m/s.
     pub push_speed_mps: Real,
-    /// The platter's speed ramps up (smoothly) over this much travel from rest, m.
+    /// The platter's speed ramps up (smoothly) over this much travel from rest, m (to the
+    /// push speed, or to `min_push_speed_mps` for a paced push).
     pub ramp_m: Real,
+    /// A paced push: after the ramp the platter's speed is steered so that the model's
+    /// kinetic energy stays near this share of the external work, between
+    /// `min_push_speed_mps` and `push_speed_mps` (0: no pacing, the push speed throughout).
+    pub pace_kinetic_ratio: Real,
+    /// The slowest speed of a paced push, and its speed after the ramp, m/s.
+    pub min_push_speed_mps: Real,
     /// Global damping, 1/s.
     pub global_damping_per_s: Real,
+    /// Cundall's local damping coefficient α, 0 ≤ α < 1 ([`crate::world::Params::local_damping`]):
+    /// damps the panel's vibration without braking its steady motion with the platter.
+    pub local_damping: Real,
 }
 
 impl Default for PunchParams {
@@ -71,7 +81,10 @@ impl Default for PunchParams {
             push_m: 0.5,
             push_speed_mps: 0.25,
             ramp_m: 0.02,
+            pace_kinetic_ratio: 0.0,
+            min_push_speed_mps: 0.002,
             global_damping_per_s: 0.0,
+            local_damping: 0.0,
         }
     }
 }
@@ -80,6 +93,18 @@ impl PunchParams {
     /// Platter diameter, m.
     pub fn platter_diameter(&self) -> Real {
         self.platter_ratio * self.mesh.length_m
+    }
+    /// Whether the push is paced.
+    pub fn paced(&self) -> bool {
+        self.pace_kinetic_ratio > 0.0
+    }
+    /// The speed the ramp leads to, m/s: the push speed, or a paced push's slowest speed.
+    pub fn ramp_speed(&self) -> Real {
+        if self.paced() {
+            self.min_push_speed_mps
+        } else {
+            self.push_speed_mps
+        }
     }
 }
 
@@ -119,6 +144,18 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
     }
     if !(p.push_m > 0.0) || !(p.push_speed_mps > 0.0) || !(p.ramp_m >= 0.0) {
         return bad("push_m / push_speed_mps (> 0), ramp_m (≥ 0)", p.push_m);
+    }
+    if !(p.pace_kinetic_ratio >= 0.0) || !(p.pace_kinetic_ratio < 1.0) {
+        return bad("pace_kinetic_ratio (0 ≤ ratio < 1)", p.pace_kinetic_ratio);
+    }
+    if p.paced() && !(p.min_push_speed_mps > 0.0 && p.min_push_speed_mps <= p.push_speed_mps) {
+        return bad(
+            "min_push_speed_mps (0 < min ≤ push_speed_mps)",
+            p.min_push_speed_mps,
+        );
+    }
+    if !(p.local_damping >= 0.0 && p.local_damping < 1.0) {
+        return bad("local_damping (0 ≤ α < 1)", p.local_damping);
     }
     if !(p.post_length_m > 0.0) || p.post_elements == 0 {
         return bad("post_length_m (> 0) / post_elements (≥ 1)", p.post_length_m);
@@ -186,23 +223,25 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
 }
 
 /// The time the platter's speed ramp takes, s: a cosine ramp from rest whose travel is
-/// `ramp_m` (its mean speed is half the push speed).
+/// `ramp_m` (its mean speed is half the speed it leads to, [`PunchParams::ramp_speed`]).
 pub fn ramp_time(p: &PunchParams) -> Real {
-    2.0 * p.ramp_m / p.push_speed_mps
+    2.0 * p.ramp_m / p.ramp_speed()
 }
 
-/// The platter's speed at time `t`: the cosine ramp from rest over [`ramp_time`], then the
-/// push speed.
+/// The platter's speed at time `t` in the ramp: the cosine ramp from rest over
+/// [`ramp_time`], then [`PunchParams::ramp_speed`].
 pub fn platter_speed(p: &PunchParams, t: Real) -> Real {
     let tr = ramp_time(p);
+    let v = p.ramp_speed();
     if t >= tr || tr <= 0.0 {
-        p.push_speed_mps
+        v
     } else {
-        p.push_speed_mps * 0.5 * (1.0 - crate::real::m::cos(crate::real::PI * t / tr))
+        v * 0.5 * (1.0 - crate::real::m::cos(crate::real::PI * t / tr))
     }
 }
 
-/// The time the push takes (ramp included), s.
+/// The time the push takes (ramp included) at the push speed, s: a paced push, slower,
+/// takes longer.
 pub fn push_time(p: &PunchParams) -> Real {
     (p.push_m + p.ramp_m) / p.push_speed_mps
 }

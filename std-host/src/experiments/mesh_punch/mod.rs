@@ -15,20 +15,30 @@ use super::{build_world, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, Frame, PlotSpec, PolyBody, RunOutput, Table};
 use crate::record::{Segment, SegmentPicture};
 use anyhow::Result;
-use ringnet_core::model::punch::{self, platter_speed, push_time, ramp_time};
+use ringnet_core::model::punch::{self, push_time};
 use ringnet_core::model::punch::{PunchLayout, PunchParams};
-use ringnet_core::{BondLaw, Motion, Params, Vec3, VecStorage, World};
+use ringnet_core::{BondLaw, Params, Vec3, VecStorage, World};
+
+pub mod instruments;
+mod pace;
+use instruments::PunchInstruments;
+use pace::Pace;
 use serde_json::{json, Map, Value};
 
+/// The instruments' noise seed.
+const INSTRUMENT_SEED: u64 = 20;
 /// Travel fraction from which the quasi-static ratio is checked.
 const CHECK_FROM: f64 = 0.1;
 /// Largest kinetic energy over external work.
 const KINETIC_LIMIT: f64 = 0.01;
+/// Largest wire tension over its element's plateau force (the issue's 5 % over the plateau).
+const PLATEAU_LIMIT: f64 = 1.05;
 
 fn params(p: &PunchParams) -> Params {
     let mut q = Params::new(1e-6);
     q.gravity = Vec3::ZERO;
     q.global_damping = p.global_damping_per_s;
+    q.local_damping = p.local_damping;
     q.max_contact_speed = 4.0 * p.push_speed_mps;
     q
 }
@@ -60,22 +70,12 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         build_world(&mut storage, params(p), run, |w| punch::build(w, p))?;
     let platter = layout.platter as usize;
     let x0 = world.position(platter).x;
-    let mut push = Push {
-        heads: layout
-            .posts
-            .iter()
-            .flatten()
-            .map(|post| (post.head as usize, world.position(post.head as usize)))
-            .collect(),
-        wires: layout.mesh.first_bond as usize
-            ..(layout.mesh.first_bond + layout.mesh.bonds) as usize,
-        work: 0.0,
-        last_force: 0.0,
-        last_x: 0.0,
-        ratio_max: 0.0,
-        max_tension: 0.0,
-        max_head: 0.0,
-    };
+    let mut push = Push::new(&world, p, &layout);
+    // The stream header's scenario digest: the world as built, before its first step.
+    let model_digest = world.digest();
+    let starts: Vec<Vec3> = push.heads.iter().map(|h| h.1).collect();
+    let mut inst = PunchInstruments::new(&starts, INSTRUMENT_SEED)?;
+    let mut deflections = vec![0.0; starts.len()];
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
     let mut series = Table::new(
         "timeseries",
@@ -86,6 +86,7 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
             "work_j",
             "kinetic_j",
             "kinetic_over_work",
+            "platter_speed_mps",
         ],
     );
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
@@ -94,7 +95,7 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         .map(|f| (f / dt).round().max(1.0) as u64);
     let mut out = RunOutput::default();
     let mut ticker = Ticker::new(2000);
-    let mut speed_level = -1i64;
+    let mut pace = Pace::new(p);
     let total_steps = (run.duration_s / dt).ceil() as u64;
     let mut step = 0u64;
     while step < total_steps {
@@ -102,17 +103,30 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         if x >= p.push_m {
             break;
         }
-        set_ramp_speed(&mut world, p, platter, &mut speed_level)?;
+        pace.set_speed(&mut world, p, platter)?;
         world.step_with(ctl.executor).map_err(core_err)?;
         step += 1;
         let x = world.position(platter).x - x0;
         let force = -world.node(platter).force.x;
         push.add_work(x, force);
+        for (d, (h, at)) in deflections.iter_mut().zip(&push.heads) {
+            *d = world.position(*h).x - at.x;
+        }
+        inst.step(world.time(), force, &deflections)?;
         if step.is_multiple_of(every) {
             let kinetic = world.kinetic_energy();
             let ratio = push.row(&world, p, x, kinetic);
+            pace.steer(p, kinetic, push.work);
             curve.push(vec![x, force]);
-            series.push(vec![world.time(), x, force, push.work, kinetic, ratio]);
+            series.push(vec![
+                world.time(),
+                x,
+                force,
+                push.work,
+                kinetic,
+                ratio,
+                pace.set,
+            ]);
         }
         if frame_every.is_some_and(|f| step.is_multiple_of(f)) {
             out.frames.push(frame(&world, &layout));
@@ -127,8 +141,17 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
     out.pictures.push(tension_picture(&last, p, travel));
     out.frames.push(last);
     out.summary = punch_summary(&world, p, dt, started, &push, &curve);
-    let quasi_static_ok = push.ratio_max <= KINETIC_LIMIT;
-    out.plots.push(PlotSpec {
+    out.plots.push(curve_plot(p));
+    out.tables.push(curve);
+    out.tables.push(series);
+    out.recording = Some(inst.finish(model_digest, world.digest())?);
+    warn_failed_checks(&out, p, run, &push);
+    Ok(out)
+}
+
+/// The plot of the force–displacement curve.
+fn curve_plot(p: &PunchParams) -> PlotSpec {
+    PlotSpec {
         file: "force_displacement.png".into(),
         title: format!(
             "Punch test, posts {:?}, D/L = {:.3}",
@@ -143,57 +166,46 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
             label: "reaction on the platter".into(),
             band: None,
         }],
-    });
-    out.tables.push(curve);
-    out.tables.push(series);
-    if !quasi_static_ok {
+    }
+}
+
+/// A warning for each of the run's checks that failed (the summary has their flags).
+fn warn_failed_checks(out: &RunOutput, p: &PunchParams, run: &RunSettings, push: &Push) {
+    if out.summary["push_complete"] != true && !out.interrupted {
+        eprintln!(
+            "warning: the platter travelled {:.3} m of its {} m in run.duration_s = {} s (a \
+             paced push slows down while the work is small): raise run.duration_s",
+            out.summary["travel_m"].as_f64().unwrap_or(0.0),
+            p.push_m,
+            run.duration_s
+        );
+    }
+    if push.ratio_max > KINETIC_LIMIT {
         eprintln!(
             "warning: the punch test was not quasi-static: kinetic energy reached {:.2} % of \
              the external work (limit 1 %; summary.json: quasi_static_ok = false); lower \
-             model.push_speed_mps or model.mesh.mass_scale",
+             model.push_speed_mps (or pace it: model.pace_kinetic_ratio), or raise \
+             model.local_damping",
             100.0 * push.ratio_max
         );
     }
-    Ok(out)
-}
-
-/// Sets the platter's speed for the present time: the ramp in 20 speed levels (each change
-/// re-prepares the model), each at the ramp's speed at the middle of its interval, then the
-/// push speed. `level` is the level set last (−1 before the first).
-fn set_ramp_speed(
-    world: &mut World<'_>,
-    p: &PunchParams,
-    platter: usize,
-    level: &mut i64,
-) -> Result<()> {
-    let t = world.time();
-    let tr = ramp_time(p);
-    let now = if t >= tr { 20 } else { (20.0 * t / tr) as i64 };
-    if now != *level {
-        *level = now;
-        let v = if now >= 20 {
-            p.push_speed_mps
-        } else {
-            platter_speed(p, (now as f64 + 0.5) / 20.0 * tr)
-        };
-        world
-            .edit_node(platter, |n| {
-                n.motion = Motion::Prescribed {
-                    velocity: [v, 0.0, 0.0],
-                    angular_velocity: [0.0; 3],
-                }
-            })
-            .map_err(core_err)?;
+    if push.max_over_plateau > PLATEAU_LIMIT {
+        eprintln!(
+            "warning: a wire of the punch test carried {:.3} times its plateau force (limit \
+             {PLATEAU_LIMIT}; summary.json: plateau_ok = false)",
+            push.max_over_plateau
+        );
     }
-    Ok(())
 }
 
 /// What a punch tracks from step to step.
 struct Push {
     /// The post heads and their first positions.
     heads: Vec<(usize, Vec3)>,
-    /// The panel's wire bonds.
+    /// The panel's wire bonds, and each one's plateau force, N (a double twist's is two
+    /// wires').
     wires: std::ops::Range<usize>,
+    plateaus: Vec<f64>,
     /// External work on the platter, J (trapezoid rule, every step), and the force and
     /// travel of the previous step.
     work: f64,
@@ -201,12 +213,40 @@ struct Push {
     last_x: f64,
     /// The largest kinetic energy over work from `CHECK_FROM` of the push on.
     ratio_max: f64,
-    /// The largest wire tension, N, and post-head deflection, m, at the output rows.
+    /// The largest wire tension, N, the largest over its element's plateau, and the
+    /// largest post-head deflection, m, at the output rows.
     max_tension: f64,
+    max_over_plateau: f64,
     max_head: f64,
 }
 
 impl Push {
+    /// Nothing tracked yet, in the punch test built in `world` by `layout`.
+    fn new(world: &World<'_>, p: &PunchParams, layout: &PunchLayout) -> Self {
+        let first = layout.mesh.first_bond as usize;
+        let wires = first..first + layout.mesh.bonds as usize;
+        Push {
+            heads: layout
+                .posts
+                .iter()
+                .flatten()
+                .map(|post| (post.head as usize, world.position(post.head as usize)))
+                .collect(),
+            plateaus: wires
+                .clone()
+                .map(|i| element_plateau(world, p, i))
+                .collect(),
+            wires,
+            work: 0.0,
+            last_force: 0.0,
+            last_x: 0.0,
+            ratio_max: 0.0,
+            max_tension: 0.0,
+            max_over_plateau: 0.0,
+            max_head: 0.0,
+        }
+    }
+
     /// Adds the work of one step that ended at travel `x` with the platter's reaction `force`.
     fn add_work(&mut self, x: f64, force: f64) {
         self.work += 0.5 * (force + self.last_force) * (x - self.last_x);
@@ -223,8 +263,10 @@ impl Push {
         if x >= CHECK_FROM * p.push_m {
             self.ratio_max = self.ratio_max.max(ratio);
         }
-        for i in self.wires.clone() {
-            self.max_tension = self.max_tension.max(world.bond_axial(i));
+        for (i, cap) in self.wires.clone().zip(&self.plateaus) {
+            let n = world.bond_axial(i);
+            self.max_tension = self.max_tension.max(n);
+            self.max_over_plateau = self.max_over_plateau.max(n / cap);
         }
         for (h, at) in &self.heads {
             self.max_head = self.max_head.max((world.position(*h) - *at).length());
@@ -248,19 +290,16 @@ fn punch_summary(
     let travel = xs.last().copied().unwrap_or(0.0);
     let final_force = ys.last().copied().unwrap_or(0.0);
     let d = p.platter_diameter();
-    let plateau = p.mesh.wire_plateau_n;
-    // A double twist is two wires: its plateau is twice a wire's.
     let wires_over = push
         .wires
         .clone()
-        .filter(|&i| {
-            let cap = match world.bonds()[i].law {
-                BondLaw::MeshWire(w) => w.params.plateau_force,
-                _ => plateau,
-            };
-            world.bond_axial(i) > 1.05 * cap
-        })
+        .zip(&push.plateaus)
+        .filter(|&(i, cap)| world.bond_axial(i) > PLATEAU_LIMIT * cap)
         .count();
+    let energy = world.energy();
+    let damped = energy.dissipated_local + energy.dissipated_global;
+    let quasi_static_ok = push.ratio_max <= KINETIC_LIMIT;
+    let plateau_ok = push.max_over_plateau <= PLATEAU_LIMIT;
     let mut s = Map::new();
     s.insert("digest".into(), json!(format!("{:#018x}", world.digest())));
     s.insert("steps".into(), json!(world.steps()));
@@ -274,6 +313,7 @@ fn punch_summary(
     s.insert("platter_diameter_m".into(), json!(d));
     s.insert("platter_ratio".into(), json!(p.platter_ratio));
     s.insert("travel_m".into(), json!(travel));
+    s.insert("pace_kinetic_ratio".into(), json!(p.pace_kinetic_ratio));
     s.insert(
         "initial_stiffness_n_per_m".into(),
         json!(slope(&xs, &ys, 0.0, 0.1)),
@@ -284,15 +324,44 @@ fn punch_summary(
         json!(final_force / d),
     );
     s.insert("max_wire_tension_n".into(), json!(push.max_tension));
+    s.insert(
+        "max_wire_tension_over_plateau".into(),
+        json!(push.max_over_plateau),
+    );
     s.insert("wires_over_plateau_5pct".into(), json!(wires_over));
+    s.insert("plateau_ok".into(), json!(plateau_ok));
     s.insert("max_post_head_deflection_m".into(), json!(push.max_head));
     s.insert("external_work_j".into(), json!(push.work));
-    s.insert("kinetic_over_work_max".into(), json!(push.ratio_max));
+    s.insert("local_damping".into(), json!(p.local_damping));
+    s.insert("damping_work_j".into(), json!(damped));
     s.insert(
-        "quasi_static_ok".into(),
-        json!(push.ratio_max <= KINETIC_LIMIT),
+        "damping_over_work".into(),
+        json!(if push.work > 0.0 {
+            damped / push.work
+        } else {
+            0.0
+        }),
     );
+    s.insert("kinetic_over_work_max".into(), json!(push.ratio_max));
+    s.insert("quasi_static_ok".into(), json!(quasi_static_ok));
+    // The run's checks: quasi-static, and no wire over its plateau by more than 5 %; a count
+    // as well, for `sweep.csv` (which takes numbers only).
+    // The loop ends at the step that takes the platter past its travel.
+    let push_complete = push.last_x >= p.push_m;
+    s.insert("push_complete".into(), json!(push_complete));
+    let failed = (!quasi_static_ok) as u32 + (!plateau_ok) as u32 + (!push_complete) as u32;
+    s.insert("checks_ok".into(), json!(failed == 0));
+    s.insert("checks_failed".into(), json!(failed));
     s
+}
+
+/// The plateau force of bond `i` of the panel, N: its wire law's (a double twist's is two
+/// wires'), a single wire's if it is no mesh wire.
+fn element_plateau(world: &World<'_>, p: &PunchParams, i: usize) -> f64 {
+    match world.bonds()[i].law {
+        BondLaw::MeshWire(w) => w.params.plateau_force,
+        _ => p.mesh.wire_plateau_n,
+    }
 }
 
 /// A ParaView frame: the panel, selvedge and posts as lines with their axial force (the
