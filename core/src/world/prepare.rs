@@ -45,6 +45,13 @@ impl World<'_> {
         check_non_negative("skin", p.skin)?;
         check_range("margin_steps", p.margin_steps, 0.0, 1e6, "must be 0 to 1e6")?;
         check_non_negative("global_damping", p.global_damping)?;
+        if !(p.local_damping >= 0.0 && p.local_damping < 1.0) {
+            return Err(Error::InvalidParameter {
+                name: "local_damping",
+                value: p.local_damping,
+                constraint: "must be 0 ≤ α < 1",
+            });
+        }
         check_positive("max_contact_speed", p.max_contact_speed)?;
         check_range(
             "dt_safety",
