@@ -443,6 +443,17 @@ fn core_checks_are_reported_at_the_scenario_key() {
             "model.procedure.settle_damping_per_s",
             &["must be finite and ≥ 0", "got -2.0"],
         ),
+        // Read only after the settle phase, checked before the run.
+        (
+            "kind = \"rockfall\"\n[model.procedure]\nimpact_damping_per_s = -1.0\n",
+            "model.procedure.impact_damping_per_s",
+            &["must be finite and ≥ 0", "got -1.0"],
+        ),
+        (
+            "kind = \"mesh_punch\"\ncontact_stiffness_n_per_m = -1.0\n",
+            "model.contact_stiffness_n_per_m",
+            &["must be ≥ 0", "Hertz", "got -1.0"],
+        ),
         // The rig's pull speed is the shear test's `shear_speed_mps`.
         (
             "kind = \"mesh_shear\"\nshear_speed_mps = -0.5\n",

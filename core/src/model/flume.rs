@@ -26,6 +26,7 @@
 //!   pinch the net between boulder and plate, a contact the real rig does not have.
 
 use super::net::{add_net, NetIndex};
+pub use super::procedure::Procedure;
 use super::ring;
 use super::rope::{
     add_corner_hoop, add_rope, add_shackle, rope_offset, LoopIndex, RopeIndex, MAX_WAYPOINTS,
@@ -68,37 +69,6 @@ pub struct RockfallParams {
     pub transducers: heapless::Vec<TransducerSite, MAX_TRANSDUCERS>,
     /// How the run brings the net to rest and how long it follows the impact.
     pub procedure: Procedure,
-}
-
-/// The test procedure: settle the hanging net, release the boulder, follow the impact.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Procedure {
-    /// Longest settle phase, s.
-    pub settle_max_s: Real,
-    /// Global damping while settling, 1/s: below critical for the hanging net's slowest swing
-    /// (~1.5 Hz) so that it falls into its sag fast (terminal speed g/c), and strong enough
-    /// to bring it to rest within about a second.
-    pub settle_damping_per_s: Real,
-    /// The net counts as settled when its kinetic energy stays below this for 0.05 s, J
-    /// (1 mJ over ~16 kg of net, rope and shackles: about 1 cm/s).
-    pub settle_kinetic_j: Real,
-    /// Global damping during the impact, 1/s (0: only bond and contact damping).
-    pub impact_damping_per_s: Real,
-    /// How long the run follows the boulder after its first contact with the barrier, s.
-    pub after_contact_s: Real,
-}
-
-impl Default for Procedure {
-    fn default() -> Self {
-        Procedure {
-            settle_max_s: 1.5,
-            settle_damping_per_s: 8.0,
-            settle_kinetic_j: 1e-3,
-            impact_damping_per_s: 0.0,
-            after_contact_s: 0.35,
-        }
-    }
 }
 
 impl Default for RockfallParams {
@@ -299,6 +269,7 @@ pub fn boulder_node(b: &BoulderParams, frame: &RigFrame, granite: u8) -> Node {
 /// Checks the parameters that the core's own checks do not see.
 pub fn check(p: &RockfallParams) -> Result<()> {
     ring::check(&p.ring)?;
+    p.procedure.check()?;
     super::net::check(&p.net, &p.ring)?;
     let bad = |name: &'static str, value: Real, constraint: &'static str| {
         Err(Error::InvalidParameter {

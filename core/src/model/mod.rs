@@ -18,6 +18,7 @@ pub mod mesh_rigs;
 pub mod net;
 pub mod params;
 pub mod post;
+pub mod procedure;
 pub mod punch;
 pub mod ring;
 pub mod rope;
