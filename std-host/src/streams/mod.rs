@@ -19,7 +19,7 @@
 //! decoded from its stream are byte-identical.
 //!
 //! This module owns the errors, the atomic file and the binary writer; [`csv`] the CSV files,
-//! [`decode`] reading a stream back.
+//! [`decode`] reading a stream back, [`memory`] a stream built in memory ([`StreamBytes`]).
 //!
 //! CSV layout (one file per sensor, named after the sensor, header row with units, loads in
 //! pandas with `pd.read_csv(path)` as is):
@@ -34,9 +34,11 @@
 
 mod csv;
 mod decode;
+mod memory;
 
 pub use csv::CsvWriters;
 pub use decode::{decode_to_csv, DecodeReport, SensorReport};
+pub use memory::StreamBytes;
 
 use std::fmt;
 use std::fs::{self, File};
@@ -57,6 +59,8 @@ pub enum StreamError {
     },
     /// A frame could not be encoded (too large for the wire format).
     Encode(ringnet_core::Error),
+    /// More sensors than one stream's end frame can count.
+    TooManySensors(usize),
 }
 
 impl fmt::Display for StreamError {
@@ -64,6 +68,11 @@ impl fmt::Display for StreamError {
         match self {
             StreamError::Io { path, source } => write!(f, "{}: {source}", path.display()),
             StreamError::Encode(e) => write!(f, "cannot encode frame: {e}"),
+            StreamError::TooManySensors(n) => write!(
+                f,
+                "{n} sensors in one stream; the wire format counts at most {}",
+                ringnet_core::wire::MAX_SENSORS
+            ),
         }
     }
 }
@@ -73,6 +82,7 @@ impl std::error::Error for StreamError {
         match self {
             StreamError::Io { source, .. } => Some(source),
             StreamError::Encode(e) => Some(e),
+            StreamError::TooManySensors(_) => None,
         }
     }
 }

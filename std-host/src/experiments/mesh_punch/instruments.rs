@@ -17,12 +17,10 @@
 
 use crate::experiments::core_err;
 use crate::record::{Recording, Table};
+use crate::streams::StreamBytes;
 use anyhow::{bail, Result};
 use ringnet_core::sensors::{AnalogConfig, AnalogSensor, Laser, LaserConfig};
-use ringnet_core::wire::{
-    self, Calibration, Counts, EndOfStream, Frame, SensorCount, SensorKind, StreamHeader,
-    FORMAT_VERSION, MAX_FRAME,
-};
+use ringnet_core::wire::{self, Calibration, Frame, SensorKind};
 use ringnet_core::Vec3;
 use serde_json::{json, Map};
 use std::collections::BTreeMap;
@@ -141,28 +139,13 @@ impl PunchInstruments {
         for (k, laser) in self.lasers.iter().enumerate() {
             infos.push(laser.info(["HEAD_1", "HEAD_2"][k]));
         }
-        let mut bytes = vec![0u8];
-        let mut put = |f: Frame| -> Result<()> {
-            let mut buf = [0u8; MAX_FRAME];
-            let n = wire::encode(&f, &mut buf).map_err(core_err)?;
-            bytes.extend_from_slice(&buf[..n]);
-            Ok(())
-        };
-        put(Frame::Header(StreamHeader {
-            version: FORMAT_VERSION,
-            scenario_digest,
-            seed: self.seed,
-            sensor_count: infos.len() as u16,
-        }))?;
-        for info in &infos {
-            put(Frame::Sensor(info.clone()))?;
-        }
+        let mut stream = StreamBytes::open(scenario_digest, self.seed, &infos)?;
         let mut load = Table::new("load_cell", &["time_s", "measured_n", "true_n"]);
         let mut heads: BTreeMap<u64, [f64; 4]> = BTreeMap::new();
         let mut counts: BTreeMap<u16, u32> = infos.iter().map(|i| (i.id, 0)).collect();
         for it in &self.items {
             *counts.entry(it.s.sensor).or_default() += 1;
-            put(Frame::Sample(it.s))?;
+            stream.put(&Frame::Sample(it.s))?;
             let t = it.s.t_us as f64 * 1e-6;
             if it.s.sensor == LOAD_CELL_ID {
                 let v = tared.gain as f64 * it.s.raw as f64 + tared.offset as f64;
@@ -182,15 +165,7 @@ impl PunchInstruments {
             row[2 * k] = measured;
             row[2 * k + 1] = it.truth;
         }
-        let mut end = Counts::new();
-        for (&sensor, &count) in &counts {
-            end.push(SensorCount { sensor, count })
-                .map_err(|_| anyhow::anyhow!("too many sensors for one stream"))?;
-        }
-        put(Frame::End(EndOfStream {
-            counts: end,
-            state_digest,
-        }))?;
+        let bytes = stream.close(&counts, state_digest)?;
         let mut lasers = Table::new(
             "post_head_lasers",
             &[

@@ -19,15 +19,13 @@
 
 use crate::experiments::core_err;
 use crate::record::{Recording, Table};
+use crate::streams::StreamBytes;
 use anyhow::{bail, Result};
 use ringnet_core::sensors::{
     AnalogConfig, AnalogSensor, Camera, CameraConfig, Laser, LaserConfig, Stamped, Trigger,
     TriggerConfig,
 };
-use ringnet_core::wire::{
-    self, target_flags, Calibration, CameraFrame, Counts, EndOfStream, Frame, SensorCount,
-    StreamHeader, TriggerEvent, FORMAT_VERSION, MAX_FRAME,
-};
+use ringnet_core::wire::{self, target_flags, Calibration, CameraFrame, Frame, TriggerEvent};
 use ringnet_core::Vec3;
 use serde_json::{json, Map};
 use std::collections::BTreeMap;
@@ -244,22 +242,7 @@ impl FlumeInstruments {
             _ => None,
         });
         // The stream: header, sensors, the recorded items with the logger's own counters, end.
-        let mut bytes = vec![0u8];
-        let mut put = |f: Frame| -> Result<()> {
-            let mut buf = [0u8; MAX_FRAME];
-            let n = wire::encode(&f, &mut buf).map_err(core_err)?;
-            bytes.extend_from_slice(&buf[..n]);
-            Ok(())
-        };
-        put(Frame::Header(StreamHeader {
-            version: FORMAT_VERSION,
-            scenario_digest,
-            seed: self.seed,
-            sensor_count: infos.len() as u16,
-        }))?;
-        for info in &infos {
-            put(Frame::Sensor(info.clone()))?;
-        }
+        let mut stream = StreamBytes::open(scenario_digest, self.seed, &infos)?;
         let mut counts: BTreeMap<u16, u32> = infos.iter().map(|i| (i.id, 0)).collect();
         let mut sheets = Sheets::default();
         for mut it in recorded {
@@ -269,27 +252,19 @@ impl FlumeInstruments {
                     s.counter = *c;
                     *c += 1;
                     sheets.sample(s, *truth, tared, laser_cals);
-                    put(Frame::Sample(*s))?;
+                    stream.put(&Frame::Sample(*s))?;
                 }
                 Item::Camera { f, truth } => {
                     let c = counts.entry(f.camera).or_default();
                     f.counter = *c;
                     *c += 1;
                     sheets.camera(f, *truth, &cam_cfgs);
-                    put(Frame::Camera(f.clone()))?;
+                    stream.put(&Frame::Camera(f.clone()))?;
                 }
-                Item::Trigger(e) => put(Frame::Trigger(*e))?,
+                Item::Trigger(e) => stream.put(&Frame::Trigger(*e))?,
             }
         }
-        let mut end = Counts::new();
-        for (&sensor, &count) in &counts {
-            end.push(SensorCount { sensor, count })
-                .map_err(|_| anyhow::anyhow!("too many sensors for one stream"))?;
-        }
-        put(Frame::End(EndOfStream {
-            counts: end,
-            state_digest,
-        }))?;
+        let bytes = stream.close(&counts, state_digest)?;
         let mut summary = Map::new();
         summary.insert("trigger_s".into(), json!(trigger_s));
         summary.insert("load_cell_zero_n".into(), json!(zero_n));
