@@ -21,7 +21,7 @@
 use super::mesh::{add_mesh, MeshIndex, MeshParams};
 use super::post::{add_post_to, PostCase, PostIndex, PostModel, PostParams};
 use super::Axes;
-use crate::contact::Material;
+use crate::contact::{Material, NormalLaw};
 use crate::error::{Error, Result};
 use crate::node::{flags, Motion, Node};
 use crate::real::{Real, Vec3};
@@ -48,6 +48,11 @@ pub struct PunchParams {
     pub platter_ratio: Real,
     /// Friction between the platter and the wires.
     pub platter_friction: Real,
+    /// Stiffness of a linear contact spring between the platter and a wire (and between two
+    /// wires), N/m; 0: Hertz contact of steel. A linear spring, as the paper's PFC3D model
+    /// has, keeps the contact's stiffness at the platter's static loads, where Hertz at the
+    /// stability estimate's impact speed is far stiffer than the wires (and so sets the step).
+    pub contact_stiffness_n_per_m: Real,
     /// Platter travel, m.
     pub push_m: Real,
     /// Platter speed, m/s.
@@ -78,6 +83,7 @@ impl Default for PunchParams {
             post_elements: 10,
             platter_ratio: 1.0 / 6.0,
             platter_friction: 0.3,
+            contact_stiffness_n_per_m: 0.0,
             push_m: 0.5,
             push_speed_mps: 0.25,
             ramp_m: 0.02,
@@ -169,6 +175,13 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
             "must be > 0 and at most push_speed_mps",
         );
     }
+    if !(p.contact_stiffness_n_per_m >= 0.0) {
+        return bad(
+            "contact_stiffness_n_per_m",
+            p.contact_stiffness_n_per_m,
+            "must be ≥ 0 (0: Hertz contact)",
+        );
+    }
     if !(p.local_damping >= 0.0 && p.local_damping < 1.0) {
         return bad("local_damping", p.local_damping, "must be 0 ≤ α < 1");
     }
@@ -184,7 +197,19 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
     if p.post_elements == 0 {
         return bad("post_elements", 0.0, "must be at least 1");
     }
-    let steel = world.add_material(Material::hertz(2.1e11, 0.3, p.platter_friction, 0.5))?;
+    let hertz = Material::hertz(2.1e11, 0.3, p.platter_friction, 0.5);
+    let steel = world.add_material(if p.contact_stiffness_n_per_m > 0.0 {
+        // Two springs of 2k in series make a pair of stiffness k.
+        Material {
+            law: NormalLaw::Linear {
+                normal_stiffness: 2.0 * p.contact_stiffness_n_per_m,
+                tangential_ratio: 1.0,
+            },
+            ..hertz
+        }
+    } else {
+        hertz
+    })?;
     let g = super::mesh::MeshGeometry::of(&p.mesh)?;
     let axes = Axes {
         x: Vec3::Y,
@@ -268,4 +293,37 @@ pub fn platter_speed(p: &PunchParams, t: Real) -> Real {
 /// takes longer.
 pub fn push_time(p: &PunchParams) -> Real {
     (p.push_m + p.ramp_m) / p.push_speed_mps
+}
+
+#[cfg(all(test, feature = "alloc"))]
+mod tests {
+    use super::*;
+    use crate::contact::{NormalKind, PairLaw};
+    use crate::storage::VecStorage;
+    use crate::world::Params;
+
+    /// The platter–wire pair is a linear spring of the set stiffness (Hertz when it is 0).
+    #[test]
+    fn the_contact_stiffness_sets_a_linear_platter_wire_law() {
+        for (k, want) in [(5.0e6, Some(5.0e6)), (0.0, None)] {
+            let p = PunchParams {
+                contact_stiffness_n_per_m: k,
+                ..PunchParams::default()
+            };
+            let mut storage = VecStorage::new(capacity(&p).unwrap());
+            let mut w = World::new(storage.buffers(), Params::new(1e-5)).unwrap();
+            let layout = build(&mut w, &p).unwrap();
+            let m = w.materials();
+            let platter = w.node(layout.platter as usize).material as usize;
+            let wire = w.node(layout.mesh.first_node as usize).material as usize;
+            let law = PairLaw::combine(&m[platter], &m[wire], None);
+            match want {
+                Some(k) => {
+                    assert_eq!(law.kind, NormalKind::Linear);
+                    assert!((law.stiffness - k).abs() <= 1e-9 * k, "{}", law.stiffness);
+                }
+                None => assert_eq!(law.kind, NormalKind::Hertz),
+            }
+        }
+    }
 }

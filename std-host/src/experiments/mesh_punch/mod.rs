@@ -116,7 +116,7 @@ pub fn run(p: &PunchParams, run: &RunSettings, ctl: &mut Control<'_>) -> Result<
         if step.is_multiple_of(every) {
             let kinetic = world.kinetic_energy();
             let ratio = push.row(&world, p, x, kinetic);
-            pace.steer(p, kinetic, push.work);
+            pace.steer(p, kinetic, push.work, x);
             curve.push(vec![x, force]);
             series.push(vec![
                 world.time(),

@@ -5,6 +5,12 @@
 //! The kinetic energy of a slow push goes as the square of its speed (the panel is carried
 //! with the platter; the local damping takes the vibration), so the factor is the square root
 //! of the target over the present ratio.
+//!
+//! Before the quasi-static check's window (the first [`super::CHECK_FROM`] of the travel,
+//! where the slack panel is picked up and the work is near zero) the target grows as the
+//! square of the window's start over the travel: the kinetic energy there is not checked,
+//! but the push must reach the window with the panel at the target's share, and the target
+//! meets the real one at the window's start.
 
 use crate::experiments::core_err;
 use anyhow::Result;
@@ -35,16 +41,20 @@ impl Pace {
         }
     }
 
-    /// Steers a paced push's speed from an output row's kinetic energy and work (no-op at
-    /// constant speed and in the ramp).
-    pub(super) fn steer(&mut self, p: &PunchParams, kinetic: f64, work: f64) {
+    /// Steers a paced push's speed from an output row's kinetic energy and work at travel
+    /// `x`, m (no-op at constant speed and in the ramp).
+    pub(super) fn steer(&mut self, p: &PunchParams, kinetic: f64, work: f64, x: f64) {
         if !p.paced() || self.level < RAMP_LEVELS {
             return;
         }
+        let window = super::CHECK_FROM * p.push_m;
+        let target = if x > 0.0 && x < window {
+            p.pace_kinetic_ratio * (window / x).powi(2)
+        } else {
+            p.pace_kinetic_ratio
+        };
         let factor = if work > 0.0 && kinetic > 0.0 {
-            (p.pace_kinetic_ratio * work / kinetic)
-                .sqrt()
-                .clamp(0.8, 1.25)
+            (target * work / kinetic).sqrt().clamp(0.8, 1.25)
         } else if work > 0.0 {
             1.25
         } else {
@@ -96,5 +106,47 @@ impl Pace {
             })
             .map_err(core_err)?;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A paced push past its ramp, at 10 mm/s.
+    fn paced() -> (PunchParams, Pace) {
+        let p = PunchParams {
+            pace_kinetic_ratio: 0.005,
+            min_push_speed_mps: 0.001,
+            push_speed_mps: 0.1,
+            ..PunchParams::default()
+        };
+        let mut pace = Pace::new(&p);
+        pace.level = RAMP_LEVELS;
+        pace.speed = 0.01;
+        (p, pace)
+    }
+
+    /// At the target ratio the speed holds in the check's window; before the window the
+    /// target is (window / x)² times larger (4 times at half the window's start: the speed
+    /// rises by the clamp's 25 %); at four times the target it halves (clamped to −20 %).
+    #[test]
+    fn the_target_is_looser_before_the_check_window_only() {
+        let window = super::super::CHECK_FROM * PunchParams::default().push_m;
+        for (x, kinetic, want) in [
+            (window, 0.005, 0.01),
+            (2.0 * window, 0.005, 0.01),
+            (0.5 * window, 0.005, 0.0125),
+            (0.5 * window, 0.02, 0.01),
+            (window, 0.02, 0.008),
+        ] {
+            let (p, mut pace) = paced();
+            pace.steer(&p, kinetic, 1.0, x);
+            assert!(
+                (pace.speed - want).abs() < 1e-12,
+                "x = {x}, KE = {kinetic}: {} m/s, want {want}",
+                pace.speed
+            );
+        }
     }
 }
