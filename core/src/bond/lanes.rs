@@ -1,22 +1,28 @@
-//! The bond stage of a step: every bond's update from its two nodes, beam bonds four at a
-//! time.
+//! The bond stage of a step: every bond's update from its two nodes, beams and mesh wires
+//! four at a time.
 //!
 //! A group of four consecutive bonds that are all beams goes through the lane kernel
 //! ([`super::frame::measure`] and [`super::beam::update`] instantiated over
 //! [`Lanes`]); the bonds of a ring or a rope are consecutive and join consecutive nodes, so
 //! such a group reads its nodes' columns with plain loads (other groups gather them lane by
 //! lane). A hinged beam's plastic flow (a short, branchy return mapping) runs lane by lane on
-//! the lanes' rotations. Any other group, and the tail of a block, takes the scalar
-//! instantiation of the same code ([`Bond::update`]), so the lanes change the speed, never
-//! a bit.
+//! the lanes' rotations. A group of four mesh wires (the mesh builder adds them consecutively)
+//! takes the same frame and the beam update with the wires' bending stiffness over the lanes,
+//! its axial return mapping lane by lane, and the axial force and its damping over the lanes
+//! again ([`wire`]). Any other group (a mixed one, or one with a broken bond), and the tail
+//! of a block, takes the scalar instantiation of the same code ([`Bond::update`]), so the
+//! lanes change the speed, never a bit.
 //!
 //! On an x86-64 host with the `std` feature, the stage runs a second build of the same code
 //! compiled for AVX2 when the processor has it ([`crate::simd`]): the same IEEE operations
 //! lane by lane (no fused multiply–add), so the same bits.
 
-use super::beam::{self, Deformation, Stiffness, Strength};
-use super::{frame, kind, param, state, Bond, BondLaw, Ends};
-use crate::columns::{lanes, put3, quat, vec3, Block, ColumnsRef};
+mod wire;
+
+use super::beam::{self, BeamUpdate, Deformation, Stiffness, Strength};
+use super::frame::{self, Frame};
+use super::{kind, param, state, Bond, BondLaw, Ends};
+use crate::columns::{lanes, put3, quat, vec3, Block, ColumnsRef, Group};
 use crate::node::col;
 use crate::num::{Lanes, Wide, LANES, Q4, V3};
 use crate::real::Real;
@@ -52,11 +58,22 @@ impl BondStage<'_> {
         let n = block.bonds.len();
         let first_group = block.state.start / LANES;
         let lane = kind::HINGED_BEAM as Real;
+        let wire = kind::MESH_WIRE as Real;
         let mut breaks = false;
         for g in 0..n.div_ceil(LANES) {
             let i = g * LANES;
             let k = &self.params.group(first_group + g)[param::KIND];
-            if i + LANES <= n && k[0] <= lane && k[1] <= lane && k[2] <= lane && k[3] <= lane {
+            if i + LANES > n {
+                for i in i..n {
+                    breaks |= self.single(block, i);
+                }
+            } else if k[0] == wire && k[1] == wire && k[2] == wire && k[3] == wire {
+                breaks |= match self.ends_kind(block.state.start + i) {
+                    Ends4::Run => self.wire_group::<W, RUN>(block, g),
+                    Ends4::Closing => self.wire_group::<W, CLOSING>(block, g),
+                    Ends4::Gather => self.wire_group::<W, GATHER>(block, g),
+                };
+            } else if k[0] <= lane && k[1] <= lane && k[2] <= lane && k[3] <= lane {
                 let hinged = k[0] + k[1] + k[2] + k[3] > 0.0;
                 let al = &self.params.group(first_group + g)[param::ALIGNED];
                 let aligned = al[0] + al[1] + al[2] + al[3] == 4.0;
@@ -80,7 +97,7 @@ impl BondStage<'_> {
                     (Ends4::Gather, true, _) => self.group::<W, GATHER, true, false>(block, g),
                 };
             } else {
-                for i in i..(i + LANES).min(n) {
+                for i in i..i + LANES {
                     breaks |= self.single(block, i);
                 }
             }
@@ -147,15 +164,13 @@ impl BondStage<'_> {
         }
     }
 
-    /// The lane kernel on the block's group `g` (four bonds, their nodes lying as `ENDS`
-    /// says, `HINGED` if one has plastic hinges); true if one breaks.
+    /// The frame and deformation of bonds `first..first + 4` (global indices; their nodes
+    /// lying as `ENDS` says, every reference at a the identity if `ALIGNED`).
     #[inline(always)]
-    fn group<W: Wide, const ENDS: u8, const HINGED: bool, const ALIGNED: bool>(
+    fn measure<W: Wide, const ENDS: u8, const ALIGNED: bool>(
         &self,
-        block: &mut BondBlock<'_>,
-        g: usize,
-    ) -> bool {
-        let first = block.state.start + g * LANES;
+        first: usize,
+    ) -> (Frame<W>, Deformation<W>) {
         let p = self.params.group(first / LANES);
         let e = &self.ends[first..first + LANES];
         let (pa, qa) = self.nodes4::<W, ENDS>([e[0][0], e[1][0], e[2][0], e[3][0]]);
@@ -173,13 +188,27 @@ impl BondStage<'_> {
             )
         };
         let fb = qb.times(quat::<W, { param::COUNT }>(p, param::REF_B));
-        let ld = |c: usize| -> W { lanes(p, c) };
         let fr = frame::measure(pa, pb, fa, fb);
         let now = Deformation {
-            stretch: fr.length - ld(param::REST_LENGTH),
+            stretch: fr.length - lanes(p, param::REST_LENGTH),
             theta_a: fr.theta_a(),
             theta_b: fr.theta_b(),
         };
+        (fr, now)
+    }
+
+    /// The lane kernel on the block's group `g` of beams (their nodes lying as `ENDS` says,
+    /// `HINGED` if one has plastic hinges); true if one breaks.
+    #[inline(always)]
+    fn group<W: Wide, const ENDS: u8, const HINGED: bool, const ALIGNED: bool>(
+        &self,
+        block: &mut BondBlock<'_>,
+        g: usize,
+    ) -> bool {
+        let first = block.state.start + g * LANES;
+        let p = self.params.group(first / LANES);
+        let (fr, now) = self.measure::<W, ENDS, ALIGNED>(first);
+        let ld = |c: usize| -> W { lanes(p, c) };
         let (ta, tb) = if HINGED {
             hinge_flow(
                 &mut block.bonds[g * LANES..(g + 1) * LANES],
@@ -203,7 +232,6 @@ impl BondStage<'_> {
         } else {
             W::splat(0.0)
         };
-        let dissipated: W = lanes(st, state::DISSIPATED);
         let k = Stiffness {
             axial: ld(param::K_AXIAL),
             twist: ld(param::K_TWIST),
@@ -217,24 +245,8 @@ impl BondStage<'_> {
             inv_shear: ld(param::INV_SHEAR),
         };
         let up = beam::update(&fr, &k, &strength, &now, (ta, tb), &prev, beta_dt);
-        put3(st, state::FORCE_B, up.force_b);
-        put3(st, state::TORQUE_A, up.torque_a);
-        put3(st, state::TORQUE_B, up.torque_b);
-        st[state::AXIAL] = up.axial.to_array();
-        st[state::UTILISATION] = up.utilisation.to_array();
-        st[state::DISSIPATED] = (dissipated + up.dissipated).to_array();
-        st[state::STRETCH] = now.stretch.to_array();
-        put3(st, state::THETA_A, now.theta_a);
-        put3(st, state::THETA_B, now.theta_b);
-        if W::any(up.breaks) {
-            for k in 0..LANES {
-                if W::mask_lane(up.breaks, k) {
-                    block.bonds[g * LANES + k].breaking = true;
-                }
-            }
-            return true;
-        }
-        false
+        store(st, &up, &now);
+        mark_breaking::<W>(&mut block.bonds[g * LANES..(g + 1) * LANES], up.breaks)
     }
 
     /// The scalar path on bond `i` of the block; true if it breaks.
@@ -318,6 +330,36 @@ const RUN: u8 = 0;
 const CLOSING: u8 = 1;
 /// `nodes4` reads four nodes anywhere.
 const GATHER: u8 = 2;
+
+/// Stores a group's update `up` and its deformation `now` in its state columns (what
+/// [`BondStage::single`] stores for one bond).
+#[inline(always)]
+fn store<W: Wide>(st: &mut Group<{ state::COUNT }>, up: &BeamUpdate<W>, now: &Deformation<W>) {
+    let dissipated: W = lanes(st, state::DISSIPATED);
+    put3(st, state::FORCE_B, up.force_b);
+    put3(st, state::TORQUE_A, up.torque_a);
+    put3(st, state::TORQUE_B, up.torque_b);
+    st[state::AXIAL] = up.axial.to_array();
+    st[state::UTILISATION] = up.utilisation.to_array();
+    st[state::DISSIPATED] = (dissipated + up.dissipated).to_array();
+    st[state::STRETCH] = now.stretch.to_array();
+    put3(st, state::THETA_A, now.theta_a);
+    put3(st, state::THETA_B, now.theta_b);
+}
+
+/// Marks the lanes of `breaks` as breaking in their records; true if one is.
+#[inline(always)]
+fn mark_breaking<W: Wide>(bonds: &mut [Bond], breaks: W::Mask) -> bool {
+    if W::any(breaks) {
+        for (k, bond) in bonds.iter_mut().enumerate() {
+            if W::mask_lane(breaks, k) {
+                bond.breaking = true;
+            }
+        }
+        return true;
+    }
+    false
+}
 
 /// The plastic flow of a group's hinged lanes (the scalar return mapping of
 /// [`super::BeamBond::flow`], lane by lane), out of line so that the elastic path keeps its

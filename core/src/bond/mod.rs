@@ -5,7 +5,7 @@
 //! * [`brake`]: a brake element, axial with piecewise-linear plasticity;
 //! * [`mesh_wire`]: a wire piece of a wire mesh, tension-only, elasto-plastic to a plateau;
 //! * [`frame`]: the co-rotated frame all three measure their deformation in;
-//! * [`lanes`]: the bond stage of a step, beam bonds four at a time.
+//! * [`lanes`]: the bond stage of a step, beam bonds and mesh wires four at a time.
 //!
 //! A bond is stored in two parts: its record ([`Bond`]: ends, law, plastic state, strength),
 //! which the caller reads, and its hot columns in caller storage ([`param`] for the constants
@@ -116,7 +116,8 @@ pub mod param {
     pub const REF_B: usize = 4;
     /// Rest length, m.
     pub const REST_LENGTH: usize = 8;
-    /// Axial stiffness, N/m.
+    /// Axial stiffness, N/m (a mesh wire's elastic `EA/L0`: its beam part has none, and the
+    /// stiffness only damps its axial rate).
     pub const K_AXIAL: usize = 9;
     /// Torsional stiffness, N·m/rad.
     pub const K_TWIST: usize = 10;
@@ -177,6 +178,8 @@ pub mod kind {
     pub const OTHER: f64 = 2.0;
     /// Broken: no update.
     pub const BROKEN: f64 = 3.0;
+    /// A mesh wire: the lane kernel's frame and bending, the axial law lane by lane.
+    pub const MESH_WIRE: f64 = 4.0;
 }
 
 /// One bond's end kinematics.
@@ -238,12 +241,13 @@ impl Bond {
             _ if self.broken => kind::BROKEN as Real,
             BondLaw::Beam(b) if b.is_hinged() => kind::HINGED_BEAM as Real,
             BondLaw::Beam(_) => kind::BEAM as Real,
+            BondLaw::MeshWire(_) => kind::MESH_WIRE as Real,
             _ => kind::OTHER as Real,
         }
     }
 
     /// Updates the bond (any law) from its ends: the same operations as the lane kernel on
-    /// a beam. `prev` is the last update's deformation (`None`: no damping rate), `beta_dt`
+    /// a beam or a mesh wire. `prev` is the last update's deformation (`None`: no damping rate), `beta_dt`
     /// the damping coefficient over the time step. Advances the plastic state.
     pub(crate) fn update(
         &mut self,
