@@ -1,17 +1,20 @@
 //! The platter's speed: at constant speed, the start-up ramp then the push speed; paced
 //! (`pace_kinetic_ratio > 0`), the ramp to the slowest speed, then a speed steered at every
 //! output row towards the speed at which the kinetic energy over the work would be the
-//! target, by at most −20 %/+25 % a row, between `min_push_speed_mps` and `push_speed_mps`.
+//! target, by at most [`STEER_RISE`] up or [`STEER_FALL`] down a row, between `min_push_speed_mps` and `push_speed_mps`.
 //! The kinetic energy of a slow push goes as the square of its speed (the panel is carried
 //! with the platter; the local damping takes the vibration), so the factor is the square root
 //! of the target over the present ratio.
 //!
 //! Before the quasi-static check's window (the first [`super::CHECK_FROM`] of the travel,
-//! where the slack panel is picked up and the work is near zero) the target grows as the
-//! square of the window's start over the travel: the kinetic energy there is not checked,
-//! but the push must reach the window with the panel at the target's share, and the target
-//! meets the real one at the window's start.
-
+//! where the slack panel is picked up and the work is near zero) the target is looser: the
+//! square of [`PRE_WINDOW_LEAD`] of the window's start over the travel times the set ratio,
+//! at most [`PRE_WINDOW_MAX`] times it. The kinetic energy there is not checked, but the
+//! push must reach the window with the panel at the set share: the target meets it a little
+//! before the window, since a panel that was carried faster coasts on (the local damping
+//! takes only unbalanced force) and its energy needs the last centimetre to fall. The cap
+//! keeps the early push slow, so that it does not load the panel dynamically: uncapped, the
+//! first 5 cm went at up to 67 mm/s and the force at 5 cm was 2.3 times the slow push's.
 use crate::experiments::core_err;
 use anyhow::Result;
 use ringnet_core::model::punch::{platter_speed, ramp_time, PunchParams};
@@ -19,6 +22,17 @@ use ringnet_core::{Motion, World};
 
 /// Speed levels of the start-up ramp (each change re-prepares the model).
 const RAMP_LEVELS: i64 = 20;
+/// The most a paced speed rises from one output row to the next, as a factor: gently, since
+/// every change of speed excites the slack panel's slow modes.
+const STEER_RISE: f64 = 1.1;
+/// The most a paced speed falls from one output row to the next, as a divisor: faster than
+/// it rises, to meet a burst of kinetic energy (a wire slipping over the platter, the slack
+/// panel going taut) at once.
+const STEER_FALL: f64 = 1.3;
+/// Before the check's window the target is at most this many times the set one.
+const PRE_WINDOW_MAX: f64 = 10.0;
+/// The loose target meets the set one at this share of the window's start.
+const PRE_WINDOW_LEAD: f64 = 0.8;
 /// A paced speed is set on the platter when it moved by this share from the speed set last.
 const RESET_SHARE: f64 = 0.02;
 
@@ -47,18 +61,20 @@ impl Pace {
         if !p.paced() || self.level < RAMP_LEVELS {
             return;
         }
-        let window = super::CHECK_FROM * p.push_m;
-        let target = if x > 0.0 && x < window {
-            p.pace_kinetic_ratio * (window / x).powi(2)
+        let settled = PRE_WINDOW_LEAD * super::CHECK_FROM * p.push_m;
+        let target = if x > 0.0 && x < settled {
+            p.pace_kinetic_ratio * (settled / x).powi(2).min(PRE_WINDOW_MAX)
         } else {
             p.pace_kinetic_ratio
         };
         let factor = if work > 0.0 && kinetic > 0.0 {
-            (target * work / kinetic).sqrt().clamp(0.8, 1.25)
+            (target * work / kinetic)
+                .sqrt()
+                .clamp(1.0 / STEER_FALL, STEER_RISE)
         } else if work > 0.0 {
-            1.25
+            STEER_RISE
         } else {
-            0.8
+            1.0 / STEER_FALL
         };
         self.speed = (self.speed * factor).clamp(p.min_push_speed_mps, p.push_speed_mps);
     }
@@ -127,18 +143,26 @@ mod tests {
         (p, pace)
     }
 
-    /// At the target ratio the speed holds in the check's window; before the window the
-    /// target is (window / x)² times larger (4 times at half the window's start: the speed
-    /// rises by the clamp's 25 %); at four times the target it halves (clamped to −20 %).
+    /// At the target ratio the speed holds in the check's window and from 0.8 of its start;
+    /// before that the target is (0.8 · window / x)² times larger (2.56 times at half the
+    /// window's start: at the set ratio the speed rises, by the steer's 10 % at most; at 2.56
+    /// times it it holds), 10 times at most (at a tenth of the window's start: at 1.25 times
+    /// the set ratio the speed rises; at 20 times it falls; at 10 times it holds); at four
+    /// times the target it falls by the steer's 1.3 at most.
     #[test]
     fn the_target_is_looser_before_the_check_window_only() {
         let window = super::super::CHECK_FROM * PunchParams::default().push_m;
+        let (up, down) = (0.01 * STEER_RISE, 0.01 / STEER_FALL);
         for (x, kinetic, want) in [
             (window, 0.005, 0.01),
             (2.0 * window, 0.005, 0.01),
-            (0.5 * window, 0.005, 0.0125),
-            (0.5 * window, 0.02, 0.01),
-            (window, 0.02, 0.008),
+            (0.8 * window, 0.005, 0.01),
+            (0.5 * window, 0.005, up),
+            (0.5 * window, 0.0128, 0.01),
+            (0.1 * window, 0.00625, up),
+            (0.1 * window, 0.1, down),
+            (0.1 * window, 0.05, 0.01),
+            (window, 0.02, down),
         ] {
             let (p, mut pace) = paced();
             pace.steer(&p, kinetic, 1.0, x);
