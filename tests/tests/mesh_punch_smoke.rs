@@ -14,8 +14,11 @@ fn short_punch_runs_and_reports_its_figures() {
     };
     p.push_m = 0.05;
     // At the shipped top speed, not paced (the shipped paced push takes minutes of wall
-    // time: docs/wire-mesh.md); the shipped local damping kept.
+    // time: docs/wire-mesh.md); the shipped local damping kept. The ramp is 2 cm (the
+    // shipped paced push ramps over 2 mm to its slowest speed): the load cell tares on its
+    // first 50 ms, which must see the slack panel barely loaded, not struck at full speed.
     p.pace_kinetic_ratio = 0.0;
+    p.ramp_m = 0.02;
     let alpha = p.local_damping;
     let push_time = (p.push_m + p.ramp_m) / p.push_speed_mps;
     run.duration_s = 1.05 * push_time;
