@@ -83,6 +83,18 @@ impl Material {
             rolling: 0.0,
         }
     }
+    /// This material with a linear spring whose pairs of two such materials have stiffness
+    /// `pair_stiffness`, N/m (two springs of 2k in series make k; k_t = k_n), or with its
+    /// own law if `pair_stiffness` is 0.
+    pub const fn with_linear_pair_stiffness(mut self, pair_stiffness: Real) -> Self {
+        if pair_stiffness > 0.0 {
+            self.law = NormalLaw::Linear {
+                normal_stiffness: 2.0 * pair_stiffness,
+                tangential_ratio: 1.0,
+            };
+        }
+        self
+    }
     /// Sets the rolling resistance.
     pub const fn with_rolling(mut self, rolling: Real) -> Self {
         self.rolling = rolling;

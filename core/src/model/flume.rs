@@ -35,7 +35,7 @@ use super::{
     default_transducers, radians, Axes, BoulderParams, FlumeParams, Materials, NetParams,
     RingParams, RopeParams, ShackleParams, TransducerSite,
 };
-use crate::contact::{Material, NormalLaw, PairOverride};
+use crate::contact::{Material, PairOverride};
 use crate::error::{Error, Result, Store};
 use crate::node::{Motion, Node};
 use crate::real::{m, Real, Vec3};
@@ -198,18 +198,11 @@ pub fn add_materials(
     mats: &Materials,
     linear_stiffness: Real,
 ) -> Result<(u8, u8)> {
-    // Hertz, or a linear spring: two springs of 2k in series make a pair of stiffness k.
+    // Hertz, or a linear spring of the pair stiffness.
     let material = |m: &super::params::MaterialParams, pair: &super::params::PairParams| {
-        let hertz = Material::hertz(m.young_pa, m.poisson, pair.friction, pair.restitution);
-        let law = if linear_stiffness > 0.0 {
-            NormalLaw::Linear {
-                normal_stiffness: 2.0 * linear_stiffness,
-                tangential_ratio: 1.0,
-            }
-        } else {
-            NormalLaw::Hertz
-        };
-        Material { law, ..hertz }.with_rolling(pair.rolling)
+        Material::hertz(m.young_pa, m.poisson, pair.friction, pair.restitution)
+            .with_linear_pair_stiffness(linear_stiffness)
+            .with_rolling(pair.rolling)
     };
     let steel = world.add_material(material(&mats.steel, &mats.steel_steel))?;
     let gs = mats.granite_steel;

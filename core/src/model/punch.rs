@@ -21,7 +21,7 @@
 use super::mesh::{add_mesh, MeshIndex, MeshParams};
 use super::post::{add_post_to, PostCase, PostIndex, PostModel, PostParams};
 use super::Axes;
-use crate::contact::{Material, NormalLaw};
+use crate::contact::Material;
 use crate::error::{Error, Result};
 use crate::node::{flags, Motion, Node};
 use crate::real::{Real, Vec3};
@@ -197,19 +197,10 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
     if p.post_elements == 0 {
         return bad("post_elements", 0.0, "must be at least 1");
     }
-    let hertz = Material::hertz(2.1e11, 0.3, p.platter_friction, 0.5);
-    let steel = world.add_material(if p.contact_stiffness_n_per_m > 0.0 {
-        // Two springs of 2k in series make a pair of stiffness k.
-        Material {
-            law: NormalLaw::Linear {
-                normal_stiffness: 2.0 * p.contact_stiffness_n_per_m,
-                tangential_ratio: 1.0,
-            },
-            ..hertz
-        }
-    } else {
-        hertz
-    })?;
+    let steel = world.add_material(
+        Material::hertz(2.1e11, 0.3, p.platter_friction, 0.5)
+            .with_linear_pair_stiffness(p.contact_stiffness_n_per_m),
+    )?;
     let g = super::mesh::MeshGeometry::of(&p.mesh)?;
     let axes = Axes {
         x: Vec3::Y,
