@@ -165,7 +165,7 @@ impl BondStage<'_> {
     }
 
     /// The frame and deformation of bonds `first..first + 4` (global indices; their nodes
-    /// lying as `ENDS` says, every reference at a the identity if `ALIGNED`).
+    /// lying as `ENDS` says, every reference at the identity if `ALIGNED`).
     #[inline(always)]
     fn measure<W: Wide, const ENDS: u8, const ALIGNED: bool>(
         &self,

@@ -247,8 +247,9 @@ impl Bond {
     }
 
     /// Updates the bond (any law) from its ends: the same operations as the lane kernel on
-    /// a beam or a mesh wire. `prev` is the last update's deformation (`None`: no damping rate), `beta_dt`
-    /// the damping coefficient over the time step. Advances the plastic state.
+    /// a beam or a mesh wire. `prev` is the last update's deformation (`None`: no damping
+    /// rate), `beta_dt` the damping coefficient over the time step. Advances the plastic
+    /// state.
     pub(crate) fn update(
         &mut self,
         ends: &Ends,

@@ -247,21 +247,13 @@ impl World<'_> {
                 BondLaw::Parallel(pb) => pb.beta,
                 BondLaw::Brake(br) => br.damping,
                 BondLaw::MeshWire(w) => {
-                    // The lane kernel's: the bending part's stiffness, no strength, and the
-                    // wire's axial stiffness (for its damping).
+                    // The lane kernel's: the bending part's stiffness and the wire's axial
+                    // stiffness (for its damping); it has no strength to read.
                     let k = w.bending();
                     c.set(param::K_AXIAL, i, w.k_axial);
                     c.set(param::K_TWIST, i, k.twist);
                     c.set(param::K_DIRECT, i, k.direct);
                     c.set(param::K_CARRY, i, k.carry);
-                    for s in [
-                        param::INV_AREA,
-                        param::R_OVER_I,
-                        param::INV_TENSILE,
-                        param::INV_SHEAR,
-                    ] {
-                        c.set(s, i, 0.0);
-                    }
                     w.beta
                 }
             };

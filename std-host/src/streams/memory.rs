@@ -25,7 +25,9 @@ impl StreamBytes {
         seed: u64,
         sensors: &[SensorInfo],
     ) -> Result<Self, StreamError> {
-        let mut s = StreamBytes { bytes: vec![0u8] };
+        let mut s = StreamBytes {
+            bytes: vec![wire::DELIMITER],
+        };
         s.put(&Frame::Header(StreamHeader {
             version: FORMAT_VERSION,
             scenario_digest,
