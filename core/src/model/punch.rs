@@ -64,8 +64,16 @@ pub struct PunchParams {
     /// kinetic energy stays near this share of the external work, between
     /// `min_push_speed_mps` and `push_speed_mps` (0: no pacing, the push speed throughout).
     pub pace_kinetic_ratio: Real,
-    /// The slowest speed of a paced push, and its speed after the ramp, m/s.
+    /// The slowest speed of a paced push, and its speed after the ramp when it has no
+    /// approach, m/s.
     pub min_push_speed_mps: Real,
+    /// A paced push's approach speed, m/s: the ramp leads to it and the platter holds it
+    /// until it has travelled `approach_m`, where the pacer takes over (0: no approach).
+    /// While the panel is slack and the work near zero the pacer would hold the slowest
+    /// speed; the approach picks the slack panel up faster.
+    pub approach_speed_mps: Real,
+    /// Travel of the approach, m.
+    pub approach_m: Real,
     /// Global damping, 1/s.
     pub global_damping_per_s: Real,
     /// Cundall's local damping coefficient α, 0 ≤ α < 1 ([`crate::world::Params::local_damping`]):
@@ -89,6 +97,8 @@ impl Default for PunchParams {
             ramp_m: 0.02,
             pace_kinetic_ratio: 0.0,
             min_push_speed_mps: 0.002,
+            approach_speed_mps: 0.0,
+            approach_m: 0.0,
             global_damping_per_s: 0.0,
             local_damping: 0.0,
         }
@@ -104,9 +114,16 @@ impl PunchParams {
     pub fn paced(&self) -> bool {
         self.pace_kinetic_ratio > 0.0
     }
-    /// The speed the ramp leads to, m/s: the push speed, or a paced push's slowest speed.
+    /// Whether a paced push starts with an approach at a held speed.
+    pub fn approaches(&self) -> bool {
+        self.paced() && self.approach_speed_mps > 0.0 && self.approach_m > 0.0
+    }
+    /// The speed the ramp leads to, m/s: the push speed, or a paced push's approach speed,
+    /// or its slowest speed.
     pub fn ramp_speed(&self) -> Real {
-        if self.paced() {
+        if self.approaches() {
+            self.approach_speed_mps
+        } else if self.paced() {
             self.min_push_speed_mps
         } else {
             self.push_speed_mps
@@ -173,6 +190,20 @@ pub fn build(world: &mut World<'_>, p: &PunchParams) -> Result<PunchLayout> {
             "min_push_speed_mps",
             p.min_push_speed_mps,
             "must be > 0 and at most push_speed_mps",
+        );
+    }
+    if !(p.approach_speed_mps >= 0.0 && p.approach_speed_mps <= p.push_speed_mps) {
+        return bad(
+            "approach_speed_mps",
+            p.approach_speed_mps,
+            "must be ≥ 0 (0: no approach) and at most push_speed_mps",
+        );
+    }
+    if !(p.approach_m >= 0.0) || (p.approaches() && p.approach_m >= p.push_m) {
+        return bad(
+            "approach_m",
+            p.approach_m,
+            "must be ≥ 0, and less than push_m for a paced push",
         );
     }
     if !(p.contact_stiffness_n_per_m >= 0.0) {

@@ -59,7 +59,7 @@ impl Pace {
     /// Steers a paced push's speed from an output row's kinetic energy and work at travel
     /// `x`, m (no-op at constant speed and in the ramp).
     pub(super) fn steer(&mut self, p: &PunchParams, kinetic: f64, work: f64, x: f64) {
-        if !p.paced() || self.level < RAMP_LEVELS {
+        if !p.paced() || self.level < RAMP_LEVELS || (p.approaches() && x < p.approach_m) {
             return;
         }
         let settled = PRE_WINDOW_LEAD * super::CHECK_FROM * p.push_m;
@@ -173,5 +173,30 @@ mod tests {
                 pace.speed
             );
         }
+    }
+
+    /// With an approach the ramp leads to the approach speed, which holds whatever the
+    /// ratio until the approach's end; from there the pacer steers (down, at ten times the
+    /// target).
+    #[test]
+    fn the_approach_holds_its_speed_then_the_pacer_steers() {
+        let (mut p, _) = paced();
+        p.approach_speed_mps = 0.005;
+        p.approach_m = 0.02;
+        assert_eq!(p.ramp_speed(), 0.005);
+        let mut pace = Pace::new(&p);
+        pace.level = RAMP_LEVELS;
+        for x in [0.001, 0.01, 0.0199] {
+            pace.steer(&p, 0.05, 1.0, x);
+            assert_eq!(pace.speed, 0.005, "x = {x}");
+        }
+        pace.steer(&p, 0.05, 1.0, 0.03);
+        assert!(
+            (pace.speed - 0.005 / STEER_FALL).abs() < 1e-12,
+            "{}",
+            pace.speed
+        );
+        p.approach_speed_mps = 0.0;
+        assert_eq!(p.ramp_speed(), p.min_push_speed_mps);
     }
 }
