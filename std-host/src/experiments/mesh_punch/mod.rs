@@ -33,6 +33,10 @@ const CHECK_FROM: f64 = 0.1;
 const KINETIC_LIMIT: f64 = 0.01;
 /// Largest wire tension over its element's plateau force (the 5 % over the plateau).
 const PLATEAU_LIMIT: f64 = 1.05;
+/// The initial stiffness is the least-squares slope of the curve over this travel, m.
+const INITIAL_TRAVEL: f64 = 0.1;
+/// Points of the uniform travel grid the initial stiffness is fitted on.
+const INITIAL_POINTS: usize = 101;
 
 fn params(p: &PunchParams) -> Params {
     let mut q = Params::new(1e-6);
@@ -316,7 +320,7 @@ fn punch_summary(
     s.insert("pace_kinetic_ratio".into(), json!(p.pace_kinetic_ratio));
     s.insert(
         "initial_stiffness_n_per_m".into(),
-        json!(slope(&xs, &ys, 0.0, 0.1)),
+        json!(initial_stiffness(&xs, &ys)),
     );
     s.insert("final_force_n".into(), json!(final_force));
     s.insert(
@@ -429,5 +433,63 @@ fn tension_picture(f: &Frame, p: &PunchParams, travel: f64) -> SegmentPicture {
         value_scale: 1e-3,
         segments,
         circles: vec![(c[1], c[2], platter.point_data[0].1[0])],
+    }
+}
+
+/// The least-squares slope of the force–displacement curve over the first
+/// [`INITIAL_TRAVEL`] (or the whole travel, if the push was shorter), N/m, on a uniform grid
+/// of travel (the curve interpolated linearly between its rows): the rows are equally
+/// spaced in time, so a fit on them would weight each stretch of travel by the time a paced
+/// push spent there, and its slope would depend on the pacing. `None` without travel.
+fn initial_stiffness(xs: &[f64], ys: &[f64]) -> Option<f64> {
+    let reach = xs.last().copied().unwrap_or(0.0).min(INITIAL_TRAVEL);
+    if !(reach > 0.0) {
+        return None;
+    }
+    let mut k = 0;
+    let (grid, force): (Vec<f64>, Vec<f64>) = (0..INITIAL_POINTS)
+        .map(|i| {
+            let x = reach * i as f64 / (INITIAL_POINTS - 1) as f64;
+            // The travel never falls: the first row at or past x, and the one before it.
+            while k + 1 < xs.len() && xs[k] < x {
+                k += 1;
+            }
+            let f = if k == 0 || xs[k] <= x || xs[k] == xs[k - 1] {
+                ys[k]
+            } else {
+                let s = (x - xs[k - 1]) / (xs[k] - xs[k - 1]);
+                ys[k - 1] + s * (ys[k] - ys[k - 1])
+            };
+            (x, f)
+        })
+        .unzip();
+    slope(&grid, &force, 0.0, reach)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The fit weights travel, not time: a curve F = 300·x + 2000·x² sampled densely over
+    /// its first 2 cm and sparsely after (a paced push's rows) gives the slope of the
+    /// uniform grid, 300 + 2000·0.1 = 500 N/m (the least-squares line of a parabola over
+    /// [0, X] has the slope of its secant), within 0.1 % (the interpolation's error); a
+    /// push short of 0.1 m gives the slope over its own travel, and none without travel.
+    #[test]
+    fn the_initial_stiffness_weights_travel_not_time() {
+        let curve = |x: f64| 300.0 * x + 2000.0 * x * x;
+        let mut xs: Vec<f64> = (0..2000).map(|i| 0.02 * i as f64 / 2000.0).collect();
+        xs.extend((0..=80).map(|i| 0.02 + 0.1 * i as f64 / 80.0));
+        let ys: Vec<f64> = xs.iter().map(|&x| curve(x)).collect();
+        let k = initial_stiffness(&xs, &ys).unwrap();
+        assert!((k - 500.0).abs() < 0.5, "{k}");
+        // On the rows themselves the dense first 2 cm pull the slope down by over 10 %.
+        let time_weighted = slope(&xs, &ys, 0.0, INITIAL_TRAVEL).unwrap();
+        assert!(time_weighted < 450.0, "{time_weighted}");
+        // A 2 cm push: the slope over its travel, 300 + 2000·0.02 = 340 N/m at its last row
+        // (0.02 less a step).
+        let short = initial_stiffness(&xs[..2000], &ys[..2000]).unwrap();
+        assert!((short - 340.0).abs() < 0.5, "{short}");
+        assert_eq!(initial_stiffness(&[], &[]), None);
     }
 }
