@@ -278,6 +278,10 @@ pub fn execute(
         plan.runs
             .par_iter()
             .zip(earlier)
+            // One run a job: runs take minutes, and rayon's default split hands each thread
+            // a block of runs that no idle thread can take from (the punch study's last
+            // runs went one after another on one core while the other waited).
+            .with_max_len(1)
             .map(|(pr, earlier)| {
                 let r = match earlier {
                     Some(summary) => RunResult {
