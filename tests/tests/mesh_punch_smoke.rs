@@ -153,6 +153,8 @@ fn a_short_paced_punch_steers_its_speed_within_bounds() {
     p.ramp_m = 0.002;
     p.pace_kinetic_ratio = 0.9;
     p.min_push_speed_mps = 0.02;
+    // No approach (the shipped one holds 6 mm/s for 2 cm): the pacer steers from the ramp.
+    p.approach_speed_mps = 0.0;
     let (lo, hi) = (p.min_push_speed_mps, p.push_speed_mps);
     run.duration_s = 2.0 * (p.push_m + p.ramp_m) / lo;
     run.frame_interval_s = None;
