@@ -443,7 +443,7 @@ fn tension_picture(f: &Frame, p: &PunchParams, travel: f64) -> SegmentPicture {
 /// push spent there, and its slope would depend on the pacing. `None` without travel.
 fn initial_stiffness(xs: &[f64], ys: &[f64]) -> Option<f64> {
     let reach = xs.last().copied().unwrap_or(0.0).min(INITIAL_TRAVEL);
-    if !(reach > 0.0) {
+    if reach.is_nan() || reach <= 0.0 {
         return None;
     }
     let mut k = 0;
