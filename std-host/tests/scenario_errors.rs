@@ -454,6 +454,13 @@ fn core_checks_are_reported_at_the_scenario_key() {
             "model.contact_stiffness_n_per_m",
             &["must be ≥ 0", "Hertz", "got -1.0"],
         ),
+        // A paced push's approach must end before the push does.
+        (
+            "kind = \"mesh_punch\"\npace_kinetic_ratio = 0.006\napproach_speed_mps = 0.006\n\
+             approach_m = 0.6\n",
+            "model.approach_m",
+            &["less than push_m", "got 0.6"],
+        ),
         // The rig's pull speed is the shear test's `shear_speed_mps`.
         (
             "kind = \"mesh_shear\"\nshear_speed_mps = -0.5\n",
