@@ -446,14 +446,11 @@ fn initial_stiffness(xs: &[f64], ys: &[f64]) -> Option<f64> {
     if reach.is_nan() || reach <= 0.0 {
         return None;
     }
-    let mut k = 0;
     let (grid, force): (Vec<f64>, Vec<f64>) = (0..INITIAL_POINTS)
         .map(|i| {
             let x = reach * i as f64 / (INITIAL_POINTS - 1) as f64;
             // The travel never falls: the first row at or past x, and the one before it.
-            while k + 1 < xs.len() && xs[k] < x {
-                k += 1;
-            }
+            let k = xs.partition_point(|&v| v < x).min(xs.len() - 1);
             let f = if k == 0 || xs[k] <= x || xs[k] == xs[k - 1] {
                 ys[k]
             } else {

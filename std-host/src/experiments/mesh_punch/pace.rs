@@ -1,8 +1,8 @@
 //! The platter's speed: at constant speed, the start-up ramp then the push speed; paced
-//! (`pace_kinetic_ratio > 0`), the ramp to the slowest speed, then a speed steered at every
-//! output row towards the speed at which the kinetic energy over the work would be the
-//! target, by at most [`STEER_RISE`] up or [`STEER_FALL`] down a row, between
-//! `min_push_speed_mps` and `push_speed_mps`.
+//! (`pace_kinetic_ratio > 0`), the ramp to the slowest speed (or to the approach speed, held
+//! until `approach_m` of travel), then a speed steered at every output row towards the speed
+//! at which the kinetic energy over the work would be the target, by at most [`STEER_RISE`]
+//! up or [`STEER_FALL`] down a row, between `min_push_speed_mps` and `push_speed_mps`.
 //! The kinetic energy of a slow push goes as the square of its speed (the panel is carried
 //! with the platter; the local damping takes the vibration), so the factor is the square root
 //! of the target over the present ratio.
