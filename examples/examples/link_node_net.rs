@@ -17,9 +17,10 @@
 //! The chords are not calibrated (no bending domain: a chord is as stiff as the straightened
 //! wire from the start). What this measures is the formulation's cost: the time step the
 //! stability estimate allows, the wall time per step and the real-time factor, beside the
-//! fine net's in the same run, with the step the bonds alone would allow (so a reader sees
-//! whether the bonds or the sphere's contact bound it) and the contact pairs the run ends
-//! with. It also prints how far and when the sphere pushed each net, so a reader can see
+//! fine net's in the same run, with the step allowed at zero impact speed (for a Hertz
+//! contact that is the bonds' own bound, so a reader sees whether the bonds or the sphere's
+//! impact bound the step) and the contact pairs the run ends with. A third net is the link
+//! one with a linear contact, which takes the impact speed out of the bound. It also prints how far and when the sphere pushed each net, so a reader can see
 //! that the coarse net does stop the sphere (its figures are not a validation).
 //!
 //! ```sh
@@ -40,8 +41,11 @@ const COLUMNS: i32 = 7;
 const PITCH: Real = 0.25;
 /// Simulated time of each run, s.
 const DURATION_S: Real = 0.35;
-/// Repeats of the (fast) link-node run, for a median.
+/// Repeats of the (fast) link-node runs, for a median.
 const REPEATS: usize = 5;
+/// The linear pair stiffness of the variant without the Hertz contact bound, N/m (the
+/// octagon tier's soft setting, docs/barrier-model.md; not calibrated).
+const LINEAR_CONTACT_N_PER_M: Real = 1e7;
 
 fn main() -> Result<(), ringnet_core::Error> {
     let ring = RingParams {
@@ -56,23 +60,43 @@ fn main() -> Result<(), ringnet_core::Error> {
     let mut link = Vec::new();
     for _ in 0..REPEATS {
         link.push(run("link nodes", link_capacity(), |w| {
-            build_link_net(w, &ring, &fine_net)
+            build_link_net(w, &ring, &fine_net, 0.0)
         })?);
     }
-    link.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
-    let median = &link[REPEATS / 2];
+    let median = median_of(&mut link);
+    let mut soft = Vec::new();
+    for _ in 0..REPEATS {
+        let name = "link nodes, linear contact 1e7 N/m";
+        soft.push(run(name, link_capacity(), |w| {
+            build_link_net(w, &ring, &fine_net, LINEAR_CONTACT_N_PER_M)
+        })?);
+    }
+    let soft_median = median_of(&mut soft);
     println!();
-    println!(
-        "link nodes over fine (median of {REPEATS} link-node runs): {:.1}× the time step, \
-         {:.1}× the real-time factor; the link-node digests all equal: {}",
-        median.dt / fine.dt,
-        median.realtime / fine.realtime,
-        link.iter().all(|r| r.digest == median.digest)
-    );
+    for (name, m, runs) in [
+        ("link nodes", median, &link),
+        ("link nodes, linear contact", soft_median, &soft),
+    ] {
+        println!(
+            "{name} over fine (median of {REPEATS} runs): {:.1}× the time step, \
+             {:.1}× the real-time factor ({:.2}); the digests all equal: {}",
+            m.dt / fine.dt,
+            m.realtime / fine.realtime,
+            m.realtime,
+            runs.iter().all(|r| r.digest == m.digest)
+        );
+    }
     Ok(())
 }
 
+/// The median run by wall time (sorts `runs`).
+fn median_of(runs: &mut [Measured]) -> Measured {
+    runs.sort_by(|a, b| a.wall_s.total_cmp(&b.wall_s));
+    runs[runs.len() / 2]
+}
+
 /// What one run measured.
+#[derive(Clone, Copy)]
 struct Measured {
     dt: Real,
     wall_s: Real,
@@ -91,11 +115,11 @@ fn run(
     let mut world = World::new(storage.buffers(), Params::new(1e-6))?;
     build(&mut world)?;
     let mut p = *world.params();
-    // The bonds' own bound (a Hertz contact at zero speed adds no stiffness), then the
-    // bound with the sphere's impact at 10 m/s, which is the step used.
+    // The bound at zero impact speed (a Hertz contact then adds no stiffness, a linear one
+    // does), then the bound with the sphere's impact at 10 m/s, which is the step used.
     p.max_contact_speed = 0.0;
     world.set_params(p);
-    let dt_bonds = world.critical_dt();
+    let dt_at_rest = world.critical_dt();
     p.max_contact_speed = 10.0;
     world.set_params(p);
     let dt = world.critical_dt();
@@ -118,14 +142,14 @@ fn run(
     let realtime = world.time() / wall_s;
     println!(
         "{name}: {} nodes, {} bonds, dt {:.1} µs, {steps} steps in {wall_s:.3} s \
-         ({:.2} µs a step), real-time factor {realtime:.2}; bonds alone allow dt \
+         ({:.2} µs a step), real-time factor {realtime:.2}; at zero impact speed dt \
          {:.1} µs; {} contact pairs at the end; the sphere pushed the net {deepest:.3} m at \
          {deepest_t:.4} s; digest {:#018x}",
         world.node_count(),
         world.bonds().len(),
         dt * 1e6,
         wall_s / steps as Real * 1e6,
-        dt_bonds * 1e6,
+        dt_at_rest * 1e6,
         world.pairs().len(),
         world.digest()
     );
@@ -151,14 +175,18 @@ fn link_capacity() -> Capacity {
     }
 }
 
-/// Builds the link-node net of the peer model, and the peer's sphere, into `w` (empty).
+/// Builds the link-node net of the peer model, and the peer's sphere, into `w` (empty), with
+/// the peer's Hertz contact or, if `linear_contact` (N/m) is above 0, a linear one.
 fn build_link_net(
     w: &mut World<'_>,
     ring: &RingParams,
     peer: &CornerHeldNet,
+    linear_contact: Real,
 ) -> Result<(), ringnet_core::Error> {
-    let net_material = w.add_material(peer.net_material)?;
-    let ball_material = w.add_material(peer.ball_material.unwrap_or(peer.net_material))?;
+    let net = peer.net_material.with_linear_pair_stiffness(linear_contact);
+    let ball = peer.ball_material.unwrap_or(peer.net_material);
+    let net_material = w.add_material(net)?;
+    let ball_material = w.add_material(ball.with_linear_pair_stiffness(linear_contact))?;
     // The chords: the ring's calibrated section, elastic (yield far above any load here).
     let chord = MeshWireParams {
         young: ring.bond_young_pa,
