@@ -57,33 +57,31 @@ fn main() -> Result<(), ringnet_core::Error> {
     let fine = run("fine, 24-node rings", fine_net.capacity(), |w| {
         fine_net.build(w)
     })?;
-    let mut link = Vec::new();
-    for _ in 0..REPEATS {
-        link.push(run("link nodes", link_capacity(), |w| {
-            build_link_net(w, &ring, &fine_net, 0.0)
-        })?);
-    }
-    let median = median_of(&mut link);
-    let mut soft = Vec::new();
-    for _ in 0..REPEATS {
-        let name = "link nodes, linear contact 1e7 N/m";
-        soft.push(run(name, link_capacity(), |w| {
-            build_link_net(w, &ring, &fine_net, LINEAR_CONTACT_N_PER_M)
-        })?);
-    }
-    let soft_median = median_of(&mut soft);
-    println!();
-    for (name, m, runs) in [
-        ("link nodes", median, &link),
-        ("link nodes, linear contact", soft_median, &soft),
+    // The link net with the peer's Hertz contact, then with a linear one; the medians of
+    // each, and whether every repeat gave the same bits.
+    let mut summaries = Vec::new();
+    for (name, linear_contact) in [
+        ("link nodes", 0.0),
+        ("link nodes, linear contact 1e7 N/m", LINEAR_CONTACT_N_PER_M),
     ] {
+        let mut runs = Vec::new();
+        for _ in 0..REPEATS {
+            runs.push(run(name, link_capacity(), |w| {
+                build_link_net(w, &ring, &fine_net, linear_contact)
+            })?);
+        }
+        let median = median_of(&mut runs);
+        let same_bits = runs.iter().all(|r| r.digest == median.digest);
+        summaries.push((name, median, same_bits));
+    }
+    println!();
+    for (name, m, same_bits) in summaries {
         println!(
             "{name} over fine (median of {REPEATS} runs): {:.1}× the time step, \
-             {:.1}× the real-time factor ({:.2}); the digests all equal: {}",
+             {:.1}× the real-time factor ({:.2}); the digests all equal: {same_bits}",
             m.dt / fine.dt,
             m.realtime / fine.realtime,
             m.realtime,
-            runs.iter().all(|r| r.digest == m.digest)
         );
     }
     Ok(())
