@@ -1,0 +1,116 @@
+//! Force–displacement curves: the fine rig's (run through the host, or read from an earlier
+//! run's CSV), sampled at the rig's comparison points.
+
+use anyhow::{anyhow, Result};
+use ringnet_core::Real;
+use std::sync::atomic::AtomicBool;
+
+/// A force–displacement curve.
+#[derive(Clone, Debug, Default)]
+pub struct Curve {
+    pub disp: Vec<Real>,
+    pub force: Vec<Real>,
+}
+
+impl Curve {
+    /// The force at displacement `d` (linear interpolation; 0 before the first row).
+    pub fn at(&self, d: Real) -> Real {
+        let i = self.disp.partition_point(|&x| x < d);
+        if i == 0 || i >= self.disp.len() {
+            return if i == 0 {
+                0.0
+            } else {
+                *self.force.last().unwrap()
+            };
+        }
+        let (x0, x1) = (self.disp[i - 1], self.disp[i]);
+        let (f0, f1) = (self.force[i - 1], self.force[i]);
+        f0 + (f1 - f0) * (d - x0) / (x1 - x0).max(1e-12)
+    }
+    pub fn peak(&self) -> Real {
+        self.force.iter().cloned().fold(0.0, Real::max)
+    }
+    /// The first displacement where the force reaches `f`.
+    pub fn first_reaching(&self, f: Real) -> Real {
+        let i = self.force.iter().position(|&x| x >= f).unwrap_or(0);
+        self.disp[i]
+    }
+    /// The tensile domain as a line through the points at 20 % and 80 % of the peak: its
+    /// slope (N/m) and where it meets zero force (m).
+    pub fn tensile_line(&self) -> (Real, Real) {
+        let peak = self.peak();
+        let (d20, d80) = (
+            self.first_reaching(0.2 * peak),
+            self.first_reaching(0.8 * peak),
+        );
+        let k = (self.at(d80) - self.at(d20)) / (d80 - d20);
+        (k, d20 - self.at(d20) / k)
+    }
+    /// The rig's 10 comparison displacements.
+    pub fn points(&self) -> [Real; 10] {
+        let peak = self.peak();
+        let d10 = self.first_reaching(0.1 * peak);
+        let mut p = [0.0; 10];
+        for k in 0..5 {
+            p[k] = d10 * (0.15 + 0.15 * k as Real);
+            p[5 + k] = self.first_reaching(peak * (0.2 + 0.15 * k as Real));
+        }
+        p
+    }
+}
+
+/// Runs the fine rig (the shipped ring, N = 36 hinged) through the host and returns its
+/// force–displacement curve, cut at the peak (the break).
+pub fn fine_curve(group: &str, speed: Real) -> Result<Curve> {
+    let duration = if group == "single" { 20.0 } else { 8.0 };
+    let src = format!(
+        "[scenario]\nname = \"fine_{group}\"\ndescription = \"fine reference\"\n\
+         [run]\nduration_s = {duration}\noutput_interval_s = 0.002\n\
+         [model]\nkind = \"ring_tensile\"\ngroup = \"{group}\"\npull_speed_mps = {speed}\n"
+    );
+    let scenario = ringnet::scenario::parse_str(&src, "fine.toml")?;
+    let cancel = AtomicBool::new(false);
+    let (out, _) = ringnet::run::simulate(&scenario, &mut |_, _| {}, &cancel)?;
+    let table = out
+        .tables
+        .iter()
+        .find(|t| t.name == "force_displacement")
+        .ok_or_else(|| anyhow!("no force_displacement table"))?;
+    let mut c = Curve::default();
+    for row in &table.rows {
+        c.disp.push(row[0]);
+        c.force.push(row[1]);
+    }
+    Ok(cut_at_peak(c))
+}
+
+/// A curve from a `force_displacement.csv` (header, then displacement and force).
+pub fn read_curve(path: &str) -> Result<Curve> {
+    let text = std::fs::read_to_string(path).map_err(|e| anyhow!("{path}: {e}"))?;
+    let mut c = Curve::default();
+    for line in text.lines().skip(1) {
+        let mut cols = line.split(',').map(|v| v.trim().parse::<Real>());
+        match (cols.next(), cols.next()) {
+            (Some(Ok(d)), Some(Ok(f))) => {
+                c.disp.push(d);
+                c.force.push(f);
+            }
+            _ => return Err(anyhow!("{path}: not a displacement,force row: {line}")),
+        }
+    }
+    Ok(cut_at_peak(c))
+}
+
+/// The curve up to its peak (the break).
+pub fn cut_at_peak(mut c: Curve) -> Curve {
+    let i_peak = c
+        .force
+        .iter()
+        .enumerate()
+        .max_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+        .unwrap_or(0);
+    c.disp.truncate(i_peak + 1);
+    c.force.truncate(i_peak + 1);
+    c
+}

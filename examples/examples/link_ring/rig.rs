@@ -1,0 +1,245 @@
+//! The link-node groups in the tensile rig: nodes, chords and diameters, and the pull.
+
+use crate::curve::Curve;
+use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, BEND_PIECES, TENSILE_PIECES};
+use crate::ring_loop::{apply_loops, loop_critical_dt, ring_loop, RingLoop, Tension};
+use anyhow::Result;
+use ringnet_core::bond::{BondLaw, MeshWireParams};
+use ringnet_core::contact::Material;
+use ringnet_core::model::RingParams;
+use ringnet_core::storage::Capacity;
+use ringnet_core::{BondSpec, Motion, Node, Params, Real, Vec3, VecStorage, World};
+use std::collections::BTreeMap;
+use std::f64::consts::PI;
+
+/// Column pitch of the rings over their diameter (the fine rig's net: rings across overlap
+/// by a sixth of d).
+const COLUMN_PITCH_OVER_D: Real = 0.25 / 0.3;
+/// Global damping of the rig, 1/s (the fine rig's).
+const DAMPING_PER_S: Real = 20.0;
+/// Hardening ratio of the bending wires: they load with slope kᵢ, unload with kᵢ/h.
+const BEND_HARDENING: Real = 0.05;
+
+/// Builds the link-node group in the rig and pulls it; returns the curve in the fine
+/// rig's displacement (the link one plus the fine geometry's slack), the slack, the node
+/// count and the time step.
+pub fn link_curve(
+    ring: &RingParams,
+    law: &LinkLaw,
+    tension: Tension,
+    (rows, cols, speed): (i32, i32, Real),
+    fine: &Curve,
+) -> Result<(Curve, Real, usize, Real)> {
+    let bars = 2 * cols as usize;
+    let rings = (rows * cols) as usize;
+    let cap = Capacity {
+        nodes: 4 * rings + bars,
+        bonds: rings * (4 * TENSILE_PIECES + 2 * BEND_PIECES),
+        walls: 0,
+        shapes: 4 * rings + bars,
+        pairs: 64 * (4 * rings + bars),
+    };
+    let mut storage = VecStorage::new(cap);
+    let mut p = Params::new(1e-6);
+    p.gravity = Vec3::ZERO;
+    p.global_damping = DAMPING_PER_S;
+    let mut w = World::new(storage.buffers(), p)?;
+    w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
+    let (rounds, top) = add_link_nodes(&mut w, ring, law, rows, cols, speed)?;
+    let loops = add_link_chords(&mut w, law, &rounds, tension)?;
+    p.dt = 1.0;
+    w.set_params(p);
+    p.dt = 0.8 * w.critical_dt().min(loop_critical_dt(&w, &loops));
+    w.set_params(p);
+    w.prepare()?;
+    let (_, slack) = rig_geometry(ring, rows);
+    let y0 = w.position(top[0] as usize).y;
+    let d_end = fine.disp.last().copied().unwrap_or(0.0) + 0.02;
+    let mut curve = Curve::default();
+    // A row every 20 µm of pull (the fine single ring's output spacing).
+    let every = (2e-5 / speed / p.dt).round().max(1.0) as u64;
+    let mut step = 0u64;
+    let mut loop_force = BTreeMap::new();
+    loop {
+        if !loops.is_empty() {
+            loop_force = apply_loops(&mut w, &loops, p.dt)?;
+        }
+        w.step()?;
+        step += 1;
+        let d = w.position(top[0] as usize).y - y0 + slack;
+        if step.is_multiple_of(every) {
+            // The bars' reaction: the bonds' pull on them, and the loops' (applied forces
+            // act on free nodes only, so the bars' share is added here).
+            let f: Real = -top
+                .iter()
+                .map(|&i| {
+                    w.node(i as usize).force.y + loop_force.get(&i).map_or(0.0, |f: &Vec3| f.y)
+                })
+                .sum::<Real>();
+            curve.disp.push(d);
+            curve.force.push(f);
+        }
+        if d > d_end {
+            break;
+        }
+    }
+    Ok((curve, slack, w.node_count(), p.dt))
+}
+
+/// Each ring's link nodes in order E, N, W, S, with what its wire loses in straight length
+/// at each and whether it is a link (not a bar or a free edge).
+pub type Rounds = Vec<[(u32, Real, bool); 4]>;
+
+/// Adds the link nodes of `rows` × `cols` rings at the taut pitch, the bottom row's S
+/// nodes fixed (the bottom bars) and the top row's N nodes pulled at `speed` (the top bars,
+/// returned), each node with a quarter of each of its rings' wire mass.
+pub fn add_link_nodes(
+    w: &mut World<'_>,
+    ring: &RingParams,
+    law: &LinkLaw,
+    rows: i32,
+    cols: i32,
+    speed: Real,
+) -> Result<(Rounds, Vec<u32>)> {
+    let (c, pitch, bar) = (
+        ring.capsule_radius(),
+        taut_pitch(ring),
+        bar_offset(ring, 0.0),
+    );
+    // Ring (i, j) is centred on the half-pitch lattice point (2j, 2i); its E/N/W/S nodes
+    // are the lattice neighbours, except the bar nodes, at the bar's offset instead. Rows
+    // are taut (the fine rows' slack is the displacement offset); columns at the fine net's
+    // pitch, so an across link sits where the fine rings' wires cross (at a taut 0.292 m
+    // pitch the 2 × 2 group turns tensile 55 mm early and half as stiff, at 0.20 m 8 mm
+    // late: docs/barrier-model.md).
+    let across = COLUMN_PITCH_OVER_D * ring.diameter_m;
+    let mut ids: BTreeMap<(i32, i32), u32> = BTreeMap::new();
+    let mut mass: BTreeMap<u32, Real> = BTreeMap::new();
+    let mut top = Vec::new();
+    let ring_mass = ring.linear_density() * PI * ring.diameter_m;
+    let mut rounds = Vec::new();
+    for i in 0..rows {
+        for j in 0..cols {
+            let (cx, cy) = (2 * j, 2 * i);
+            let mut round = [(0, 0.0, false); 4];
+            for (k, (dx, dy)) in [(1, 0), (0, 1), (-1, 0), (0, -1)].into_iter().enumerate() {
+                let key = (cx + dx, cy + dy);
+                let (bottom_bar, top_bar) = (dy == -1 && i == 0, dy == 1 && i == rows - 1);
+                let id = match ids.get(&key) {
+                    Some(&id) => id,
+                    None => {
+                        let centre =
+                            Vec3::new(cx as Real * 0.5 * across, cy as Real * 0.5 * pitch, 0.0);
+                        let reach = if bottom_bar || top_bar {
+                            bar
+                        } else {
+                            0.5 * pitch
+                        };
+                        let pos =
+                            centre + Vec3::new(dx as Real * 0.5 * across, dy as Real * reach, 0.0);
+                        let mut n = Node::new(pos, c, 1.0, 1.0);
+                        if bottom_bar {
+                            n.motion = Motion::Fixed;
+                        }
+                        if top_bar {
+                            n.motion = Motion::Prescribed {
+                                velocity: [0.0, speed, 0.0],
+                                angular_velocity: [0.0; 3],
+                            };
+                        }
+                        let id = w.add_node(n)?;
+                        if top_bar {
+                            top.push(id);
+                        }
+                        ids.insert(key, id);
+                        id
+                    }
+                };
+                // An edge node (no ring beside it, no bar) holds nothing: no wrap.
+                let edge = dy == 0 && !(0..cols).contains(&(j + dx));
+                let loss = match (edge, bottom_bar || top_bar) {
+                    (true, _) => 0.0,
+                    (false, true) => law.bar_loss,
+                    (false, false) => law.link_loss,
+                };
+                round[k] = (id, loss, !(edge || bottom_bar || top_bar));
+                *mass.entry(id).or_insert(0.0) += 0.25 * ring_mass;
+            }
+            rounds.push(round);
+        }
+    }
+    for (&id, &m) in &mass {
+        w.edit_node(id as usize, |n| {
+            n.mass = m;
+            n.inertia = m * 0.01;
+        })?;
+    }
+    Ok((rounds, top))
+}
+
+/// Adds each ring's pieces: the tensile law on its quarter chords (or returns it as one
+/// loop per ring), the bending law on its diameters.
+pub fn add_link_chords(
+    w: &mut World<'_>,
+    law: &LinkLaw,
+    rounds: &Rounds,
+    tension: Tension,
+) -> Result<Vec<RingLoop>> {
+    // The straight length between two link points is the rig's, corrected by the
+    // difference in what they wrap; a quarter chord is half that of a link point's path to
+    // the opposite one through the chord's other end (a pull across the ring does not wrap
+    // the link points at its sides).
+    let free_half = law.straight_rig + 2.0 * law.bar_loss;
+    let mut bonds: Vec<(u32, u32, Real, Real, MeshWireParams)> = Vec::new();
+    let wire = |cap: Real, hardening: Real| MeshWireParams {
+        young: 2e11,
+        radius: 0.002,
+        strands: 1.0,
+        yield_force: if hardening > 0.0 { 1.0 } else { cap },
+        hardening_ratio: hardening,
+        plateau_force: cap,
+        bending_scale: 0.0,
+        damping_ratio: 0.0,
+    };
+    let mut loops = Vec::new();
+    for round in rounds {
+        if tension == Tension::Loop {
+            loops.push(ring_loop(law, round, free_half));
+        }
+        // Quarter chords: half the path across the ring through the chord's far end, so a
+        // chord's rest shortens by half of each piece's distance to straight; elastic.
+        for k in (0..4).filter(|_| tension == Tension::Chords) {
+            let ((a, la, _), (b, lb, _)) = (round[k], round[(k + 1) % 4]);
+            let half_path = 0.5 * free_half - la - lb;
+            for pc in &law.tension {
+                let rest = half_path - 0.5 * pc.engage;
+                let k_chord = pc.slope * (0.5 * law.straight_rig) / half_path;
+                bonds.push((a, b, rest, k_chord, wire(pc.cap, 0.0)));
+            }
+        }
+        // Diameters: plastic (a bent ring stays bent), loading with the piece's slope.
+        for (x, y) in [(0, 2), (1, 3)] {
+            let ((a, la, link_a), (b, lb, link_b)) = (round[x], round[y]);
+            let straight = free_half - la - lb;
+            let f = 1.0 + 0.5 * law.link_stretch * (link_a as u8 + link_b as u8) as Real;
+            for pc in &law.bend {
+                let params = wire(pc.cap, BEND_HARDENING);
+                let k = pc.slope / f / BEND_HARDENING;
+                bonds.push((a, b, straight - f * pc.engage, k, params));
+            }
+        }
+    }
+    // Each piece's rest length and stiffness are its own, not the built distance's.
+    let first = w.bonds().len();
+    for &(a, b, _, _, params) in &bonds {
+        w.add_bond(a, b, BondSpec::MeshWire(params), 0.0, 0)?;
+    }
+    for (k, &(_, _, rest, stiff, _)) in bonds.iter().enumerate() {
+        let bond = &mut w.bonds_mut()[first + k];
+        bond.rest_length = rest;
+        if let BondLaw::MeshWire(m) = &mut bond.law {
+            m.k_axial = stiff;
+        }
+    }
+    Ok(loops)
+}
