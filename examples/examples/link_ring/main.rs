@@ -6,9 +6,9 @@
 //!
 //! * **bending**, on the two diameters (N–S, E–W): a convex piecewise-linear law sampled
 //!   from the fine single ring's curve up to 10 % of its peak, built as parallel
-//!   tension-only mesh wires that engage one after another (a wire of slope kᵢ − kᵢ₋₁ slack
-//!   until knot i), each loading plastically (unloading 20 times stiffer: a bent ring stays
-//!   bent) and capped at its force with the ring straight;
+//!   tension-only mesh wires that engage one after another (a wire of slope kᵢ − kᵢ₋₁
+//!   slack until knot i), each loading plastically (unloading 20 times stiffer: a bent ring
+//!   stays bent) and capped at its force with the ring straight;
 //! * **tension**, the straightened wire, sampled the same way from 10 % to 80 % of the
 //!   peak and capped so that a ring pulled straight carries the fine ring's 2·F_b, carried
 //!   either ([`ring_loop::Tension`]) by four **quarter chords** between fixed link points,
@@ -35,12 +35,16 @@
 //! and 80 %) and the peak force. The fine rigs are run first (about a minute), or read
 //! from `DIR/fine_<rig>/force_displacement.csv` of earlier `ringnet run`s of the rigs.
 //!
+//! Last, the calibrated loop ring meets an impact beside the fine ring ([`net`]: the peer
+//! net and sphere, about 15 s).
+//!
 //! ```sh
 //! cargo run --release -p ringnet-examples --example link_ring [DIR]
 //! ```
 
 mod curve;
 mod law;
+mod net;
 mod rig;
 mod ring_loop;
 
@@ -140,5 +144,5 @@ fn main() -> Result<()> {
             100.0 * worst
         );
     }
-    Ok(())
+    net::compare(&ring, &law)
 }

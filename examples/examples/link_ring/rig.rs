@@ -49,7 +49,9 @@ pub fn link_curve(
     let loops = add_link_chords(&mut w, law, &rounds, tension)?;
     p.dt = 1.0;
     w.set_params(p);
-    p.dt = 0.8 * w.critical_dt().min(loop_critical_dt(&w, &loops));
+    p.dt = w
+        .critical_dt()
+        .min(p.dt_safety * loop_critical_dt(&w, &loops));
     w.set_params(p);
     w.prepare()?;
     let (_, slack) = rig_geometry(ring, rows);
@@ -88,7 +90,7 @@ pub fn link_curve(
 
 /// Each ring's link nodes in order E, N, W, S, with what its wire loses in straight length
 /// at each and whether it is a link (not a bar or a free edge).
-pub type Rounds = Vec<[(u32, Real, bool); 4]>;
+pub type Rounds = Vec<[LinkPoint; 4]>;
 
 /// Adds the link nodes of `rows` × `cols` rings at the taut pitch, the bottom row's S
 /// nodes fixed (the bottom bars) and the top row's N nodes pulled at `speed` (the top bars,
@@ -190,18 +192,9 @@ pub fn add_link_chords(
     // the opposite one through the chord's other end (a pull across the ring does not wrap
     // the link points at its sides).
     let free_half = law.straight_rig + 2.0 * law.bar_loss;
-    let mut bonds: Vec<(u32, u32, Real, Real, MeshWireParams)> = Vec::new();
-    let wire = |cap: Real, hardening: Real| MeshWireParams {
-        young: 2e11,
-        radius: 0.002,
-        strands: 1.0,
-        yield_force: if hardening > 0.0 { 1.0 } else { cap },
-        hardening_ratio: hardening,
-        plateau_force: cap,
-        bending_scale: 0.0,
-        damping_ratio: 0.0,
-    };
+    let mut pieces: Vec<PieceBond> = Vec::new();
     let mut loops = Vec::new();
+    let mut diameters = Vec::new();
     for round in rounds {
         if tension == Tension::Loop {
             loops.push(ring_loop(law, round, free_half));
@@ -214,32 +207,72 @@ pub fn add_link_chords(
             for pc in &law.tension {
                 let rest = half_path - 0.5 * pc.engage;
                 let k_chord = pc.slope * (0.5 * law.straight_rig) / half_path;
-                bonds.push((a, b, rest, k_chord, wire(pc.cap, 0.0)));
+                pieces.push((a, b, rest, k_chord, piece_wire(pc.cap, 0.0)));
             }
         }
-        // Diameters: plastic (a bent ring stays bent), loading with the piece's slope.
-        for (x, y) in [(0, 2), (1, 3)] {
-            let ((a, la, link_a), (b, lb, link_b)) = (round[x], round[y]);
-            let straight = free_half - la - lb;
-            let f = 1.0 + 0.5 * law.link_stretch * (link_a as u8 + link_b as u8) as Real;
-            for pc in &law.bend {
-                let params = wire(pc.cap, BEND_HARDENING);
-                let k = pc.slope / f / BEND_HARDENING;
-                bonds.push((a, b, straight - f * pc.engage, k, params));
-            }
+        diameters.extend([(round[0], round[2]), (round[1], round[3])]);
+    }
+    add_pieces(w, &pieces)?;
+    add_bending(w, law, &diameters, free_half)?;
+    Ok(loops)
+}
+
+/// A piece as a bond: its ends, rest length (m), stiffness (N/m) and wire.
+type PieceBond = (u32, u32, Real, Real, MeshWireParams);
+
+/// A link node of a ring: its id, what the wire loses in straight length there, m, and
+/// whether it is a link to another ring.
+pub type LinkPoint = (u32, Real, bool);
+
+/// A piece's wire: elastic up to `cap` (`hardening` 0), or plastic from the start with
+/// that hardening ratio.
+fn piece_wire(cap: Real, hardening: Real) -> MeshWireParams {
+    MeshWireParams {
+        young: 2e11,
+        radius: 0.002,
+        strands: 1.0,
+        yield_force: if hardening > 0.0 { 1.0 } else { cap },
+        hardening_ratio: hardening,
+        plateau_force: cap,
+        bending_scale: 0.0,
+        damping_ratio: 0.0,
+    }
+}
+
+/// Adds the bending law on each diameter (its two link points): plastic (a bent ring
+/// stays bent), loading with the piece's slope, its stroke stretched at link ends.
+pub fn add_bending(
+    w: &mut World<'_>,
+    law: &LinkLaw,
+    diameters: &[(LinkPoint, LinkPoint)],
+    free_half: Real,
+) -> ringnet_core::Result<()> {
+    let mut pieces: Vec<PieceBond> = Vec::new();
+    for &((a, la, link_a), (b, lb, link_b)) in diameters {
+        let straight = free_half - la - lb;
+        let f = 1.0 + 0.5 * law.link_stretch * (link_a as u8 + link_b as u8) as Real;
+        for pc in &law.bend {
+            let params = piece_wire(pc.cap, BEND_HARDENING);
+            let k = pc.slope / f / BEND_HARDENING;
+            pieces.push((a, b, straight - f * pc.engage, k, params));
         }
     }
-    // Each piece's rest length and stiffness are its own, not the built distance's.
+    add_pieces(w, &pieces)
+}
+
+/// Adds the pieces as mesh wires without capsules; each piece's rest length and stiffness
+/// are its own, not the built distance's.
+fn add_pieces(w: &mut World<'_>, pieces: &[PieceBond]) -> ringnet_core::Result<()> {
     let first = w.bonds().len();
-    for &(a, b, _, _, params) in &bonds {
+    for &(a, b, _, _, params) in pieces {
         w.add_bond(a, b, BondSpec::MeshWire(params), 0.0, 0)?;
     }
-    for (k, &(_, _, rest, stiff, _)) in bonds.iter().enumerate() {
+    for (k, &(_, _, rest, stiff, _)) in pieces.iter().enumerate() {
         let bond = &mut w.bonds_mut()[first + k];
         bond.rest_length = rest;
         if let BondLaw::MeshWire(m) = &mut bond.law {
             m.k_axial = stiff;
         }
     }
-    Ok(loops)
+    Ok(())
 }

@@ -20,18 +20,18 @@ pub enum Tension {
 /// A ring's wire as a loop through its link nodes (E, N, W, S): pieces of (rest perimeter,
 /// m; stiffness on the perimeter, N/m; cap on the tension, N).
 pub struct RingLoop {
-    nodes: [u32; 4],
-    pieces: Vec<(Real, Real, Real)>,
+    pub nodes: Vec<u32>,
+    pub pieces: Vec<(Real, Real, Real)>,
 }
 
 /// The loop of one ring: straight, its perimeter is twice the straight length across it,
 /// less twice each link point's wrap; a ring pulled straight is two strands, so the ring's
 /// slope is four times the perimeter's and its force twice the tension.
-pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool); 4], free_half: Real) -> RingLoop {
+pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)], free_half: Real) -> RingLoop {
     let perimeter = 2.0 * free_half - 2.0 * round.iter().map(|r| r.1).sum::<Real>();
     let rig_perimeter = 2.0 * law.straight_rig;
     RingLoop {
-        nodes: round.map(|r| r.0),
+        nodes: round.iter().map(|r| r.0).collect(),
         pieces: law
             .tension
             .iter()
@@ -58,15 +58,16 @@ pub fn apply_loops(w: &mut World<'_>, loops: &[RingLoop], dt: Real) -> Result<BT
     };
     let mut force: BTreeMap<u32, Vec3> = BTreeMap::new();
     for lp in loops {
-        let x = lp.nodes.map(|i| ahead(w, i));
-        let length: Real = (0..4).map(|k| (x[(k + 1) % 4] - x[k]).length()).sum();
+        let x: Vec<Vec3> = lp.nodes.iter().map(|&i| ahead(w, i)).collect();
+        let n = x.len();
+        let length: Real = (0..n).map(|k| (x[(k + 1) % n] - x[k]).length()).sum();
         let tension: Real = lp
             .pieces
             .iter()
             .map(|&(rest, k, cap)| (k * (length - rest)).clamp(0.0, cap))
             .sum();
-        for k in 0..4 {
-            let (prev, next) = (x[(k + 3) % 4], x[(k + 1) % 4]);
+        for k in 0..n {
+            let (prev, next) = (x[(k + n - 1) % n], x[(k + 1) % n]);
             let pull =
                 ((prev - x[k]).normalize_or_zero() + (next - x[k]).normalize_or_zero()) * tension;
             *force.entry(lp.nodes[k]).or_insert(Vec3::ZERO) += pull;
