@@ -87,7 +87,7 @@ fn main() -> Result<()> {
     println!(
         "calibrated: straight length in the rig {:.4} m; wrap loss at a bar {:.4} m, at a link \
          {:.4} m and link stretch {:.3} (chain of three); {} bending pieces (diameters), {} \
-         tensile pieces (chords)",
+         tensile pieces (chords or loop)",
         law.straight_rig,
         law.bar_loss,
         law.link_loss,
