@@ -277,21 +277,8 @@ fn build_link_net(
             n.inertia = m * chord_len * chord_len / 12.0;
         })?;
     }
-    // The peer's sphere over the net's middle (between the two middle rings of its
-    // diagonal), 1 mm above the chords, moving into the net.
-    let centre = Vec3::new(
-        0.5 * ((COLUMNS - 1) / 2 + COLUMNS / 2) as Real * PITCH,
-        0.5 * ((ROWS - 1) / 2 + ROWS / 2) as Real * PITCH,
-        0.0,
-    );
-    let radius = peer.ball_radius_m;
-    let mut ball = Node::sphere(
-        centre + Vec3::new(0.0, 0.0, radius + capsule + 0.001),
-        radius,
-        peer.ball_density,
-    )
-    .with_material(ball_material);
-    ball.vel = Vec3::new(0.0, 0.0, -peer.ball_speed_mps);
-    w.add_node(ball)?;
+    // The peer's sphere 1 mm above the chords.
+    let net = (ROWS, COLUMNS, PITCH);
+    ringnet_examples::add_peer_sphere(w, peer, net, capsule + 0.001, ball_material)?;
     Ok(())
 }

@@ -15,7 +15,7 @@
 //! bookkeeping, first order in the time step.
 
 use crate::law::LinkLaw;
-use crate::ring_loop::{apply_loops, loop_critical_dt, ring_loop, RingLoop};
+use crate::ring_loop::{apply_loops, ring_loop, set_time_step, RingLoop};
 use anyhow::Result;
 use ringnet_core::bond::MeshWireParams;
 use ringnet_core::demo::CornerHeldNet;
@@ -108,13 +108,7 @@ fn run(
     p.max_contact_speed = CONTACT_SPEED_MPS;
     let mut w = World::new(storage.buffers(), p)?;
     let loops = build(&mut w)?;
-    p.dt = 1.0;
-    w.set_params(p);
-    p.dt = w
-        .critical_dt()
-        .min(p.dt_safety * loop_critical_dt(&w, &loops));
-    w.set_params(p);
-    w.prepare()?;
+    p.dt = set_time_step(&mut w, p, &loops)?;
     let ball = w.node_count() - 1;
     let z0 = w.position(ball).z;
     let steps = (DURATION_S / p.dt).round() as u64;
@@ -268,22 +262,8 @@ fn build_link_net(
             n.inertia = m * 0.01;
         })?;
     }
-    // The sphere over the net's middle (between the two middle rings of its diagonal), 1 mm
-    // above the wire, moving into the net.
-    let centre = Vec3::new(
-        0.5 * ((COLUMNS - 1) / 2 + COLUMNS / 2) as Real * PITCH,
-        0.5 * ((ROWS - 1) / 2 + ROWS / 2) as Real * PITCH,
-        0.0,
-    );
-    let radius = peer.ball_radius_m;
-    let mut ball = Node::sphere(
-        centre + Vec3::new(0.0, 0.0, radius + c + 0.001),
-        radius,
-        peer.ball_density,
-    )
-    .with_material(ball_material);
-    ball.vel = Vec3::new(0.0, 0.0, -peer.ball_speed_mps);
-    w.add_node(ball)?;
+    // The sphere 1 mm above the wire.
+    ringnet_examples::add_peer_sphere(w, peer, (ROWS, COLUMNS, PITCH), c + 0.001, ball_material)?;
     Ok(loops)
 }
 

@@ -2,7 +2,7 @@
 
 use crate::curve::Curve;
 use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, BEND_PIECES, TENSILE_PIECES};
-use crate::ring_loop::{apply_loops, loop_critical_dt, ring_loop, RingLoop, Tension};
+use crate::ring_loop::{apply_loops, ring_loop, set_time_step, RingLoop, Tension};
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
@@ -47,13 +47,7 @@ pub fn link_curve(
     w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
     let (rounds, top) = add_link_nodes(&mut w, ring, law, rows, cols, speed)?;
     let loops = add_link_chords(&mut w, law, &rounds, tension)?;
-    p.dt = 1.0;
-    w.set_params(p);
-    p.dt = w
-        .critical_dt()
-        .min(p.dt_safety * loop_critical_dt(&w, &loops));
-    w.set_params(p);
-    w.prepare()?;
+    p.dt = set_time_step(&mut w, p, &loops)?;
     let (_, slack) = rig_geometry(ring, rows);
     let y0 = w.position(top[0] as usize).y;
     let d_end = fine.disp.last().copied().unwrap_or(0.0) + 0.02;

@@ -3,7 +3,7 @@
 
 use crate::law::LinkLaw;
 use anyhow::Result;
-use ringnet_core::{Motion, Real, Vec3, World};
+use ringnet_core::{Motion, Params, Real, Vec3, World};
 use std::collections::BTreeMap;
 
 /// How a link ring carries its tensile domain.
@@ -81,9 +81,22 @@ pub fn apply_loops(w: &mut World<'_>, loops: &[RingLoop], dt: Real) -> Result<BT
     Ok(force)
 }
 
+/// Sets `w`'s time step to its stability estimate or the loops' (with the safety factor of
+/// `p`), whichever is smaller, and prepares it; returns the step.
+pub fn set_time_step(w: &mut World<'_>, mut p: Params, loops: &[RingLoop]) -> Result<Real> {
+    p.dt = 1.0;
+    w.set_params(p);
+    p.dt = w
+        .critical_dt()
+        .min(p.dt_safety * loop_critical_dt(w, loops));
+    w.set_params(p);
+    w.prepare()?;
+    Ok(p.dt)
+}
+
 /// A time step the loops allow: a node between two strands of a loop pulled straight, with
 /// every piece engaged, against its mass (the same 2/ω bound as the bonds').
-pub fn loop_critical_dt(w: &World<'_>, loops: &[RingLoop]) -> Real {
+fn loop_critical_dt(w: &World<'_>, loops: &[RingLoop]) -> Real {
     let mut dt = Real::INFINITY;
     for lp in loops {
         let k: Real = lp.pieces.iter().map(|p| p.1).sum();
