@@ -4,15 +4,16 @@
 //! link rings with sliding loops, through the same 0.35 s. Not a calibration: nothing here
 //! was fitted to the impact.
 //!
-//! How the sphere touches the link net is the open question, so the link net runs three
+//! How the sphere touches the link net is the open question, so the link net runs four
 //! ways ([`LinkContact`]): with capsules along the loop segments (when a loop pulls
 //! straight its two strands close onto one line, capsules of one ring that share no node
-//! lie along each other, and their contacts create energy), and with each node a contact
-//! sphere of the wire's capsule radius instead, with the peer's friction and without it
-//! (the sphere then falls through between the nodes: it is held by friction, not by the
-//! net's geometry). The loops are applied forces computed at the positions the coming
-//! drift gives, not a core element; the energy balance drifts by their boundary work's
-//! bookkeeping, first order in the time step.
+//! lie along each other, and their contacts create energy), the same with capsules an
+//! eighth as thick (to see whether the answer hangs on those contacts), and with each node
+//! a contact sphere of the wire's capsule radius instead, with the peer's friction and
+//! without it (the sphere then falls through between the nodes: it is held by friction,
+//! not by the net's geometry). The loops are applied forces computed at the positions the
+//! coming drift gives, not a core element; the energy balance drifts by their boundary
+//! work's bookkeeping, first order in the time step.
 
 use crate::law::LinkLaw;
 use crate::ring_loop::{apply_loops, ring_loop, set_time_step, RingLoop};
@@ -33,6 +34,9 @@ const PITCH: Real = 0.25;
 /// Simulated time, s, and the impact speed the time step covers, m/s.
 const DURATION_S: Real = 0.35;
 const CONTACT_SPEED_MPS: Real = 10.0;
+/// The thin capsules' radius, m: an eighth of the wire's, so that one ring's strands lying
+/// along each other overlap an eighth as deep.
+const THIN_CAPSULE_M: Real = 0.0005;
 
 /// What an impact run measured.
 #[derive(Clone, Copy, Debug)]
@@ -56,6 +60,7 @@ pub struct Impact {
 /// Runs the peer impact on fine rings and on link rings; prints them.
 pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
     let peer = CornerHeldNet::peer(*ring);
+    let c = ring.capsule_radius();
     let fine = run(peer.capacity(), |w| {
         peer.build(w)?;
         Ok(Vec::new())
@@ -67,7 +72,11 @@ pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
     };
     let runs = [
         ("fine N = 36 hinged", fine),
-        ("link rings, capsules", link(LinkContact::Capsules)?),
+        ("link rings, capsules", link(LinkContact::Capsules(c))?),
+        (
+            "link rings, 0.5 mm capsules",
+            link(LinkContact::Capsules(THIN_CAPSULE_M))?,
+        ),
         ("link rings, node spheres", link(LinkContact::NodeSpheres)?),
         (
             "link rings, frictionless node spheres",
@@ -141,10 +150,10 @@ fn run(
 }
 
 /// How the sphere touches the link net.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub enum LinkContact {
-    /// Capsules of the wire's radius along the loop segments (stiffness-free bonds).
-    Capsules,
+    /// Capsules of this radius (m) along the loop segments (stiffness-free bonds).
+    Capsules(Real),
     /// Each node a sphere of the wire's capsule radius, with the peer's friction.
     NodeSpheres,
     /// The same without friction (net and sphere).
@@ -196,7 +205,7 @@ fn build_link_net(
     let mut bending = Vec::new();
     let node = |w: &mut World<'_>, pos: Vec3, held: bool| {
         let mut n = Node::new(pos, c, 1.0, 1.0).with_material(net_material);
-        if contact != LinkContact::Capsules {
+        if !matches!(contact, LinkContact::Capsules(_)) {
             n.flags |= flags::SPHERE;
         }
         if held {
@@ -249,9 +258,17 @@ fn build_link_net(
             }
             loops.push(ring_loop(law, &round, free_half));
             bending.extend(diameters);
-            for k in (0..round.len()).filter(|_| contact == LinkContact::Capsules) {
-                let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
-                w.add_bond(a, b, BondSpec::MeshWire(contact_only()), c, net_material)?;
+            if let LinkContact::Capsules(radius) = contact {
+                for k in 0..round.len() {
+                    let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
+                    w.add_bond(
+                        a,
+                        b,
+                        BondSpec::MeshWire(contact_only()),
+                        radius,
+                        net_material,
+                    )?;
+                }
             }
         }
     }
