@@ -95,6 +95,10 @@ pub struct Bond {
     pub material: u8,
     /// Broken bonds carry no load and no capsule.
     pub broken: bool,
+    /// Contact group of the capsule, or 0 for none: capsules of one non-zero group never
+    /// touch each other (the strands of one coarse ring, whose contact is the ring law's own
+    /// geometry).
+    pub group: u32,
     /// The breakage criterion was met in the last update (the bond breaks at its end).
     pub(crate) breaking: bool,
     /// Energy plastic flow dissipated in the last update, J.
@@ -222,6 +226,7 @@ impl Bond {
         capsule_radius: 0.0,
         material: 0,
         broken: false,
+        group: 0,
         breaking: false,
         last_plastic_work: 0.0,
         plastic_work: 0.0,

@@ -75,15 +75,16 @@ fn shape_pair(x: u32, y: u32, shapes: &[Shape]) -> ContactPair {
 }
 
 /// True if shapes `x`, `y` may not touch: they share a node, none of their nodes moves,
-/// they are two spheres joined by an intact bond, or a triangle and anything but a sphere
-/// (triangles are touched by spheres only).
+/// they are two spheres joined by an intact bond, two segments of one contact group
+/// ([`crate::Bond::group`]), or a triangle and anything but a sphere (triangles are
+/// touched by spheres only).
 fn excluded(
     x: u32,
     y: u32,
     shapes: &[Shape],
     info: &[NodeInfo],
     keys: &[BondKey],
-    broken: impl Fn(u32) -> bool,
+    bonds: &[crate::bond::Bond],
 ) -> bool {
     let (sx, sy) = (&shapes[x as usize], &shapes[y as usize]);
     if sx.is_triangle() || sy.is_triangle() {
@@ -97,6 +98,12 @@ fn excluded(
     if sx.a == sy.a || sx.a == sy.b || sx.b == sy.a || sx.b == sy.b {
         return true;
     }
+    if sx.is_segment() && sy.is_segment() {
+        let group = bonds[sx.bond as usize].group;
+        if group != 0 && group == bonds[sy.bond as usize].group {
+            return true;
+        }
+    }
     if !(info[sx.a as usize].is_free()
         || info[sx.b as usize].is_free()
         || info[sy.a as usize].is_free()
@@ -107,7 +114,7 @@ fn excluded(
     if !sx.is_segment() && !sy.is_segment() {
         let key = BondKey::of(sx.a, sy.a);
         if let Ok(k) = keys.binary_search_by_key(&key, |b| b.key) {
-            return !broken(keys[k].bond);
+            return !bonds[keys[k].bond as usize].broken;
         }
     }
     false
@@ -188,7 +195,7 @@ impl World<'_> {
                 if !may_touch(sx, sy, &pos_of, &margin_of) {
                     return;
                 }
-                if excluded(x, y, shapes, info, keys, |b| bonds[b as usize].broken) {
+                if excluded(x, y, shapes, info, keys, bonds) {
                     return;
                 }
                 if np < cap {

@@ -4,12 +4,12 @@
 //! link rings with sliding loops, through the same 0.35 s. Not a calibration: nothing here
 //! was fitted to the impact.
 //!
-//! How the sphere touches the link net is the open question, so the link net runs four
-//! ways ([`LinkContact`]): with capsules along the loop segments (when a loop pulls
-//! straight its two strands close onto one line, capsules of one ring that share no node
-//! lie along each other, and their contacts create energy), the same with capsules an
-//! eighth as thick (to see whether the answer hangs on those contacts), and with each node
-//! a contact sphere of the wire's capsule radius instead, with the peer's friction and
+//! How the sphere touches the link net matters, so the link net runs four ways
+//! ([`LinkContact`]): with capsules along the loop segments (when a loop pulls straight its
+//! two strands close onto one line, capsules of one ring that share no node lie along each
+//! other, and their contacts create energy), the same with each ring's capsules in a contact
+//! group of their own (`Bond::group`: they never touch each other), and with each node a
+//! contact sphere of the wire's capsule radius instead, with the peer's friction and
 //! without it (the sphere then falls through between the nodes: it is held by friction,
 //! not by the net's geometry). The loops are applied forces computed at the positions the
 //! coming drift gives, not a core element; the energy balance drifts by their boundary
@@ -34,9 +34,6 @@ const PITCH: Real = 0.25;
 /// Simulated time, s, and the impact speed the time step covers, m/s.
 const DURATION_S: Real = 0.35;
 const CONTACT_SPEED_MPS: Real = 10.0;
-/// The thin capsules' radius, m: an eighth of the wire's, so that one ring's strands lying
-/// along each other overlap an eighth as deep.
-const THIN_CAPSULE_M: Real = 0.0005;
 
 /// What an impact run measured.
 #[derive(Clone, Copy, Debug)]
@@ -60,7 +57,6 @@ pub struct Impact {
 /// Runs the peer impact on fine rings and on link rings; prints them.
 pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
     let peer = CornerHeldNet::peer(*ring);
-    let c = ring.capsule_radius();
     let fine = run(peer.capacity(), |w| {
         peer.build(w)?;
         Ok(Vec::new())
@@ -72,10 +68,10 @@ pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
     };
     let runs = [
         ("fine N = 36 hinged", fine),
-        ("link rings, capsules", link(LinkContact::Capsules(c))?),
+        ("link rings, capsules", link(LinkContact::Capsules)?),
         (
-            "link rings, 0.5 mm capsules",
-            link(LinkContact::Capsules(THIN_CAPSULE_M))?,
+            "link rings, capsules grouped by ring",
+            link(LinkContact::GroupedCapsules)?,
         ),
         ("link rings, node spheres", link(LinkContact::NodeSpheres)?),
         (
@@ -150,10 +146,14 @@ fn run(
 }
 
 /// How the sphere touches the link net.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum LinkContact {
-    /// Capsules of this radius (m) along the loop segments (stiffness-free bonds).
-    Capsules(Real),
+    /// Capsules of the wire's radius along the loop segments (stiffness-free bonds); one
+    /// ring's capsules touch each other.
+    Capsules,
+    /// The same, each ring's capsules in a contact group of their own (they never touch
+    /// each other; other rings' and the sphere they do).
+    GroupedCapsules,
     /// Each node a sphere of the wire's capsule radius, with the peer's friction.
     NodeSpheres,
     /// The same without friction (net and sphere).
@@ -196,6 +196,10 @@ fn build_link_net(
     }
     let net_material = w.add_material(net)?;
     let ball_material = w.add_material(ball)?;
+    let capsules = matches!(
+        contact,
+        LinkContact::Capsules | LinkContact::GroupedCapsules
+    );
     let c = ring.capsule_radius();
     let ring_mass = ring.linear_density() * PI * ring.diameter_m;
     let free_half = law.straight_rig + 2.0 * law.bar_loss;
@@ -205,7 +209,7 @@ fn build_link_net(
     let mut bending = Vec::new();
     let node = |w: &mut World<'_>, pos: Vec3, held: bool| {
         let mut n = Node::new(pos, c, 1.0, 1.0).with_material(net_material);
-        if !matches!(contact, LinkContact::Capsules(_)) {
+        if !capsules {
             n.flags |= flags::SPHERE;
         }
         if held {
@@ -258,16 +262,11 @@ fn build_link_net(
             }
             loops.push(ring_loop(law, &round, free_half));
             bending.extend(diameters);
-            if let LinkContact::Capsules(radius) = contact {
-                for k in 0..round.len() {
-                    let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
-                    w.add_bond(
-                        a,
-                        b,
-                        BondSpec::MeshWire(contact_only()),
-                        radius,
-                        net_material,
-                    )?;
+            for k in (0..round.len()).filter(|_| capsules) {
+                let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
+                let i = w.add_bond(a, b, BondSpec::MeshWire(contact_only()), c, net_material)?;
+                if contact == LinkContact::GroupedCapsules {
+                    w.bonds_mut()[i as usize].group = loops.len() as u32;
                 }
             }
         }

@@ -276,3 +276,35 @@ fn far_segments_in_overlapping_boxes_are_not_candidates() {
     let off = 0.009 / 2f64.sqrt();
     assert_eq!(candidates([0.5 + off, 0.5 - off]), (1, true), "a touching segment");
 }
+
+/// Capsules of one non-zero contact group never touch each other (`Bond::group`: the
+/// strands of one coarse ring, whose contact is the ring law's own geometry); capsules of
+/// two groups, or of none, do. Two 5 mm capsules crossing at right angles, 6 mm between
+/// their lines (overlapping by 4 mm), with each pair of groups.
+#[test]
+fn capsules_of_one_contact_group_never_touch() {
+    use rc::BondSpec;
+    let touching = |groups: [u32; 2]| -> (usize, bool) {
+        let mut st = storage(4, 2, 0, 2, 8);
+        let mut w = World::new(st.buffers(), params_no_gravity(1e-6)).unwrap();
+        w.add_material(steel(0.0, 0.5)).unwrap();
+        let node = |x: f64, y: f64, z: f64| {
+            Node::new(Vec3::new(x as Real, y as Real, z as Real), 0.005, 0.01, 1e-6)
+        };
+        for (x, y, z) in [(-0.1, 0.0, 0.0), (0.1, 0.0, 0.0), (0.0, -0.1, 0.006), (0.0, 0.1, 0.006)] {
+            w.add_node(node(x, y, z)).unwrap();
+        }
+        let bar = || BondSpec::Beam(rc::BeamParams::elastic(2.0e11, 0.3, 0.005));
+        w.add_bond(0, 1, bar(), 0.005, 0).unwrap();
+        w.add_bond(2, 3, bar(), 0.005, 0).unwrap();
+        for (b, g) in w.bonds_mut().iter_mut().zip(groups) {
+            b.group = g;
+        }
+        w.step().unwrap();
+        (w.pairs().len(), w.pairs().iter().any(|p| p.touching))
+    };
+    assert_eq!(touching([0, 0]), (1, true), "no groups");
+    assert_eq!(touching([1, 2]), (1, true), "two groups");
+    assert_eq!(touching([1, 0]), (1, true), "a group and none");
+    assert_eq!(touching([3, 3]), (0, false), "one group");
+}
