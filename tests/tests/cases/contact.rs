@@ -291,7 +291,9 @@ fn capsules_of_one_contact_group_never_touch() {
         let node = |x: f64, y: f64, z: f64| {
             Node::new(Vec3::new(x as Real, y as Real, z as Real), 0.005, 0.01, 1e-6)
         };
-        for (x, y, z) in [(-0.1, 0.0, 0.0), (0.1, 0.0, 0.0), (0.0, -0.1, 0.006), (0.0, 0.1, 0.006)] {
+        // One capsule along x, the other along y 6 mm above it.
+        let ends = [(-0.1, 0.0, 0.0), (0.1, 0.0, 0.0), (0.0, -0.1, 0.006), (0.0, 0.1, 0.006)];
+        for (x, y, z) in ends {
             w.add_node(node(x, y, z)).unwrap();
         }
         let bar = || BondSpec::Beam(rc::BeamParams::elastic(2.0e11, 0.3, 0.005));
