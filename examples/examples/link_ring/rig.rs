@@ -105,9 +105,9 @@ pub fn add_link_nodes(
     // Ring (i, j) is centred on the half-pitch lattice point (2j, 2i); its E/N/W/S nodes
     // are the lattice neighbours, except the bar nodes, at the bar's offset instead. Rows
     // are taut (the fine rows' slack is the displacement offset); columns at the fine net's
-    // pitch, so an across link sits where the fine rings' wires cross (at a taut 0.292 m
-    // pitch the 2 × 2 group turns tensile 55 mm early and half as stiff, at 0.20 m 8 mm
-    // late: docs/barrier-model.md).
+    // pitch, so an across link sits where the fine rings' wires cross (with fixed chords,
+    // at a taut 0.292 m pitch the 2 × 2 group turned tensile 55 mm early and half as stiff,
+    // at 0.20 m 8 mm late: docs/barrier-model.md).
     let across = COLUMN_PITCH_OVER_D * ring.diameter_m;
     let mut ids: BTreeMap<(i32, i32), u32> = BTreeMap::new();
     let mut mass: BTreeMap<u32, Real> = BTreeMap::new();
