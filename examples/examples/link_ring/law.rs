@@ -55,8 +55,17 @@ pub struct LinkLaw {
     pub link_stretch: Real,
 }
 
+impl LinkLaw {
+    /// The half perimeter less no wrap, m: a link point's straight length to the opposite
+    /// one is this less the two points' wraps (the rig's straight length is it less two
+    /// bar wraps).
+    pub fn free_half(&self) -> Real {
+        self.straight_rig + 2.0 * self.bar_loss
+    }
+}
+
 /// The convex piecewise-linear interpolant of `curve` through the displacements `at`, as
-/// pieces (engaging at `reference − (start + d)`), after the force `base` the earlier
+/// pieces (engaging at `reference − d`), after the force `base` the earlier
 /// pieces carry; each capped at its share `cap_total·slope/Σslope`, or, if `cap_total` is
 /// 0, at its force at the last knot.
 pub fn pieces(
@@ -154,10 +163,10 @@ pub fn calibrate(ring: &RingParams, single: &Curve, chain3: &Curve) -> Result<Li
     // The stretch: golden-section search on the chain's five bending points (the sum of
     // squared log force ratios).
     let (_, _, _, speed) = RIGS[1];
+    let points = chain3.points();
     let mut misfit = |stretch: Real| -> Result<Real> {
         law.link_stretch = stretch;
         let (link, ..) = link_curve(ring, &law, Tension::Chords, (3, 1, speed), chain3)?;
-        let points = chain3.points();
         Ok(points[..5]
             .iter()
             .map(|&d| ((link.at(d).max(1.0)) / chain3.at(d)).ln().powi(2))

@@ -202,7 +202,6 @@ fn build_link_net(
     );
     let c = ring.capsule_radius();
     let ring_mass = ring.linear_density() * PI * ring.diameter_m;
-    let free_half = law.straight_rig + 2.0 * law.bar_loss;
     let mut lattice: BTreeMap<(i32, i32), u32> = BTreeMap::new();
     let mut mass: BTreeMap<u32, Real> = BTreeMap::new();
     let mut loops = Vec::new();
@@ -260,18 +259,21 @@ fn build_link_net(
             for &(id, _, _) in &round {
                 *mass.entry(id).or_insert(0.0) += ring_mass / round.len() as Real;
             }
-            loops.push(ring_loop(law, &round, free_half));
+            loops.push(ring_loop(law, &round));
             bending.extend(diameters);
-            for k in (0..round.len()).filter(|_| capsules) {
-                let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
-                let i = w.add_bond(a, b, BondSpec::MeshWire(contact_only()), c, net_material)?;
-                if contact == LinkContact::GroupedCapsules {
-                    w.bonds_mut()[i as usize].group = loops.len() as u32;
+            if capsules {
+                for k in 0..round.len() {
+                    let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
+                    let wire = BondSpec::MeshWire(contact_only());
+                    let i = w.add_bond(a, b, wire, c, net_material)?;
+                    if contact == LinkContact::GroupedCapsules {
+                        w.bonds_mut()[i as usize].group = loops.len() as u32;
+                    }
                 }
             }
         }
     }
-    crate::rig::add_bending(w, law, &bending, free_half)?;
+    crate::rig::add_bending(w, law, &bending)?;
     for (&id, &m) in &mass {
         w.edit_node(id as usize, |n| {
             n.mass = m;

@@ -185,29 +185,31 @@ pub fn add_link_chords(
     // difference in what they wrap; a quarter chord is half that of a link point's path to
     // the opposite one through the chord's other end (a pull across the ring does not wrap
     // the link points at its sides).
-    let free_half = law.straight_rig + 2.0 * law.bar_loss;
+    let free_half = law.free_half();
     let mut pieces: Vec<PieceBond> = Vec::new();
     let mut loops = Vec::new();
     let mut diameters = Vec::new();
     for round in rounds {
         if tension == Tension::Loop {
-            loops.push(ring_loop(law, round, free_half));
+            loops.push(ring_loop(law, round));
         }
         // Quarter chords: half the path across the ring through the chord's far end, so a
         // chord's rest shortens by half of each piece's distance to straight; elastic.
-        for k in (0..4).filter(|_| tension == Tension::Chords) {
-            let ((a, la, _), (b, lb, _)) = (round[k], round[(k + 1) % 4]);
-            let half_path = 0.5 * free_half - la - lb;
-            for pc in &law.tension {
-                let rest = half_path - 0.5 * pc.engage;
-                let k_chord = pc.slope * (0.5 * law.straight_rig) / half_path;
-                pieces.push((a, b, rest, k_chord, piece_wire(pc.cap, 0.0)));
+        if tension == Tension::Chords {
+            for k in 0..4 {
+                let ((a, la, _), (b, lb, _)) = (round[k], round[(k + 1) % 4]);
+                let half_path = 0.5 * free_half - la - lb;
+                for pc in &law.tension {
+                    let rest = half_path - 0.5 * pc.engage;
+                    let k_chord = pc.slope * (0.5 * law.straight_rig) / half_path;
+                    pieces.push((a, b, rest, k_chord, piece_wire(pc.cap, 0.0)));
+                }
             }
         }
         diameters.extend([(round[0], round[2]), (round[1], round[3])]);
     }
     add_pieces(w, &pieces)?;
-    add_bending(w, law, &diameters, free_half)?;
+    add_bending(w, law, &diameters)?;
     Ok(loops)
 }
 
@@ -239,11 +241,10 @@ pub fn add_bending(
     w: &mut World<'_>,
     law: &LinkLaw,
     diameters: &[(LinkPoint, LinkPoint)],
-    free_half: Real,
 ) -> ringnet_core::Result<()> {
     let mut pieces: Vec<PieceBond> = Vec::new();
     for &((a, la, link_a), (b, lb, link_b)) in diameters {
-        let straight = free_half - la - lb;
+        let straight = law.free_half() - la - lb;
         let f = 1.0 + 0.5 * law.link_stretch * (link_a as u8 + link_b as u8) as Real;
         for pc in &law.bend {
             let params = piece_wire(pc.cap, BEND_HARDENING);

@@ -27,8 +27,8 @@ pub struct RingLoop {
 /// The loop of one ring: straight, its perimeter is twice the straight length across it,
 /// less twice each link point's wrap; a ring pulled straight is two strands, so the ring's
 /// slope is four times the perimeter's and its force twice the tension.
-pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)], free_half: Real) -> RingLoop {
-    let perimeter = 2.0 * free_half - 2.0 * round.iter().map(|r| r.1).sum::<Real>();
+pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> RingLoop {
+    let perimeter = 2.0 * law.free_half() - 2.0 * round.iter().map(|r| r.1).sum::<Real>();
     let rig_perimeter = 2.0 * law.straight_rig;
     RingLoop {
         nodes: round.iter().map(|r| r.0).collect(),
