@@ -43,6 +43,7 @@ pub mod model;
 pub mod node;
 pub mod num;
 pub mod real;
+pub mod ring_loop;
 pub mod rotation;
 mod simd;
 pub mod storage;

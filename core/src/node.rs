@@ -269,6 +269,8 @@ pub(crate) struct Incidence {
     pub contacts: [u32; 2],
     /// Range of the node's entries in the membrane incidence list.
     pub membrane: [u32; 2],
+    /// Range of the node's entries in the loop incidence list.
+    pub loops: [u32; 2],
 }
 
 impl Incidence {
@@ -276,6 +278,7 @@ impl Incidence {
         bonds: [0; 2],
         contacts: [0; 2],
         membrane: [0; 2],
+        loops: [0; 2],
     };
 }
 

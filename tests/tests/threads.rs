@@ -82,3 +82,55 @@ fn same_digest_on_1_2_and_3_threads() {
         );
     }
 }
+
+/// A chain of 1200 ring loops, each sharing two nodes with the next (so a node gathers two
+/// loops' forces), flung apart: the loop stage is cut into blocks of at least 256 loops on
+/// 2 and 3 threads, and the digests after each checkpoint must match the serial ones.
+#[test]
+fn ring_loops_give_the_same_digest_on_1_2_and_3_threads() {
+    use ringnet_core::ring_loop::{LoopLaw, RingLoopStorage};
+    use ringnet_core::{Capacity, Material, Node, Real, Vec3};
+    const LOOPS: usize = 1200;
+    let run = |ex: &dyn Fn(&mut World<'_>)| -> Vec<u64> {
+        let nodes = 2 * LOOPS + 2;
+        let mut st = VecStorage::new(Capacity {
+            nodes,
+            bonds: 0,
+            walls: 0,
+            shapes: 0,
+            pairs: 0,
+        });
+        let mut ls = RingLoopStorage::new(LOOPS);
+        let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+        w.attach_ring_loops(ls.buffers()).unwrap();
+        w.add_material(Material::hertz(2.0e11, 0.3, 0.0, 0.5))
+            .unwrap();
+        for i in 0..nodes {
+            let (col, side) = ((i / 2) as Real, (i % 2) as Real);
+            let vel = Vec3::new(0.3 * (i % 7) as Real, side - 0.5, 0.1 * (i % 3) as Real);
+            let pos = Vec3::new(0.2 * col, 0.2 * side, 0.0);
+            w.add_node(Node::new(pos, 0.0, 1.0 + 0.1 * (i % 5) as Real, 1.0).with_velocity(vel))
+                .unwrap();
+        }
+        let law = LoopLaw::new(&[(0.02, 500.0), (0.1, 4000.0)], false).unwrap();
+        for k in 0..LOOPS as u32 {
+            let ring = [2 * k, 2 * k + 2, 2 * k + 3, 2 * k + 1];
+            w.add_ring_loop(&ring, 0.78, law).unwrap();
+        }
+        let mut p = *w.params();
+        p.dt = 0.5 * w.critical_dt();
+        w.set_params(p);
+        (0..4)
+            .map(|_| {
+                ex(&mut w);
+                w.digest()
+            })
+            .collect()
+    };
+    let serial = run(&|w| w.run(200).unwrap());
+    for threads in [1, 2, 3] {
+        let pool = Pool::new(threads).unwrap();
+        let par = run(&|w| w.run_with(200, &pool).unwrap());
+        assert_eq!(serial, par, "{threads} threads changed the bits");
+    }
+}

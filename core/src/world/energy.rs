@@ -17,6 +17,8 @@ pub struct Energy {
     pub membrane_strain: Real,
     /// Dissipated by membrane damping (cumulative).
     pub dissipated_membrane: Real,
+    /// The ring loops' potential (`∫T dL`).
+    pub loop_strain: Real,
     /// Elastic energy in contact springs.
     pub contact_strain: Real,
     /// Gravitational potential of free nodes (zero at the origin).
@@ -35,7 +37,8 @@ pub struct Energy {
     pub dissipated_local: Real,
     /// Dissipated by plastic flow of brakes and beam hinges (cumulative).
     pub dissipated_plastic: Real,
-    /// Strain energy that bonds held when they broke, released with them (cumulative).
+    /// Strain energy that bonds and ring loops held when they broke, released with them
+    /// (cumulative).
     pub dissipated_fracture: Real,
     /// Work done on the model by prescribed nodes, moving walls and applied loads (cumulative).
     pub boundary_work: Real,
@@ -58,6 +61,7 @@ impl Energy {
             + self.bond_strain
             + self.contact_strain
             + self.membrane_strain
+            + self.loop_strain
             + self.gravitational
             + self.dissipated()
             - self.boundary_work
@@ -118,6 +122,9 @@ impl World<'_> {
             }
         }
         (e.membrane_strain, e.dissipated_membrane) = self.membrane_energy();
+        let (loop_strain, loop_released) = self.loop_energy();
+        e.loop_strain = loop_strain;
+        e.dissipated_fracture += loop_released;
         for p in self.pairs() {
             e.dissipated_contact += p.dissipated;
             if p.touching {
@@ -128,8 +135,8 @@ impl World<'_> {
     }
 
     /// 64-bit digest of the bits of the whole state: time, every node's position, velocity,
-    /// orientation and spin, every bond's state, every wall's position, every contact's
-    /// history.
+    /// orientation and spin, every bond's state, every ring loop's, every wall's position,
+    /// every contact's history.
     pub fn digest(&self) -> u64 {
         let mut d = Digest::new();
         d.u64(self.steps);
@@ -158,6 +165,9 @@ impl World<'_> {
                 }
                 _ => {}
             }
+        }
+        for lp in self.ring_loops() {
+            d.u32(lp.broken as u32);
         }
         for w in self.walls() {
             d.vec3(w.point);

@@ -6,10 +6,12 @@
 //! 2. **neighbour list**: rebuilt by the broad phase when a node moved past its margin
 //!    ([`neighbours`]);
 //! 3. **bonds**: each bond's loads from its two nodes; breaks are applied in bond order;
-//!    then the membrane elements' loads from their nodes ([`crate::membrane`]);
+//!    then the membrane elements' loads from their nodes ([`crate::membrane`]) and the ring
+//!    loops' ([`crate::ring_loop`]);
 //! 4. **contacts**: narrow phase and law of each candidate pair;
 //! 5. **nodes**: each node gathers gravity, global damping, its bonds' loads (in bond order),
-//!    its membrane elements' loads (in element order) and its contacts' loads (in pair order),
+//!    its membrane elements' loads (in element order), its ring loops' (in loop order) and its
+//!    contacts' loads (in pair order),
 //!    takes the local damping off the sum and takes the second half velocity step
 //!    ([`nodepass`]).
 //!
@@ -25,6 +27,7 @@ mod membrane;
 mod neighbours;
 mod nodepass;
 mod prepare;
+mod ring_loops;
 mod stability;
 mod step;
 
@@ -145,6 +148,7 @@ pub struct World<'a> {
     bond_incidence: &'a mut [u32],
     contact_incidence: &'a mut [u32],
     membrane: crate::membrane::Store<'a>,
+    loops: crate::ring_loop::Store<'a>,
     n_nodes: usize,
     n_bonds: usize,
     n_walls: usize,
@@ -238,6 +242,7 @@ impl<'a> World<'a> {
             bond_incidence: buffers.bond_incidence,
             contact_incidence: buffers.contact_incidence,
             membrane: crate::membrane::Store::new(crate::membrane::MembraneBuffers::empty()),
+            loops: crate::ring_loop::Store::new(crate::ring_loop::LoopBuffers::empty()),
             n_nodes: 0,
             n_bonds: 0,
             n_walls: 0,

@@ -4,7 +4,7 @@
 //! Each node reads its loads itself, through its *incidence lists* (caller storage,
 //! [`crate::Buffers`]): the bonds it is an end of, in bond order, built once by
 //! [`crate::World::prepare`], its membrane elements, in element order (triangles, then
-//! hinges), built there too, and the pair ends it takes, in pair order, built with every
+//! hinges), and its ring loops, in loop order, built there too, and the pair ends it takes, in pair order, built with every
 //! neighbour list. A node therefore adds the same values in the same order whatever the
 //! blocks, and needs nothing from any other node, so the pass runs on any number of threads.
 //!
@@ -19,6 +19,7 @@ use crate::membrane::{entry, Hinge, Triangle};
 use crate::node::{col, pass, Incidence, Motion, NodeInfo};
 use crate::num::{Wide, LANES, V3};
 use crate::real::{Real, Vec3};
+use crate::ring_loop::{entry as loop_entry, RingLoop};
 
 /// How a contact pair's loads reach one of its nodes (the low bits of an incidence entry).
 mod role {
@@ -161,6 +162,8 @@ pub(super) struct NodePass<'w> {
     pub triangles: &'w [Triangle],
     pub hinges: &'w [Hinge],
     pub membrane_incidence: &'w [u32],
+    pub loops: &'w [RingLoop],
+    pub loop_incidence: &'w [u32],
     pub gravity: Vec3,
     pub damping: Real,
     /// Local damping coefficient α ([`super::Params::local_damping`]).
@@ -469,6 +472,11 @@ impl NodePass<'_> {
                 self.triangles[k].force[slot]
             };
         }
+        let [l0, l1] = n.incidence.loops;
+        for &e in &self.loop_incidence[l0 as usize..l1 as usize] {
+            let (k, slot) = (e >> loop_entry::BITS, e & loop_entry::SLOT);
+            force += self.loops[k as usize].force[slot as usize];
+        }
         let (mut force, mut torque) = self.add_contacts(n.incidence.contacts, force, torque);
         if self.local > 0.0 {
             let work;
@@ -571,8 +579,9 @@ pub(super) fn chain_of(n: &NodeInfo, bond_incidence: &[u32]) -> (Real, Real) {
     let [b0, b1] = n.incidence.bonds;
     let entries = &bond_incidence[b0 as usize..b1 as usize];
     let irregular = (col::IRREGULAR as Real, 0.0);
-    // Boundary nodes and membrane nodes gather on the single path.
-    if n.pass & pass::BOUNDARY != 0 || n.incidence.membrane[1] > n.incidence.membrane[0] {
+    // Boundary nodes, membrane nodes and loop nodes gather on the single path.
+    let [m, l] = [n.incidence.membrane, n.incidence.loops];
+    if n.pass & pass::BOUNDARY != 0 || m[1] > m[0] || l[1] > l[0] {
         return irregular;
     }
     match *entries {

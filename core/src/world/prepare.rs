@@ -93,6 +93,7 @@ impl World<'_> {
             self.bond_incidence,
         );
         self.prepare_membranes()?;
+        self.build_loop_incidence();
         for i in 0..self.n_nodes {
             let (chain, next) = super::nodepass::chain_of(&self.info[i], self.bond_incidence);
             self.nodes.set(col::CHAIN, i, chain);

@@ -87,6 +87,7 @@ impl World<'_> {
             }
         }
         self.membrane_stiffness();
+        self.loop_stiffness();
         let info = &mut self.info[..self.n_nodes];
         let v = self.params.max_contact_speed;
         // The largest sphere (the boulder): a wire node can touch it and another wire at once.

@@ -181,6 +181,7 @@ impl World<'_> {
             self.apply_breaks();
         }
         self.membrane_pass(dt, kick, executor);
+        self.loop_pass(executor);
         // Contacts: narrow phase and laws per pair (a segment whose bond broke above is gone).
         {
             let narrow = Narrow {
@@ -231,6 +232,8 @@ impl World<'_> {
                 triangles: &self.membrane.triangles[..self.membrane.n_triangles],
                 hinges: &self.membrane.hinges[..self.membrane.n_hinges],
                 membrane_incidence: &*self.membrane.incidence,
+                loops: &self.loops.loops[..self.loops.n_loops],
+                loop_incidence: &*self.loops.incidence,
                 gravity: self.params.gravity,
                 damping: self.params.global_damping,
                 local: self.params.local_damping,

@@ -13,7 +13,7 @@
 //!   peak and capped so that a ring pulled straight carries the fine ring's 2·F_b, carried
 //!   either ([`ring_loop::Tension`]) by four **quarter chords** between fixed link points,
 //!   or by one **loop** through the four nodes that slides freely through them (one tension
-//!   round the ring, applied as node forces: the core has no such element yet).
+//!   round the ring: the core's [`ringnet_core::ring_loop::RingLoop`], breaking at its cap).
 //!
 //! Both laws are functions of the distance to straight, so one law serves every ring
 //! whatever holds its link points: the straight length between two link points is the
@@ -109,12 +109,15 @@ fn main() -> Result<()> {
     let runs = runs.flat_map(|r| [(r, Tension::Chords), (r, Tension::Loop)]);
     for ((&(name, rows, cols, speed), f), tension) in runs {
         let t = Instant::now();
-        let (link, slack, nodes, dt) = link_curve(&ring, &law, tension, (rows, cols, speed), f)?;
+        let run = link_curve(&ring, &law, tension, (rows, cols, speed), f)?;
         let wall = t.elapsed().as_secs_f64();
+        let link = &run.curve;
         println!(
-            "\n{name}: link ring, tension as {tension:?}, {nodes} nodes, dt {:.1} µs, \
-             {wall:.2} s wall; fine slack {slack:.4} m",
-            dt * 1e6
+            "\n{name}: link ring, tension as {tension:?}, {} nodes, dt {:.1} µs, \
+             {wall:.2} s wall; fine slack {:.4} m",
+            run.nodes,
+            run.dt * 1e6,
+            run.slack
         );
         let mut worst: Real = 0.0;
         for (k, d) in f.points().iter().enumerate() {
@@ -137,11 +140,14 @@ fn main() -> Result<()> {
         );
         let (pf, pl) = (f.peak(), link.peak());
         println!(
-            "  peak: fine {:.1} kN, link {:.1} kN, {:+.1} %; worst point {:.1} %",
+            "  peak: fine {:.1} kN, link {:.1} kN, {:+.1} %; worst point {:.1} %; \
+             loops broken {} of {}",
             pf / 1e3,
             pl / 1e3,
             100.0 * (pl / pf - 1.0),
-            100.0 * worst
+            100.0 * worst,
+            run.broken_loops.0,
+            run.broken_loops.1
         );
     }
     net::compare(&ring, &law)

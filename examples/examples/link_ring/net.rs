@@ -16,11 +16,12 @@
 //! work's bookkeeping, first order in the time step.
 
 use crate::law::LinkLaw;
-use crate::ring_loop::{apply_loops, ring_loop, set_time_step, RingLoop};
+use crate::ring_loop::{add_loops, ring_loop, set_time_step, RingLoop};
 use anyhow::Result;
 use ringnet_core::bond::MeshWireParams;
 use ringnet_core::demo::CornerHeldNet;
 use ringnet_core::model::RingParams;
+use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::storage::Capacity;
 use ringnet_core::{flags, BondSpec, Motion, Node, Params, Real, Vec3, VecStorage, World};
 use std::collections::BTreeMap;
@@ -46,7 +47,7 @@ pub struct Impact {
     pub depth_t: Real,
     /// The sphere's speed at the end (up: rebound), m/s.
     pub end_speed_up: Real,
-    /// Bonds broken by the end.
+    /// Bonds and ring loops broken by the end.
     pub broken: u32,
     /// Energy the contacts created, J, and how far the energy balance drifted (without the
     /// loops' strain energy, which is the applied forces' boundary work), J.
@@ -84,7 +85,7 @@ pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
         println!(
             "  {name}: {} nodes, dt {:.1} µs, {:.2} s wall (real-time factor {:.3}); deepest \
              {:.3} m at {:.4} s ({:+.1} % and {:+.1} % on fine); end speed {:+.2} m/s up; {} \
-             bonds broken; contacts created {:.1} J, balance drift {:.1} J",
+             bonds and loops broken; contacts created {:.1} J, balance drift {:.1} J",
             r.nodes,
             r.dt * 1e6,
             r.wall_s,
@@ -109,11 +110,14 @@ fn run(
     build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<Vec<RingLoop>>,
 ) -> Result<Impact> {
     let mut storage = VecStorage::new(cap);
+    let mut loop_storage = RingLoopStorage::new((ROWS * COLUMNS) as usize);
     let mut p = Params::new(1e-6);
     p.max_contact_speed = CONTACT_SPEED_MPS;
     let mut w = World::new(storage.buffers(), p)?;
+    w.attach_ring_loops(loop_storage.buffers())?;
     let loops = build(&mut w)?;
-    p.dt = set_time_step(&mut w, p, &loops)?;
+    add_loops(&mut w, &loops)?;
+    p.dt = set_time_step(&mut w, p)?;
     let ball = w.node_count() - 1;
     let z0 = w.position(ball).z;
     let steps = (DURATION_S / p.dt).round() as u64;
@@ -121,9 +125,6 @@ fn run(
     let balance = w.energy().balance();
     let start = Instant::now();
     for _ in 0..steps {
-        if !loops.is_empty() {
-            apply_loops(&mut w, &loops, p.dt)?;
-        }
         w.step()?;
         let travel = z0 - w.position(ball).z;
         if travel > depth {
@@ -139,7 +140,7 @@ fn run(
         depth,
         depth_t,
         end_speed_up: w.velocity(ball).z,
-        broken: w.bonds_broken(),
+        broken: w.bonds_broken() + w.ring_loops().iter().filter(|l| l.is_broken()).count() as u32,
         created: e.created_contact,
         drift: e.balance() - balance,
     })

@@ -2,11 +2,12 @@
 
 use crate::curve::Curve;
 use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, BEND_PIECES, TENSILE_PIECES};
-use crate::ring_loop::{apply_loops, ring_loop, set_time_step, RingLoop, Tension};
+use crate::ring_loop::{add_loops, ring_loop, set_time_step, RingLoop, Tension};
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
 use ringnet_core::model::RingParams;
+use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::storage::Capacity;
 use ringnet_core::{BondSpec, Motion, Node, Params, Real, Vec3, VecStorage, World};
 use std::collections::BTreeMap;
@@ -20,16 +21,34 @@ const DAMPING_PER_S: Real = 20.0;
 /// Hardening ratio of the bending wires: they load with slope kᵢ, unload with kᵢ/h.
 const BEND_HARDENING: Real = 0.05;
 
-/// Builds the link-node group in the rig and pulls it; returns the curve in the fine
-/// rig's displacement (the link one plus the fine geometry's slack), the slack, the node
-/// count and the time step.
+/// What a pull of a link-node group gave.
+pub struct LinkRun {
+    /// The curve in the fine rig's displacement (the link one plus the fine geometry's
+    /// slack).
+    pub curve: Curve,
+    /// That slack, m.
+    pub slack: Real,
+    /// Node count.
+    pub nodes: usize,
+    /// Time step, s.
+    pub dt: Real,
+    /// Ring loops broken by the end (of the loops there were).
+    pub broken_loops: (usize, usize),
+}
+
+/// How much further than the fine curve's end a group of loops is pulled to its first
+/// break, at most, m.
+const BREAK_REACH_M: Real = 0.1;
+
+/// Builds the link-node group in the rig and pulls it to 20 mm past the fine curve's end
+/// (its break), and a group of loops on to its first break.
 pub fn link_curve(
     ring: &RingParams,
     law: &LinkLaw,
     tension: Tension,
     (rows, cols, speed): (i32, i32, Real),
     fine: &Curve,
-) -> Result<(Curve, Real, usize, Real)> {
+) -> Result<LinkRun> {
     let bars = 2 * cols as usize;
     let rings = (rows * cols) as usize;
     let cap = Capacity {
@@ -40,14 +59,17 @@ pub fn link_curve(
         pairs: 64 * (4 * rings + bars),
     };
     let mut storage = VecStorage::new(cap);
+    let mut loop_storage = RingLoopStorage::new(rings);
     let mut p = Params::new(1e-6);
     p.gravity = Vec3::ZERO;
     p.global_damping = DAMPING_PER_S;
     let mut w = World::new(storage.buffers(), p)?;
+    w.attach_ring_loops(loop_storage.buffers())?;
     w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
     let (rounds, top) = add_link_nodes(&mut w, ring, law, rows, cols, speed)?;
     let loops = add_link_chords(&mut w, law, &rounds, tension)?;
-    p.dt = set_time_step(&mut w, p, &loops)?;
+    add_loops(&mut w, &loops)?;
+    p.dt = set_time_step(&mut w, p)?;
     let (_, slack) = rig_geometry(ring, rows);
     let y0 = w.position(top[0] as usize).y;
     let d_end = fine.disp.last().copied().unwrap_or(0.0) + 0.02;
@@ -55,31 +77,34 @@ pub fn link_curve(
     // A row every 20 µm of pull (the fine single ring's output spacing).
     let every = (2e-5 / speed / p.dt).round().max(1.0) as u64;
     let mut step = 0u64;
-    let mut loop_force = BTreeMap::new();
     loop {
-        if !loops.is_empty() {
-            loop_force = apply_loops(&mut w, &loops, p.dt)?;
-        }
         w.step()?;
         step += 1;
         let d = w.position(top[0] as usize).y - y0 + slack;
         if step.is_multiple_of(every) {
-            // The bars' reaction: the bonds' pull on them, and the loops' (applied forces
-            // act on free nodes only, so the bars' share is added here).
+            // The bars' reaction: the bonds' and the loops' pull on them.
             let f: Real = -top
                 .iter()
-                .map(|&i| {
-                    w.node(i as usize).force.y + loop_force.get(&i).map_or(0.0, |f: &Vec3| f.y)
-                })
+                .map(|&i| w.node(i as usize).force.y)
                 .sum::<Real>();
             curve.disp.push(d);
             curve.force.push(f);
         }
-        if d > d_end {
+        // Loops break: pulled on to the first break (the group's break load), at most
+        // BREAK_REACH_M further.
+        let unbroken = !w.ring_loops().iter().any(|l| l.is_broken());
+        if d > d_end && (loops.is_empty() || !unbroken || d > d_end + BREAK_REACH_M) {
             break;
         }
     }
-    Ok((curve, slack, w.node_count(), p.dt))
+    let lps = w.ring_loops();
+    Ok(LinkRun {
+        curve,
+        slack,
+        nodes: w.node_count(),
+        dt: p.dt,
+        broken_loops: (lps.iter().filter(|l| l.is_broken()).count(), lps.len()),
+    })
 }
 
 /// Each ring's link nodes in order E, N, W, S, with what its wire loses in straight length

@@ -1,10 +1,10 @@
-//! The ring as one sliding wire loop through its link nodes, applied as node forces before
-//! each step (the core has no such element yet).
+//! The ring as one sliding wire loop through its link nodes: the calibrated tensile pieces
+//! as the tabulated law of a core [`ringnet_core::ring_loop::RingLoop`].
 
 use crate::law::LinkLaw;
 use anyhow::Result;
-use ringnet_core::{Motion, Params, Real, Vec3, World};
-use std::collections::BTreeMap;
+use ringnet_core::ring_loop::LoopLaw;
+use ringnet_core::{Params, Real, World};
 
 /// How a link ring carries its tensile domain.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -18,7 +18,7 @@ pub enum Tension {
 }
 
 /// A ring's wire as a loop through its link nodes (E, N, W, S): pieces of (rest perimeter,
-/// m; stiffness on the perimeter, N/m; cap on the tension, N).
+/// m; stiffness on the perimeter, N/m; cap on the tension, N), summed by [`core_law`].
 pub struct RingLoop {
     pub nodes: Vec<u32>,
     pub pieces: Vec<(Real, Real, Real)>,
@@ -43,69 +43,46 @@ pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> RingLoop {
     }
 }
 
-/// Sets the loops' forces as applied forces, at the positions the coming drift gives
-/// (velocity Verlet: x + dt·v + ½dt²·F/m), so that they act at the same positions as the
-/// bonds'; returns each node's loop force.
-pub fn apply_loops(w: &mut World<'_>, loops: &[RingLoop], dt: Real) -> Result<BTreeMap<u32, Vec3>> {
-    let ahead = |w: &World<'_>, i: u32| {
-        let n = w.node(i as usize);
-        let a = if n.motion == Motion::Free {
-            n.force / n.mass
-        } else {
-            Vec3::ZERO
-        };
-        n.pos + n.vel * dt + a * (0.5 * dt * dt)
-    };
-    let mut force: BTreeMap<u32, Vec3> = BTreeMap::new();
-    for lp in loops {
-        let x: Vec<Vec3> = lp.nodes.iter().map(|&i| ahead(w, i)).collect();
-        let n = x.len();
-        let length: Real = (0..n).map(|k| (x[(k + 1) % n] - x[k]).length()).sum();
-        let tension: Real = lp
-            .pieces
+/// The core law of a loop's pieces: the rest perimeter where the first piece engages, and
+/// the tension `Σ clamp(kᵢ·(L − restᵢ), 0, capᵢ)` as knots at every piece's engagement and
+/// cap (piecewise linear between them: exact). The loop breaks past the last knot, where
+/// every piece is at its cap: the caps sum to the tension of a ring pulled straight at the
+/// fine ring's break load ([`crate::law::calibrate`]).
+pub fn core_law(pieces: &[(Real, Real, Real)]) -> ringnet_core::Result<(Real, LoopLaw)> {
+    let rest = pieces.iter().map(|p| p.0).fold(Real::INFINITY, Real::min);
+    let tension = |l: Real| -> Real {
+        pieces
             .iter()
-            .map(|&(rest, k, cap)| (k * (length - rest)).clamp(0.0, cap))
-            .sum();
-        for k in 0..n {
-            let (prev, next) = (x[(k + n - 1) % n], x[(k + 1) % n]);
-            let pull =
-                ((prev - x[k]).normalize_or_zero() + (next - x[k]).normalize_or_zero()) * tension;
-            *force.entry(lp.nodes[k]).or_insert(Vec3::ZERO) += pull;
-        }
-    }
-    for (&i, &f) in &force {
-        if w.node(i as usize).motion == Motion::Free {
-            w.set_applied_force(i as usize, f)?;
-        }
-    }
-    Ok(force)
+            .map(|&(r, k, cap)| (k * (l - r)).clamp(0.0, cap))
+            .sum()
+    };
+    let mut at: Vec<Real> = pieces
+        .iter()
+        .flat_map(|&(r, k, cap)| [r, r + cap / k])
+        .filter(|&l| l > rest)
+        .collect();
+    at.sort_by(Real::total_cmp);
+    at.dedup_by(|a, b| *a - *b < 1e-12);
+    let knots: Vec<(Real, Real)> = at.iter().map(|&l| (l - rest, tension(l))).collect();
+    Ok((rest, LoopLaw::new(&knots, true)?))
 }
 
-/// Sets `w`'s time step to its stability estimate or the loops' (with the safety factor of
-/// `p`), whichever is smaller, and prepares it; returns the step.
-pub fn set_time_step(w: &mut World<'_>, mut p: Params, loops: &[RingLoop]) -> Result<Real> {
+/// Adds `loops` to `w` as core ring loops (its loop buffers attached).
+pub fn add_loops(w: &mut World<'_>, loops: &[RingLoop]) -> ringnet_core::Result<()> {
+    for lp in loops {
+        let (rest, law) = core_law(&lp.pieces)?;
+        w.add_ring_loop(&lp.nodes, rest, law)?;
+    }
+    Ok(())
+}
+
+/// Sets `w`'s time step to its stability estimate (the loops' bound included, with the
+/// safety factor of `p`) and prepares it; returns the step.
+pub fn set_time_step(w: &mut World<'_>, mut p: Params) -> Result<Real> {
     p.dt = 1.0;
     w.set_params(p);
-    p.dt = w
-        .critical_dt()
-        .min(p.dt_safety * loop_critical_dt(w, loops));
+    p.dt = w.critical_dt();
     w.set_params(p);
     w.prepare()?;
     Ok(p.dt)
-}
-
-/// A time step the loops allow: a node between two strands of a loop pulled straight, with
-/// every piece engaged, against its mass (the same 2/ω bound as the bonds').
-fn loop_critical_dt(w: &World<'_>, loops: &[RingLoop]) -> Real {
-    let mut dt = Real::INFINITY;
-    for lp in loops {
-        let k: Real = lp.pieces.iter().map(|p| p.1).sum();
-        for &i in &lp.nodes {
-            let n = w.node(i as usize);
-            if n.motion == Motion::Free {
-                dt = dt.min(2.0 * (n.mass / (16.0 * k)).sqrt());
-            }
-        }
-    }
-    dt
 }
