@@ -161,12 +161,14 @@ pub fn calibrate(ring: &RingParams, single: &Curve, chain3: &Curve) -> Result<Li
         link_stretch: 0.0,
     };
     // The stretch: golden-section search on the chain's five bending points (the sum of
-    // squared log force ratios).
+    // squared log force ratios), pulled with the loop. With quarter chords instead, the side
+    // nodes float in the bending domain and now and then snap a chord taut: single-row force
+    // spikes that made the search, and so the law, depend on the time step.
     let (_, _, _, speed) = RIGS[1];
     let points = chain3.points();
     let mut misfit = |stretch: Real| -> Result<Real> {
         law.link_stretch = stretch;
-        let link = link_curve(ring, &law, Tension::Chords, (3, 1, speed), chain3)?.curve;
+        let link = link_curve(ring, &law, Tension::Loop, (3, 1, speed), chain3)?.curve;
         Ok(points[..5]
             .iter()
             .map(|&d| ((link.at(d).max(1.0)) / chain3.at(d)).ln().powi(2))

@@ -4,16 +4,16 @@
 //! link rings with sliding loops, through the same 0.35 s. Not a calibration: nothing here
 //! was fitted to the impact.
 //!
-//! How the sphere touches the link net matters, so the link net runs four ways
+//! How the sphere touches the link net matters, so the link net runs five ways
 //! ([`LinkContact`]): with capsules along the loop segments (when a loop pulls straight its
 //! two strands close onto one line, capsules of one ring that share no node lie along each
 //! other, and their contacts create energy), the same with each ring's capsules in a contact
-//! group of their own (`Bond::group`: they never touch each other), and with each node a
-//! contact sphere of the wire's capsule radius instead, with the peer's friction and
-//! without it (the sphere then falls through between the nodes: it is held by friction,
-//! not by the net's geometry). The loops are applied forces computed at the positions the
-//! coming drift gives, not a core element; the energy balance drifts by their boundary
-//! work's bookkeeping, first order in the time step.
+//! group of their own (`Bond::group`: they never touch each other; strands of neighbouring
+//! rings still do), the same with all the net's capsules in one group (only the sphere
+//! touches them: the rings are joined at their shared nodes), and with each node a contact
+//! sphere of the wire's capsule radius instead, with the peer's friction and without it
+//! (the sphere then falls through between the nodes: it is held by friction, not by the
+//! net's geometry). The loops are the core's ring loops, breaking at their cap.
 
 use crate::law::LinkLaw;
 use crate::ring_loop::{add_loops, ring_loop, set_time_step, RingLoop};
@@ -73,6 +73,10 @@ pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
         (
             "link rings, capsules grouped by ring",
             link(LinkContact::GroupedCapsules)?,
+        ),
+        (
+            "link rings, capsules in one group",
+            link(LinkContact::NetCapsules)?,
         ),
         ("link rings, node spheres", link(LinkContact::NodeSpheres)?),
         (
@@ -155,6 +159,10 @@ pub enum LinkContact {
     /// The same, each ring's capsules in a contact group of their own (they never touch
     /// each other; other rings' and the sphere they do).
     GroupedCapsules,
+    /// The same, all the net's capsules in one group: only the sphere touches them (rings
+    /// are joined at their shared link nodes, so ring–ring contact holds nothing the links
+    /// do not).
+    NetCapsules,
     /// Each node a sphere of the wire's capsule radius, with the peer's friction.
     NodeSpheres,
     /// The same without friction (net and sphere).
@@ -199,7 +207,7 @@ fn build_link_net(
     let ball_material = w.add_material(ball)?;
     let capsules = matches!(
         contact,
-        LinkContact::Capsules | LinkContact::GroupedCapsules
+        LinkContact::Capsules | LinkContact::GroupedCapsules | LinkContact::NetCapsules
     );
     let c = ring.capsule_radius();
     let ring_mass = ring.linear_density() * PI * ring.diameter_m;
@@ -267,8 +275,12 @@ fn build_link_net(
                     let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
                     let wire = BondSpec::MeshWire(contact_only());
                     let i = w.add_bond(a, b, wire, c, net_material)?;
-                    if contact == LinkContact::GroupedCapsules {
-                        w.bonds_mut()[i as usize].group = loops.len() as u32;
+                    match contact {
+                        LinkContact::GroupedCapsules => {
+                            w.bonds_mut()[i as usize].group = loops.len() as u32
+                        }
+                        LinkContact::NetCapsules => w.bonds_mut()[i as usize].group = 1,
+                        _ => {}
                     }
                 }
             }
