@@ -8,7 +8,11 @@
 //!   carries the same force. Its potential is `∫T dL`, and node `k` takes
 //!   `T·(û(k→k+1) + û(k→k−1))`, that potential's negative gradient.
 //! * [`LoopLaw`]: the tension as a piecewise-linear function of the extension `L − rest`
-//!   (slack below 0, tabulated knots, flat after the last, or broken there if `breaks`).
+//!   (slack below 0, tabulated knots, flat after the last, or broken there if `breaks`),
+//!   elastic (unloading along the same path) or plastic ([`LoopLaw::plastic`]: the law is
+//!   the envelope, and a loop unloads from the furthest extension it reached along a steeper
+//!   line). A two-node loop is a tension-only tabulated spring between its nodes (two
+//!   strands: `L = 2d`), which the link ring uses for its bending diameters.
 //! * [`LoopBuffers`]: the caller's memory, handed to a world with
 //!   [`crate::World::attach_ring_loops`] (`RingLoopStorage` on the host, feature `alloc`).
 //!
@@ -16,8 +20,10 @@
 //! user: four link nodes shared where rings hook, bending carried by bonds on the diameters,
 //! tension by the loop. Each loop writes its nodal forces into its own record and each node
 //! gathers them in loop order through its *loop incidence list*, as nodes gather bond loads:
-//! the sums do not depend on how the work is cut into threads. The law is elastic (a loop
-//! unloads along its loading path) and undamped.
+//! the sums do not depend on how the work is cut into threads. Loops are undamped. An elastic
+//! loop's potential is the law's integral; a plastic one keeps the work done on it
+//! (trapezoidal over each step's change of perimeter), its elastic part `T²/2k_u` and the
+//! rest as plastic dissipation.
 
 use crate::error::{Error, Result};
 use crate::real::{m, Real, Vec3};
@@ -42,12 +48,14 @@ pub(crate) mod entry {
 
 /// A loop's tension law: 0 while the extension `e = L − rest` is at most 0, linear from
 /// `(0, 0)` through the knots `(e, T)` (m, N), and the last knot's tension beyond it; if
-/// `breaks`, the loop breaks when `e` passes the last knot instead.
+/// `breaks`, the loop breaks when `e` passes the last knot instead. Plastic if `unload > 0`
+/// ([`LoopLaw::plastic`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct LoopLaw {
     knots: [(Real, Real); MAX_LOOP_KNOTS],
     count: u8,
     breaks: bool,
+    unload: Real,
 }
 
 /// What a loop law's table must be (the constraint of its [`Error::InvalidParameter`]).
@@ -80,7 +88,45 @@ impl LoopLaw {
             knots: table,
             count: knots.len() as u8,
             breaks,
+            unload: 0.0,
         })
+    }
+
+    /// The same law as a plastic envelope: from the furthest extension `e_max` reached, the
+    /// loop unloads (and reloads) along a line of slope `unload` times the steepest slope of
+    /// the law's pieces below `e_max` (`unload` ≥ 1, finite; else `InvalidParameter { name:
+    /// "ring_loop.unload", .. }`). A convex law so unloads as a bundle of wires that engage
+    /// one after another, each loading with its slope and unloading `unload` times stiffer.
+    pub fn plastic(mut self, unload: Real) -> Result<LoopLaw> {
+        if !(unload >= 1.0 && unload.is_finite()) {
+            return Err(Error::InvalidParameter {
+                name: "ring_loop.unload",
+                value: unload,
+                constraint: "must be finite and >= 1 (times the law's slope)",
+            });
+        }
+        self.unload = unload;
+        Ok(self)
+    }
+
+    /// Whether the law is plastic.
+    pub fn is_plastic(&self) -> bool {
+        self.unload > 0.0
+    }
+
+    /// The unloading slope from the furthest extension `reach`, N/m (0 below the first
+    /// knot's start, or for an elastic law).
+    pub fn unloading_slope(&self, reach: Real) -> Real {
+        let mut a = (0.0, 0.0);
+        let mut k: Real = 0.0;
+        for &b in self.knots() {
+            if !(reach > a.0) {
+                break;
+            }
+            k = k.max((b.1 - a.1) / (b.0 - a.0));
+            a = b;
+        }
+        self.unload * k
     }
 
     /// The knots.
@@ -115,8 +161,13 @@ impl LoopLaw {
         (a.1, energy + a.1 * (e - a.0))
     }
 
-    /// The steepest slope of the law, N/m.
+    /// The steepest slope of the law, N/m (unloading included).
     pub fn max_slope(&self) -> Real {
+        self.loading_slope() * self.unload.max(1.0)
+    }
+
+    /// The steepest slope of the law's pieces, N/m.
+    fn loading_slope(&self) -> Real {
         let mut a = (0.0, 0.0);
         let mut k: Real = 0.0;
         for &b in self.knots() {
@@ -148,6 +199,11 @@ pub struct RingLoop {
     pub(crate) broken: bool,
     /// The potential it held when it broke, J.
     pub(crate) released: Real,
+    /// A plastic loop's furthest extension, m, the work done on it and what its plastic
+    /// flow dissipated, J.
+    pub(crate) reach: Real,
+    pub(crate) work: Real,
+    pub(crate) dissipated: Real,
 }
 
 impl RingLoop {
@@ -160,6 +216,7 @@ impl RingLoop {
             knots: [(0.0, 0.0); MAX_LOOP_KNOTS],
             count: 0,
             breaks: false,
+            unload: 0.0,
         },
         force: [Vec3::ZERO; MAX_LOOP_NODES],
         length: 0.0,
@@ -167,6 +224,9 @@ impl RingLoop {
         energy: 0.0,
         broken: false,
         released: 0.0,
+        reach: 0.0,
+        work: 0.0,
+        dissipated: 0.0,
     };
 
     /// A loop through `nodes` (in order round the ring) of rest perimeter `rest` and law
@@ -198,9 +258,15 @@ impl RingLoop {
         self.length
     }
 
-    /// The potential `∫T dL` at the last update, J (0 once broken).
+    /// The potential at the last update, J (0 once broken): `∫T dL` for an elastic law,
+    /// the elastic part `T²/2k_u` for a plastic one.
     pub fn strain_energy(&self) -> Real {
         self.energy
+    }
+
+    /// What its plastic flow has dissipated, J (0 for an elastic law).
+    pub fn plastic_work(&self) -> Real {
+        self.dissipated
     }
 
     /// Whether it has broken.
@@ -227,18 +293,41 @@ impl RingLoop {
                 dir[k] = d * (1.0 / l);
             }
         }
+        let (length_before, tension_before) = (self.length, self.tension);
         self.length = length;
         let e = length - self.rest;
         if !self.broken && self.law.breaks && e > self.law.break_extension() {
             self.broken = true;
-            self.released = self.law.at(e).1;
+            self.released = if self.law.is_plastic() {
+                self.energy
+            } else {
+                self.law.at(e).1
+            };
         }
         if self.broken {
             (self.tension, self.energy) = (0.0, 0.0);
             self.force = [Vec3::ZERO; MAX_LOOP_NODES];
             return;
         }
-        (self.tension, self.energy) = self.law.at(e);
+        if self.law.is_plastic() {
+            self.reach = self.reach.max(e);
+            let k_u = self.law.unloading_slope(self.reach);
+            let envelope = self.law.at(e).0;
+            let unloading = self.law.at(self.reach).0 - k_u * (self.reach - e);
+            self.tension = envelope.min(unloading).max(0.0);
+            // The first update has no step behind it.
+            if length_before > 0.0 {
+                self.work += 0.5 * (tension_before + self.tension) * (length - length_before);
+            }
+            self.energy = if k_u > 0.0 {
+                0.5 * self.tension * self.tension / k_u
+            } else {
+                0.0
+            };
+            self.dissipated = self.work - self.energy;
+        } else {
+            (self.tension, self.energy) = self.law.at(e);
+        }
         for k in 0..n {
             self.force[k] = (dir[k] - dir[(k + n - 1) % n]) * self.tension;
         }
@@ -332,6 +421,49 @@ mod tests {
         assert!(LoopLaw::new(&[(1.0, 10.0), (1.0, 20.0)], false).is_err());
         assert!(LoopLaw::new(&[(1.0, 10.0), (2.0, 5.0)], false).is_err());
         assert!(LoopLaw::new(&[], false).is_err());
+    }
+
+    /// A plastic two-node loop (`L = 2d`) taken out, back, out again: it loads along the
+    /// envelope, unloads along `unload` × the steepest slope reached (here 2 × 30 N/m),
+    /// goes slack below that line, and rejoins the envelope where the line meets it.
+    #[test]
+    fn a_plastic_loop_unloads_along_the_steeper_line_and_rejoins_its_envelope() {
+        let law = LoopLaw::new(&[(1.0, 10.0), (2.0, 40.0)], false)
+            .unwrap()
+            .plastic(2.0)
+            .unwrap();
+        let mut lp = RingLoop::new(&[0, 1], 1.0, law);
+        // Moves the loop to extension `e` in steps of 1 mm (the work is trapezoidal over
+        // each update).
+        let mut now: Real = 0.0;
+        let mut to = |e: Real| {
+            let n = ((e - now).abs() * 1000.0).round() as i32;
+            for k in 1..=n {
+                let x = now + (e - now) * k as Real / n as Real;
+                lp.update(&[Vec3::ZERO, Vec3::new(0.5 * (1.0 + x), 0.0, 0.0)]);
+            }
+            now = e;
+            (lp.tension(), lp.plastic_work())
+        };
+        to(0.0);
+        let close = |a: Real, b: Real| (a - b).abs() < 1e-3;
+        assert!(close(to(1.5).0, 25.0));
+        assert_eq!(to(1.0).0, 0.0);
+        assert!(close(to(1.25).0, 10.0));
+        assert!(close(to(1.5).0, 25.0));
+        let (t, dissipated) = to(1.75);
+        assert!(close(t, 32.5));
+        // Work: the envelope to 1.5 (5 + 8.75), back and forth on the line (nothing net),
+        // on to 1.75 (7.1875); stored 32.5²/120; the rest dissipated.
+        let want = 5.0 + 8.75 + 7.1875 - 32.5 * 32.5 / 120.0;
+        assert!(
+            (dissipated - want).abs() < 1e-3,
+            "{dissipated} J, want {want} J"
+        );
+        assert!(LoopLaw::new(&[(1.0, 1.0)], false)
+            .unwrap()
+            .plastic(0.5)
+            .is_err());
     }
 
     /// Three nodes: one tension on every strand, each node pulled along the bisector of its

@@ -17,7 +17,7 @@ pub struct Energy {
     pub membrane_strain: Real,
     /// Dissipated by membrane damping (cumulative).
     pub dissipated_membrane: Real,
-    /// The ring loops' potential (`∫T dL`).
+    /// The ring loops' potential (`∫T dL`; a plastic loop's elastic part).
     pub loop_strain: Real,
     /// Elastic energy in contact springs.
     pub contact_strain: Real,
@@ -35,7 +35,7 @@ pub struct Energy {
     pub dissipated_global: Real,
     /// Dissipated by local (non-viscous) damping (cumulative).
     pub dissipated_local: Real,
-    /// Dissipated by plastic flow of brakes and beam hinges (cumulative).
+    /// Dissipated by plastic flow of brakes, beam hinges and plastic ring loops (cumulative).
     pub dissipated_plastic: Real,
     /// Strain energy that bonds and ring loops held when they broke, released with them
     /// (cumulative).
@@ -122,9 +122,10 @@ impl World<'_> {
             }
         }
         (e.membrane_strain, e.dissipated_membrane) = self.membrane_energy();
-        let (loop_strain, loop_released) = self.loop_energy();
+        let (loop_strain, loop_released, loop_plastic) = self.loop_energy();
         e.loop_strain = loop_strain;
         e.dissipated_fracture += loop_released;
+        e.dissipated_plastic += loop_plastic;
         for p in self.pairs() {
             e.dissipated_contact += p.dissipated;
             if p.touching {
@@ -168,6 +169,9 @@ impl World<'_> {
         }
         for lp in self.ring_loops() {
             d.u32(lp.broken as u32);
+            if lp.law.is_plastic() {
+                d.real(lp.reach);
+            }
         }
         for w in self.walls() {
             d.vec3(w.point);

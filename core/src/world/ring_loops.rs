@@ -116,18 +116,20 @@ impl World<'_> {
         executor.for_each(&mut blocks, &|b| loop_block(b, &c));
     }
 
-    /// The loops' potential and what broken loops released, J.
-    pub(super) fn loop_energy(&self) -> (Real, Real) {
-        let (mut strain, mut released) = (0.0, 0.0);
+    /// The loops' potential, what broken loops released and what plastic loops dissipated,
+    /// J.
+    pub(super) fn loop_energy(&self) -> (Real, Real, Real) {
+        let (mut strain, mut released, mut plastic) = (0.0, 0.0, 0.0);
         for lp in self.ring_loops() {
             strain += lp.energy;
             released += lp.released;
+            plastic += lp.dissipated;
         }
-        (strain, released)
+        (strain, released, plastic)
     }
 
     /// Adds to each node's mass-normalised stiffness the Gershgorin bound of its loops: the
-    /// law's steepest slope `k` times `|∇ₖL|·Σⱼ|∇ⱼL|` (each gradient at most 2, a node
+    /// law's steepest slope `k` (unloading included) times `|∇ₖL|·Σⱼ|∇ⱼL|` (each gradient at most 2, a node
     /// between two parallel strands), and the strands' geometric stiffness at the largest
     /// tension, `T·(1/l₋ + 1/l₊)` twice over, at the lengths now.
     pub(super) fn loop_stiffness(&mut self) {

@@ -36,7 +36,7 @@
 //! from `DIR/fine_<rig>/force_displacement.csv` of earlier `ringnet run`s of the rigs.
 //!
 //! Last, the calibrated loop ring meets an impact beside the fine ring ([`net`]: the peer
-//! net and sphere, about 15 s).
+//! net and sphere, about 10 s).
 //!
 //! ```sh
 //! cargo run --release -p ringnet-examples --example link_ring [DIR]
@@ -141,7 +141,7 @@ fn main() -> Result<()> {
         let (pf, pl) = (f.peak(), link.peak());
         println!(
             "  peak: fine {:.1} kN, link {:.1} kN, {:+.1} %; worst point {:.1} %; \
-             loops broken {} of {}",
+             loops broken {} of {} (diameters included)",
             pf / 1e3,
             pl / 1e3,
             100.0 * (pl / pf - 1.0),

@@ -114,7 +114,8 @@ fn run(
     build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<Vec<RingLoop>>,
 ) -> Result<Impact> {
     let mut storage = VecStorage::new(cap);
-    let mut loop_storage = RingLoopStorage::new((ROWS * COLUMNS) as usize);
+    // A ring's loop and its two diameters.
+    let mut loop_storage = RingLoopStorage::new(3 * (ROWS * COLUMNS) as usize);
     let mut p = Params::new(1e-6);
     p.max_contact_speed = CONTACT_SPEED_MPS;
     let mut w = World::new(storage.buffers(), p)?;
@@ -169,12 +170,12 @@ pub enum LinkContact {
     FrictionlessNodeSpheres,
 }
 
-/// Capacity of the link net: 5 nodes a ring at most, its bending pieces and capsules, every
-/// node a contact shape at most once.
+/// Capacity of the link net: 5 nodes a ring at most, its capsules, every node a contact
+/// shape at most once.
 fn link_capacity() -> Capacity {
     let rings = (ROWS * COLUMNS) as usize;
     let nodes = 5 * rings + 1;
-    let bonds = rings * (5 + 2 * crate::law::BEND_PIECES);
+    let bonds = rings * 5;
     Capacity {
         nodes,
         bonds,

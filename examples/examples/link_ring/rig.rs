@@ -1,8 +1,8 @@
 //! The link-node groups in the tensile rig: nodes, chords and diameters, and the pull.
 
 use crate::curve::Curve;
-use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, BEND_PIECES, TENSILE_PIECES};
-use crate::ring_loop::{add_loops, ring_loop, set_time_step, RingLoop, Tension};
+use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, TENSILE_PIECES};
+use crate::ring_loop::{add_loops, core_law, ring_loop, set_time_step, RingLoop, Tension};
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
@@ -18,7 +18,7 @@ use std::f64::consts::PI;
 const COLUMN_PITCH_OVER_D: Real = 0.25 / 0.3;
 /// Global damping of the rig, 1/s (the fine rig's).
 const DAMPING_PER_S: Real = 20.0;
-/// Hardening ratio of the bending wires: they load with slope kᵢ, unload with kᵢ/h.
+/// Hardening ratio of the bending law: it loads with slope kᵢ, unloads with kᵢ/h.
 const BEND_HARDENING: Real = 0.05;
 
 /// What a pull of a link-node group gave.
@@ -53,13 +53,14 @@ pub fn link_curve(
     let rings = (rows * cols) as usize;
     let cap = Capacity {
         nodes: 4 * rings + bars,
-        bonds: rings * (4 * TENSILE_PIECES + 2 * BEND_PIECES),
+        bonds: rings * 4 * TENSILE_PIECES,
         walls: 0,
         shapes: 4 * rings + bars,
         pairs: 64 * (4 * rings + bars),
     };
     let mut storage = VecStorage::new(cap);
-    let mut loop_storage = RingLoopStorage::new(rings);
+    // A ring's loop and its two diameters.
+    let mut loop_storage = RingLoopStorage::new(3 * rings);
     let mut p = Params::new(1e-6);
     p.gravity = Vec3::ZERO;
     p.global_damping = DAMPING_PER_S;
@@ -227,7 +228,7 @@ pub fn add_link_chords(
                 for pc in &law.tension {
                     let rest = half_path - 0.5 * pc.engage;
                     let k_chord = pc.slope * (0.5 * law.straight_rig) / half_path;
-                    pieces.push((a, b, rest, k_chord, piece_wire(pc.cap, 0.0)));
+                    pieces.push((a, b, rest, k_chord, piece_wire(pc.cap)));
                 }
             }
         }
@@ -245,39 +246,47 @@ type PieceBond = (u32, u32, Real, Real, MeshWireParams);
 /// whether it is a link to another ring.
 pub type LinkPoint = (u32, Real, bool);
 
-/// A piece's wire: elastic up to `cap` (`hardening` 0), or plastic from the start with
-/// that hardening ratio.
-fn piece_wire(cap: Real, hardening: Real) -> MeshWireParams {
+/// A chord piece's wire: elastic up to `cap`.
+fn piece_wire(cap: Real) -> MeshWireParams {
     MeshWireParams {
         young: 2e11,
         radius: 0.002,
         strands: 1.0,
-        yield_force: if hardening > 0.0 { 1.0 } else { cap },
-        hardening_ratio: hardening,
+        yield_force: cap,
+        hardening_ratio: 0.0,
         plateau_force: cap,
         bending_scale: 0.0,
         damping_ratio: 0.0,
     }
 }
 
-/// Adds the bending law on each diameter (its two link points): plastic (a bent ring
-/// stays bent), loading with the piece's slope, its stroke stretched at link ends.
+/// Adds the bending law on each diameter (its two link points) as a plastic two-node ring
+/// loop (two strands: perimeter `2d`, node force `2T`): loading with the pieces' slopes,
+/// unloading `1/BEND_HARDENING` times stiffer (a bent ring stays bent), its stroke stretched
+/// at link ends.
 pub fn add_bending(
     w: &mut World<'_>,
     law: &LinkLaw,
     diameters: &[(LinkPoint, LinkPoint)],
 ) -> ringnet_core::Result<()> {
-    let mut pieces: Vec<PieceBond> = Vec::new();
     for &((a, la, link_a), (b, lb, link_b)) in diameters {
         let straight = law.free_half() - la - lb;
         let f = 1.0 + 0.5 * law.link_stretch * (link_a as u8 + link_b as u8) as Real;
-        for pc in &law.bend {
-            let params = piece_wire(pc.cap, BEND_HARDENING);
-            let k = pc.slope / f / BEND_HARDENING;
-            pieces.push((a, b, straight - f * pc.engage, k, params));
-        }
+        let pieces: Vec<(Real, Real, Real)> = law
+            .bend
+            .iter()
+            .map(|pc| {
+                (
+                    2.0 * (straight - f * pc.engage),
+                    0.25 * pc.slope / f,
+                    0.5 * pc.cap,
+                )
+            })
+            .collect();
+        let (rest, loop_law) = core_law(&pieces, false)?;
+        w.add_ring_loop(&[a, b], rest, loop_law.plastic(1.0 / BEND_HARDENING)?)?;
     }
-    add_pieces(w, &pieces)
+    Ok(())
 }
 
 /// Adds the pieces as mesh wires without capsules; each piece's rest length and stiffness

@@ -45,10 +45,11 @@ pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> RingLoop {
 
 /// The core law of a loop's pieces: the rest perimeter where the first piece engages, and
 /// the tension `Σ clamp(kᵢ·(L − restᵢ), 0, capᵢ)` as knots at every piece's engagement and
-/// cap (piecewise linear between them: exact). The loop breaks past the last knot, where
-/// every piece is at its cap: the caps sum to the tension of a ring pulled straight at the
-/// fine ring's break load ([`crate::law::calibrate`]).
-pub fn core_law(pieces: &[(Real, Real, Real)]) -> ringnet_core::Result<(Real, LoopLaw)> {
+/// cap (piecewise linear between them: exact), breaking past the last knot if `breaks`.
+pub fn core_law(
+    pieces: &[(Real, Real, Real)],
+    breaks: bool,
+) -> ringnet_core::Result<(Real, LoopLaw)> {
     let rest = pieces.iter().map(|p| p.0).fold(Real::INFINITY, Real::min);
     let tension = |l: Real| -> Real {
         pieces
@@ -64,13 +65,15 @@ pub fn core_law(pieces: &[(Real, Real, Real)]) -> ringnet_core::Result<(Real, Lo
     at.sort_by(Real::total_cmp);
     at.dedup_by(|a, b| *a - *b < 1e-12);
     let knots: Vec<(Real, Real)> = at.iter().map(|&l| (l - rest, tension(l))).collect();
-    Ok((rest, LoopLaw::new(&knots, true)?))
+    Ok((rest, LoopLaw::new(&knots, breaks)?))
 }
 
-/// Adds `loops` to `w` as core ring loops (its loop buffers attached).
+/// Adds `loops` to `w` as core ring loops (its loop buffers attached). A loop breaks past
+/// its last knot, where every piece is at its cap: the caps sum to the tension of a ring
+/// pulled straight at the fine ring's break load ([`crate::law::calibrate`]).
 pub fn add_loops(w: &mut World<'_>, loops: &[RingLoop]) -> ringnet_core::Result<()> {
     for lp in loops {
-        let (rest, law) = core_law(&lp.pieces)?;
+        let (rest, law) = core_law(&lp.pieces, true)?;
         w.add_ring_loop(&lp.nodes, rest, law)?;
     }
     Ok(())

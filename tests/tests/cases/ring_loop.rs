@@ -151,6 +151,52 @@ fn a_free_loop_conserves_energy_and_momentum() {
     assert!(dp < tol(1e-12, 1e-4), "momentum moved {dp} kg·m/s");
 }
 
+/// A node thrown out from a fixed node on a plastic two-node loop (`L = 2d`), no damping: it
+/// stops where the envelope's integral has taken its kinetic energy K₀ (`∫₀^e_max T = K₀`),
+/// comes back along the unloading line with what that line stores, `T(e_max)²/2k_u`, flies
+/// through the slack loop and back and forth on that line for good. Closed form for the
+/// largest tension and the kinetic energy in the slack; 0.1 % for velocity Verlet's step
+/// error and the trapezoidal work at 1400 steps a period of the unloading line (both are
+/// second order: about 1e-6 here), and the balance (the plastic work counted) within 0.1 %
+/// of K₀.
+#[test]
+fn a_plastic_loop_keeps_what_its_unloading_line_stores() {
+    let law = LoopLaw::new(&[(1.0, 10.0), (2.0, 40.0)], false).unwrap();
+    let law = law.plastic(2.0).unwrap();
+    let (mass, k0) = (1.0, 20.0);
+    // 5 + 10x + 15x² = K₀ past the first knot; the unloading slope 2 × 30 N/m.
+    let x = (-10.0 + (100.0f64 + 60.0 * (k0 - 5.0)).sqrt()) / 30.0;
+    let (t_max, k_u) = (10.0 + 30.0 * x, 60.0);
+    let stored = t_max * t_max / (2.0 * k_u);
+    let period = 2.0 * std::f64::consts::PI * (mass / (4.0 * k_u)).sqrt();
+    let mut st = storage(2, 0, 0, 0, 0);
+    let mut ls = RingLoopStorage::new(1);
+    let mut w = loop_world(&mut st, &mut ls, params_no_gravity(period / 1400.0));
+    w.add_node(Node::new(v3(0.0, 0.0, 0.0), 0.0, 1.0, 1.0).with_motion(Motion::Fixed))
+        .unwrap();
+    let v0 = (2.0 * k0 / mass).sqrt();
+    w.add_node(Node::new(v3(0.5, 0.0, 0.0), 0.0, mass as Real, 1.0).with_velocity(v3(v0, 0.0, 0.0)))
+        .unwrap();
+    w.add_ring_loop(&[0, 1], 1.0, law).unwrap();
+    w.prepare().unwrap();
+    let e0 = w.energy().balance() as f64;
+    let (mut most_tension, mut slack_kinetic, mut worst) = (0.0f64, 0.0f64, 0.0f64);
+    for _ in 0..20000 {
+        w.step().unwrap();
+        let lp = w.ring_loops()[0];
+        most_tension = most_tension.max(lp.tension() as f64);
+        if lp.length() < 1.0 && most_tension > 0.0 {
+            slack_kinetic = w.energy().kinetic as f64;
+        }
+        worst = worst.max((w.energy().balance() as f64 - e0).abs());
+    }
+    assert!(rel(most_tension, t_max) < 1e-3, "largest tension {most_tension} N, want {t_max} N");
+    assert!(rel(slack_kinetic, stored) < 1e-3, "kinetic {slack_kinetic} J, want {stored} J");
+    assert!(worst < 1e-3 * k0, "balance moved {worst} J");
+    let plastic = w.energy().dissipated_plastic as f64;
+    assert!(rel(plastic, k0 - stored) < 1e-3, "dissipated {plastic} J, want {} J", k0 - stored);
+}
+
 /// A breaking loop pulled past its last knot by a force it cannot hold: it breaks once, its
 /// tension and forces are zero from then, the potential it held is released as fracture
 /// energy (between the law's potential at its last knot and that plus the last tension over
