@@ -11,8 +11,9 @@
 //! with `ringnet_core_f32::demo::reference_digest(steps)` computed here on the host.
 //!
 //! The coarse twin's timing binary (`ringnet-twin-timing`) runs under `-icount` and is held to
-//! its instruction bound per step, and to the host's digest; the mesh-panel twin's binary
-//! (`ringnet-mesh-twin`) logs the same `digest=` line for `demo::mesh_twin_digest(steps)`.
+//! its instruction bound per step, and to the host's digest, as the link twin's
+//! (`ringnet-link-twin`) is; the mesh-panel twin's binary (`ringnet-mesh-twin`) logs the
+//! same `digest=` line for `demo::mesh_twin_digest(steps)`.
 //!
 //! Needs `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target; `.ci/run`
 //! installs all three. A missing tool is a failure, not a skip.
@@ -306,5 +307,48 @@ fn parses_the_digest_line() {
     assert_eq!(
         json_string_field(r#"{"executable":"/a/b\\c","x":1}"#, "executable").as_deref(),
         Some(r"/a/b\c")
+    );
+}
+
+/// Bounds on the link twin's worst step after the first and on its mean step, in
+/// instructions (measured 2026-12-25: 137,000 at step 2,934 and 41,320; rustc 1.95 release
+/// build): 30 % above the measured figures, as the coarse twin's.
+const LINK_TWIN_WORST_STEP_BOUND: u64 = 178_000;
+const LINK_TWIN_MEAN_STEP_BOUND: u64 = 53_700;
+
+/// The link twin (`demo::build_link_twin`: a 2 × 2 net of link rings, ring loops through
+/// shared nodes, struck by a ball) on the Cortex-M4F under `qemu -icount shift=0` (40
+/// instructions a tick, checked by the coarse twin's test): its digest after the impact
+/// equals the host's f32 digest, and its worst and mean steps stay within their bounds.
+#[test]
+fn link_twin_matches_the_host_and_stays_within_its_instruction_bound() {
+    require_tool(QEMU);
+    require_tool(DEFMT_PRINT);
+    let elf = build_firmware_bin("ringnet-link-twin");
+    let text = run_on_qemu_with(&elf, &["-icount", "shift=0"]);
+    let twin = text
+        .lines()
+        .find(|l| l.contains("link_twin digest="))
+        .unwrap_or_else(|| panic!("no `link_twin` line in the output:\n{text}"))
+        .to_string();
+    let steps = number(&twin, "steps=") as u32;
+    assert_eq!(steps, ringnet_core_f32::demo::LINK_TWIN_STEPS);
+    let host = ringnet_core_f32::demo::link_twin_digest(steps).expect("host link twin");
+    assert_eq!(
+        number(&twin, "digest="),
+        host,
+        "firmware link twin digest differs from the host's f32 digest {host:#018x}: {twin}"
+    );
+    let worst = number(&twin, "worst_step_ticks=") * 40;
+    let mean = number(&twin, "mean_step_ticks=") * 40;
+    assert!(
+        worst <= LINK_TWIN_WORST_STEP_BOUND,
+        "the link twin's worst step takes {worst} instructions, bound \
+         {LINK_TWIN_WORST_STEP_BOUND}: {twin}"
+    );
+    assert!(
+        mean <= LINK_TWIN_MEAN_STEP_BOUND,
+        "the link twin's mean step takes {mean} instructions, bound \
+         {LINK_TWIN_MEAN_STEP_BOUND}: {twin}"
     );
 }

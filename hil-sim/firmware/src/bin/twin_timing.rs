@@ -26,6 +26,8 @@
 mod clock;
 #[path = "../runtime.rs"]
 mod runtime;
+#[path = "../step_timing.rs"]
+mod step_timing;
 
 use cortex_m_rt::entry;
 use cortex_m_semihosting::debug::{self, EXIT_SUCCESS};
@@ -33,6 +35,7 @@ use defmt_semihosting as _;
 use ringnet_core_f32::demo::{build_coarse, CoarseStorage, COARSE_DT, COARSE_STEPS};
 use ringnet_core_f32::{Error, Params, World};
 use runtime::{fail, halt};
+use step_timing::{time_steps, Timing};
 
 #[entry]
 fn main() -> ! {
@@ -88,41 +91,10 @@ fn count_down(n: u32) {
     }
 }
 
-/// What the twin's run measured, in SysTick ticks.
-struct Timing {
-    digest: u64,
-    /// The first step (model set-up: contact laws, shapes, the first neighbour list).
-    first: u32,
-    /// The largest of the other steps, and which step it was.
-    worst: u32,
-    worst_step: u32,
-    /// Mean over all steps.
-    mean: u32,
-}
-
-/// Steps the twin through its impact, timing every step. SysTick's interrupt stays off, so no
-/// exception is counted in a step.
+/// Steps the twin through its impact, timing every step.
 fn run() -> Result<Timing, Error> {
     let mut storage = CoarseStorage::new();
     let mut world = World::new(storage.buffers(), Params::new(COARSE_DT))?;
     build_coarse(&mut world)?;
-    let (mut first, mut worst, mut worst_step, mut total) = (0u32, 0u32, 0u32, 0u64);
-    for k in 0..COARSE_STEPS {
-        let start = clock::counter();
-        world.step()?;
-        let ticks = clock::elapsed(start, clock::counter());
-        if k == 0 {
-            first = ticks;
-        } else if ticks > worst {
-            (worst, worst_step) = (ticks, k);
-        }
-        total += ticks as u64;
-    }
-    Ok(Timing {
-        digest: world.digest(),
-        first,
-        worst,
-        worst_step,
-        mean: (total / COARSE_STEPS as u64) as u32,
-    })
+    time_steps(&mut world, COARSE_STEPS)
 }

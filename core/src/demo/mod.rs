@@ -18,8 +18,16 @@
 //!   harden): the wire law's elastic, plastic and hardening branches take part
 //!   (`docs/hil.md`, "The mesh-panel twin").
 //!
-//! Both are a [`CornerHeldNet`], the fixture of a ring net held at its corners and hit by a
-//! ball, which the host's peer benchmark and the thread-count test build too.
+//! * The **link twin** ([`link_twin`]): a 2 × 2 net of link rings (ring loops through shared
+//!   link nodes) struck by a steel ball: the ring loop's elastic, plastic and breaking laws
+//!   on the firmware.
+//!
+//! The first two are a [`CornerHeldNet`], the fixture of a ring net held at its corners and
+//! hit by a ball, which the host's peer benchmark and the thread-count test build too.
+
+mod link_twin;
+
+pub use link_twin::*;
 
 use crate::contact::Material;
 use crate::error::Result;
