@@ -47,6 +47,22 @@ pub struct MeshWireParams {
 }
 
 impl MeshWireParams {
+    /// A wire of no stiffness worth counting (1 Pa on a 1 mm radius: 3e-6 N of force per unit
+    /// strain), no bending, never yielding: a contact capsule along a segment whose loads
+    /// another element carries (a ring loop's, `crate::ring_loop`).
+    pub fn contact_only() -> Self {
+        MeshWireParams {
+            young: 1.0,
+            radius: 1e-3,
+            strands: 1.0,
+            yield_force: 1e12,
+            hardening_ratio: 0.0,
+            plateau_force: 1e12,
+            bending_scale: 0.0,
+            damping_ratio: 0.0,
+        }
+    }
+
     /// Steel wire of radius `r` (E 200 GPa), yield at 80 % of a 5 kN plateau, hardening 5 %,
     /// no bending, undamped.
     pub fn steel(radius: Real) -> Self {

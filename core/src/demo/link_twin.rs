@@ -158,7 +158,7 @@ pub fn build_link_twin(world: &mut World<'_>) -> Result<()> {
             world.add_ring_loop(&[a, b], 4.0 * h, bending)?;
         }
         for k in 0..4 {
-            let capsule = BondSpec::MeshWire(contact_only());
+            let capsule = BondSpec::MeshWire(MeshWireParams::contact_only());
             let i = world.add_bond(round[k], round[(k + 1) % 4], capsule, c, steel)?;
             world.bonds_mut()[i as usize].group = 1;
         }
@@ -172,21 +172,6 @@ pub fn build_link_twin(world: &mut World<'_>) -> Result<()> {
     ball.vel = Vec3::new(0.0, 0.0, -LINK_TWIN_BALL_SPEED_MPS);
     world.add_node(ball)?;
     Ok(())
-}
-
-/// A wire of no stiffness worth counting (1 Pa on a 1 mm radius), no bending: a contact
-/// capsule along a loop segment.
-fn contact_only() -> MeshWireParams {
-    MeshWireParams {
-        young: 1.0,
-        radius: 1e-3,
-        strands: 1.0,
-        yield_force: 1e12,
-        hardening_ratio: 0.0,
-        plateau_force: 1e12,
-        bending_scale: 0.0,
-        damping_ratio: 0.0,
-    }
 }
 
 /// Runs the link twin for `steps` steps and returns its digest.

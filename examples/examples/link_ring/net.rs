@@ -274,7 +274,7 @@ fn build_link_net(
             if capsules {
                 for k in 0..round.len() {
                     let (a, b) = (round[k].0, round[(k + 1) % round.len()].0);
-                    let wire = BondSpec::MeshWire(contact_only());
+                    let wire = BondSpec::MeshWire(MeshWireParams::contact_only());
                     let i = w.add_bond(a, b, wire, c, net_material)?;
                     match contact {
                         LinkContact::GroupedCapsules => {
@@ -297,19 +297,4 @@ fn build_link_net(
     // The sphere 1 mm above the wire.
     ringnet_examples::add_peer_sphere(w, peer, (ROWS, COLUMNS, PITCH), c + 0.001, ball_material)?;
     Ok(loops)
-}
-
-/// A wire of no stiffness worth counting (1 Pa on a 1 mm radius: 2e-5 N/m), no bending: a
-/// contact capsule along a loop segment.
-fn contact_only() -> MeshWireParams {
-    MeshWireParams {
-        young: 1.0,
-        radius: 1e-3,
-        strands: 1.0,
-        yield_force: 1e12,
-        hardening_ratio: 0.0,
-        plateau_force: 1e12,
-        bending_scale: 0.0,
-        damping_ratio: 0.0,
-    }
 }

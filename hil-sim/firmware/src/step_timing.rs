@@ -3,6 +3,7 @@
 //! mean, in ticks (40 instructions a tick under `qemu -icount shift=0`).
 
 use crate::clock;
+use crate::runtime::fail;
 use ringnet_core_f32::{Error, World};
 
 /// What a timed run measured, in SysTick ticks.
@@ -39,4 +40,27 @@ pub fn time_steps(world: &mut World<'_>, steps: u32) -> Result<Timing, Error> {
         worst_step,
         mean: (total / steps.max(1) as u64) as u32,
     })
+}
+
+/// Logs a timed run of twin `name` over `steps` steps as one line (`<name> digest=…
+/// steps=… first_step_ticks=… worst_step_ticks=… worst_step=… mean_step_ticks=…
+/// precision=…`, which `tests/tests/firmware_qemu.rs` parses), or its error and fails.
+pub fn report(name: &str, steps: u32, run: Result<Timing, Error>) {
+    match run {
+        Ok(t) => defmt::println!(
+            "{=str} digest={=u64:#018x} steps={=u32} first_step_ticks={=u32} worst_step_ticks={=u32} worst_step={=u32} mean_step_ticks={=u32} precision={=str}",
+            name,
+            t.digest,
+            steps,
+            t.first,
+            t.worst,
+            t.worst_step,
+            t.mean,
+            ringnet_core_f32::real::PRECISION
+        ),
+        Err(e) => {
+            defmt::println!("error: {=str} failed: {}", name, e);
+            fail("twin failed")
+        }
+    }
 }

@@ -30,28 +30,13 @@ use ringnet_core_f32::demo::{
 };
 use ringnet_core_f32::{Error, World};
 use runtime::{fail, halt};
-use step_timing::{time_steps, Timing};
+use step_timing::{report, time_steps, Timing};
 
 #[entry]
 fn main() -> ! {
     let mut cp = cortex_m::Peripherals::take().unwrap_or_else(|| fail("peripherals taken twice"));
     clock::start_counter(&mut cp.SYST);
-    match run() {
-        Ok(t) => defmt::println!(
-            "link_twin digest={=u64:#018x} steps={=u32} first_step_ticks={=u32} worst_step_ticks={=u32} worst_step={=u32} mean_step_ticks={=u32} precision={=str}",
-            t.digest,
-            LINK_TWIN_STEPS,
-            t.first,
-            t.worst,
-            t.worst_step,
-            t.mean,
-            ringnet_core_f32::real::PRECISION
-        ),
-        Err(e) => {
-            defmt::println!("error: link twin failed: {}", e);
-            fail("link twin failed")
-        }
-    }
+    report("link_twin", LINK_TWIN_STEPS, run());
     debug::exit(EXIT_SUCCESS);
     halt()
 }

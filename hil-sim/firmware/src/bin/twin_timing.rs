@@ -35,7 +35,7 @@ use defmt_semihosting as _;
 use ringnet_core_f32::demo::{build_coarse, CoarseStorage, COARSE_DT, COARSE_STEPS};
 use ringnet_core_f32::{Error, Params, World};
 use runtime::{fail, halt};
-use step_timing::{time_steps, Timing};
+use step_timing::{report, time_steps, Timing};
 
 #[entry]
 fn main() -> ! {
@@ -49,22 +49,7 @@ fn main() -> ! {
         2 * LOOP_ITERATIONS,
         ticks
     );
-    match run() {
-        Ok(t) => defmt::println!(
-            "coarse_twin digest={=u64:#018x} steps={=u32} first_step_ticks={=u32} worst_step_ticks={=u32} worst_step={=u32} mean_step_ticks={=u32} precision={=str}",
-            t.digest,
-            COARSE_STEPS,
-            t.first,
-            t.worst,
-            t.worst_step,
-            t.mean,
-            ringnet_core_f32::real::PRECISION
-        ),
-        Err(e) => {
-            defmt::println!("error: coarse twin failed: {}", e);
-            fail("coarse twin failed")
-        }
-    }
+    report("coarse_twin", COARSE_STEPS, run());
     debug::exit(EXIT_SUCCESS);
     halt()
 }
