@@ -315,15 +315,18 @@ impl RingLoop {
             let envelope = self.law.at(e).0;
             let unloading = self.law.at(self.reach).0 - k_u * (self.reach - e);
             self.tension = envelope.min(unloading).max(0.0);
-            // The first update has no step behind it.
-            if length_before > 0.0 {
-                self.work += 0.5 * (tension_before + self.tension) * (length - length_before);
-            }
             self.energy = if k_u > 0.0 {
                 0.5 * self.tension * self.tension / k_u
             } else {
                 0.0
             };
+            // The first update has no step behind it: a loop built stretched holds its
+            // elastic part and has dissipated nothing.
+            if length_before > 0.0 {
+                self.work += 0.5 * (tension_before + self.tension) * (length - length_before);
+            } else {
+                self.work = self.energy;
+            }
             self.dissipated = self.work - self.energy;
         } else {
             (self.tension, self.energy) = self.law.at(e);
