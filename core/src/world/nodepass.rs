@@ -4,9 +4,10 @@
 //! Each node reads its loads itself, through its *incidence lists* (caller storage,
 //! [`crate::Buffers`]): the bonds it is an end of, in bond order, built once by
 //! [`crate::World::prepare`], its membrane elements, in element order (triangles, then
-//! hinges), and its ring loops, in loop order, built there too, and the pair ends it takes, in pair order, built with every
-//! neighbour list. A node therefore adds the same values in the same order whatever the
-//! blocks, and needs nothing from any other node, so the pass runs on any number of threads.
+//! hinges), and its ring loops, in loop order, built there too, and the pair ends it takes,
+//! in pair order, built with every neighbour list. A node therefore adds the same values in
+//! the same order whatever the blocks, and needs nothing from any other node, so the pass
+//! runs on any number of threads.
 //!
 //! A node adds what global damping took from it and what its prescribed motion or applied
 //! loads fed in to its own running totals; whether a node went non-finite is a flag whose

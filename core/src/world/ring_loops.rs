@@ -128,10 +128,10 @@ impl World<'_> {
         (strain, released, plastic)
     }
 
-    /// Adds to each node's mass-normalised stiffness the Gershgorin bound of its loops: the
-    /// law's steepest slope `k` (unloading included) times `|∇ₖL|·Σⱼ|∇ⱼL|` (each gradient at most 2, a node
-    /// between two parallel strands), and the strands' geometric stiffness at the largest
-    /// tension, `T·(1/l₋ + 1/l₊)` twice over, at the lengths now.
+    /// Adds to each node's mass-normalised stiffness the Gershgorin bound of its loops:
+    /// the law's steepest slope `k` (unloading included) times `|∇ₖL|·Σⱼ|∇ⱼL|` (each
+    /// gradient at most 2, a node between two parallel strands), and the strands' geometric
+    /// stiffness at the largest tension, `T·(1/l₋ + 1/l₊)` twice over, at the lengths now.
     pub(super) fn loop_stiffness(&mut self) {
         let st = &self.loops;
         let c = &self.nodes;
