@@ -17,8 +17,8 @@
 //!   [`crate::World::attach_ring_loops`] (`RingLoopStorage` on the host, feature `alloc`).
 //!
 //! The coarse link-node ring of the calibration study (`examples/examples/link_ring`) is its
-//! user: four link nodes shared where rings hook, bending carried by bonds on the diameters,
-//! tension by the loop. Each loop writes its nodal forces into its own record and each node
+//! user: four link nodes shared where rings hook, tension carried by a loop through them,
+//! bending by a plastic two-node loop on each diameter. Each loop writes its nodal forces into its own record and each node
 //! gathers them in loop order through its *loop incidence list*, as nodes gather bond loads:
 //! the sums do not depend on how the work is cut into threads. Loops are undamped. An elastic
 //! loop's potential is the law's integral; a plastic one keeps the work done on it
@@ -117,6 +117,11 @@ impl LoopLaw {
     /// The unloading slope from the furthest extension `reach`, N/m (0 below the first
     /// knot's start, or for an elastic law).
     pub fn unloading_slope(&self, reach: Real) -> Real {
+        self.unload * self.steepest_below(reach)
+    }
+
+    /// The steepest slope of the law's pieces that start below extension `reach`, N/m.
+    fn steepest_below(&self, reach: Real) -> Real {
         let mut a = (0.0, 0.0);
         let mut k: Real = 0.0;
         for &b in self.knots() {
@@ -126,7 +131,7 @@ impl LoopLaw {
             k = k.max((b.1 - a.1) / (b.0 - a.0));
             a = b;
         }
-        self.unload * k
+        k
     }
 
     /// The knots.
@@ -163,18 +168,7 @@ impl LoopLaw {
 
     /// The steepest slope of the law, N/m (unloading included).
     pub fn max_slope(&self) -> Real {
-        self.loading_slope() * self.unload.max(1.0)
-    }
-
-    /// The steepest slope of the law's pieces, N/m.
-    fn loading_slope(&self) -> Real {
-        let mut a = (0.0, 0.0);
-        let mut k: Real = 0.0;
-        for &b in self.knots() {
-            k = k.max((b.1 - a.1) / (b.0 - a.0));
-            a = b;
-        }
-        k
+        self.steepest_below(Real::INFINITY) * self.unload.max(1.0)
     }
 
     /// The largest tension, N.
