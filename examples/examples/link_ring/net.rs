@@ -16,7 +16,7 @@
 //! net's geometry). The loops are the core's ring loops, breaking at their cap.
 
 use crate::law::LinkLaw;
-use crate::ring_loop::{add_loops, ring_loop, set_time_step, RingLoop};
+use crate::ring_loop::{add_loops, ring_loop, set_time_step, LoopPieces};
 use anyhow::Result;
 use ringnet_core::bond::MeshWireParams;
 use ringnet_core::demo::CornerHeldNet;
@@ -111,7 +111,7 @@ pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
 /// estimate for [`DURATION_S`] and measures the sphere (the last node).
 fn run(
     cap: Capacity,
-    build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<Vec<RingLoop>>,
+    build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<Vec<LoopPieces>>,
 ) -> Result<Impact> {
     let mut storage = VecStorage::new(cap);
     // A ring's loop and its two diameters.
@@ -196,7 +196,7 @@ fn build_link_net(
     law: &LinkLaw,
     peer: &CornerHeldNet,
     contact: LinkContact,
-) -> ringnet_core::Result<Vec<RingLoop>> {
+) -> ringnet_core::Result<Vec<LoopPieces>> {
     let (mut net, mut ball) = (
         peer.net_material,
         peer.ball_material.unwrap_or(peer.net_material),

@@ -2,7 +2,7 @@
 
 use crate::curve::Curve;
 use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, TENSILE_PIECES};
-use crate::ring_loop::{add_loops, core_law, ring_loop, set_time_step, RingLoop, Tension};
+use crate::ring_loop::{add_loops, core_law, ring_loop, set_time_step, LoopPieces, Tension};
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
@@ -91,11 +91,13 @@ pub fn link_curve(
             curve.disp.push(d);
             curve.force.push(f);
         }
-        // Loops break: pulled on to the first break (the group's break load), at most
+        // Wire loops break: pulled on to the first break (the group's break load), at most
         // BREAK_REACH_M further.
-        let unbroken = !w.ring_loops().iter().any(|l| l.is_broken());
-        if d > d_end && (loops.is_empty() || !unbroken || d > d_end + BREAK_REACH_M) {
-            break;
+        if d > d_end {
+            let broke = w.ring_loops().iter().any(|l| l.is_broken());
+            if loops.is_empty() || broke || d > d_end + BREAK_REACH_M {
+                break;
+            }
         }
     }
     let lps = w.ring_loops();
@@ -206,7 +208,7 @@ pub fn add_link_chords(
     law: &LinkLaw,
     rounds: &Rounds,
     tension: Tension,
-) -> Result<Vec<RingLoop>> {
+) -> Result<Vec<LoopPieces>> {
     // The straight length between two link points is the rig's, corrected by the
     // difference in what they wrap; a quarter chord is half that of a link point's path to
     // the opposite one through the chord's other end (a pull across the ring does not wrap

@@ -19,7 +19,7 @@ pub enum Tension {
 
 /// A ring's wire as a loop through its link nodes (E, N, W, S): pieces of (rest perimeter,
 /// m; stiffness on the perimeter, N/m; cap on the tension, N), summed by [`core_law`].
-pub struct RingLoop {
+pub struct LoopPieces {
     pub nodes: Vec<u32>,
     pub pieces: Vec<(Real, Real, Real)>,
 }
@@ -27,10 +27,10 @@ pub struct RingLoop {
 /// The loop of one ring: straight, its perimeter is twice the straight length across it,
 /// less twice each link point's wrap; a ring pulled straight is two strands, so the ring's
 /// slope is four times the perimeter's and its force twice the tension.
-pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> RingLoop {
+pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> LoopPieces {
     let perimeter = 2.0 * law.free_half() - 2.0 * round.iter().map(|r| r.1).sum::<Real>();
     let rig_perimeter = 2.0 * law.straight_rig;
-    RingLoop {
+    LoopPieces {
         nodes: round.iter().map(|r| r.0).collect(),
         pieces: law
             .tension
@@ -71,7 +71,7 @@ pub fn core_law(
 /// Adds `loops` to `w` as core ring loops (its loop buffers attached). A loop breaks past
 /// its last knot, where every piece is at its cap: the caps sum to the tension of a ring
 /// pulled straight at the fine ring's break load ([`crate::law::calibrate`]).
-pub fn add_loops(w: &mut World<'_>, loops: &[RingLoop]) -> ringnet_core::Result<()> {
+pub fn add_loops(w: &mut World<'_>, loops: &[LoopPieces]) -> ringnet_core::Result<()> {
     for lp in loops {
         let (rest, law) = core_law(&lp.pieces, true)?;
         w.add_ring_loop(&lp.nodes, rest, law)?;
