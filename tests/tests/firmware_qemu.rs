@@ -168,6 +168,14 @@ fn field<'a>(line: &'a str, key: &str) -> &'a str {
     line[start..].split_whitespace().next().unwrap_or("")
 }
 
+/// The first line of the firmware's log `text` that contains `prefix`.
+fn line_with(text: &str, prefix: &str) -> String {
+    text.lines()
+        .find(|l| l.contains(prefix))
+        .unwrap_or_else(|| panic!("no `{prefix}` line in the output:\n{text}"))
+        .to_string()
+}
+
 /// The field `key` of `line` as a number (decimal, or hexadecimal after `0x`).
 fn number(line: &str, key: &str) -> u64 {
     let text = field(line, key);
@@ -232,19 +240,13 @@ fn coarse_twin_matches_the_host_and_stays_within_its_instruction_bound() {
     require_tool(DEFMT_PRINT);
     let elf = build_firmware_bin("ringnet-twin-timing");
     let text = run_on_qemu_with(&elf, &["-icount", "shift=0"]);
-    let line = |prefix: &str| {
-        text.lines()
-            .find(|l| l.contains(prefix))
-            .unwrap_or_else(|| panic!("no `{prefix}` line in the output:\n{text}"))
-            .to_string()
-    };
-    let check = line("tick_check");
+    let check = line_with(&text, "tick_check");
     assert_eq!(
         number(&check, "ticks=") * 40,
         number(&check, "loop_instructions="),
         "SysTick does not count 40 instructions a tick under -icount shift=0: {check}"
     );
-    let twin = line("coarse_twin");
+    let twin = line_with(&text, "coarse_twin");
     let steps = number(&twin, "steps=") as u32;
     let host = ringnet_core_f32::demo::coarse_digest(steps).expect("host coarse twin");
     assert_eq!(
@@ -326,11 +328,7 @@ fn link_twin_matches_the_host_and_stays_within_its_instruction_bound() {
     require_tool(DEFMT_PRINT);
     let elf = build_firmware_bin("ringnet-link-twin");
     let text = run_on_qemu_with(&elf, &["-icount", "shift=0"]);
-    let twin = text
-        .lines()
-        .find(|l| l.contains("link_twin digest="))
-        .unwrap_or_else(|| panic!("no `link_twin` line in the output:\n{text}"))
-        .to_string();
+    let twin = line_with(&text, "link_twin digest=");
     let steps = number(&twin, "steps=") as u32;
     assert_eq!(steps, ringnet_core_f32::demo::LINK_TWIN_STEPS);
     let host = ringnet_core_f32::demo::link_twin_digest(steps).expect("host link twin");
