@@ -15,6 +15,8 @@ fn shipped_scenarios_are_valid() {
         "rockfall_test2",
         "rockfall_test1_straight_rope",
         "rockfall_test2_straight_rope",
+        "rockfall_test1_link",
+        "rockfall_test2_link",
         "ring_tensile",
         "flume_rigid",
         "flume_embankment",

@@ -31,8 +31,11 @@ pub enum RingModel {
     /// default).
     #[default]
     Fine,
-    /// The calibrated coarse ring of [`CoarseRing`].
+    /// The octagon of [`CoarseRing`] (its factors not calibrated yet).
     Coarse,
+    /// The link ring of [`super::link_ring`]: four link nodes shared where rings hook, its
+    /// wire and diameters as ring loops with the law calibrated in the tensile rig.
+    Link,
 }
 
 /// The coarse ring's node count and calibration factors.

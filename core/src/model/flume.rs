@@ -25,6 +25,8 @@
 //!   barrier stands at the foot of the flume", and a plate running on under the net would
 //!   pinch the net between boulder and plate, a contact the real rig does not have.
 
+use super::link_net::add_link_net;
+use super::link_ring::LinkRingLaw;
 use super::net::{add_net, NetIndex};
 pub use super::procedure::Procedure;
 use super::ring;
@@ -164,7 +166,13 @@ pub mod tags {
 pub fn capacity(p: &RockfallParams) -> Capacity {
     // Saturating: this may run on unchecked parameters (check() refuses them afterwards).
     let rings = (p.net.rows.min(10_000) as usize) * (p.net.columns.min(10_000) as usize);
-    let ring_nodes = rings.min(10_000) * p.ring.node_count().min(1000) as usize;
+    // A link net's nodes are shared: fewer than 4 a ring but for the perimeter's.
+    let ring_nodes = rings.min(10_000) * p.ring.node_count().min(1000) as usize
+        + if p.ring.is_link() {
+            2 * perimeter_count(&p.net)
+        } else {
+            0
+        };
     let perimeter = perimeter_count(&p.net);
     let loops = (perimeter + 4) * 8;
     // Rope: perimeter legs plus the corner legs, generously.
@@ -182,6 +190,30 @@ pub fn capacity(p: &RockfallParams) -> Capacity {
         walls: 4,
         shapes: bonds + 1,
         pairs: 24 * nodes + 1024,
+    }
+}
+
+/// The side ([`super::link_net::EAST`] … `SOUTH`) where perimeter ring (row, col) holds its
+/// shackle: the bottom row at its bottom, the top row at its top, the side rings at their
+/// outer side (a net of at least two rows).
+pub fn shackle_side(net: &NetParams, row: u32, col: u32) -> Option<u32> {
+    use super::link_net::{EAST, NORTH, SOUTH, WEST};
+    match (row, col) {
+        (0, _) => Some(SOUTH),
+        (r, _) if r + 1 == net.rows => Some(NORTH),
+        (_, c) if c + 1 == net.columns => Some(EAST),
+        (_, 0) => Some(WEST),
+        _ => None,
+    }
+}
+
+/// Ring loops a rockfall model needs (those of a link net; 0 for bead rings).
+pub fn loop_capacity(p: &RockfallParams) -> usize {
+    if p.ring.is_link() {
+        let rings = (p.net.rows.min(10_000) as usize) * (p.net.columns.min(10_000) as usize);
+        super::link_net::LOOPS_PER_RING as usize * rings
+    } else {
+        0
     }
 }
 
@@ -262,6 +294,9 @@ pub fn boulder_node(b: &BoulderParams, frame: &RigFrame, granite: u8) -> Node {
 /// Checks the parameters that the core's own checks do not see.
 pub fn check(p: &RockfallParams) -> Result<()> {
     ring::check(&p.ring)?;
+    if p.ring.is_link() {
+        super::link_ring::check(&p.ring)?;
+    }
     p.procedure.check()?;
     super::net::check(&p.net, &p.ring)?;
     let bad = |name: &'static str, value: Real, constraint: &'static str| {
@@ -398,7 +433,22 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
     let row0 = p.flume.bottom_rope_height_m + offset + r;
     let pitch = super::net::column_pitch(&p.net, &p.ring);
     let origin = ax.at(-0.5 * (cols - 1) as Real * pitch, row0, 0.0);
-    let net = add_net(world, origin, &ax, &p.net, &p.ring, steel, 0)?;
+    let net = if p.ring.is_link() {
+        // The wire loses a shackle rod's wrap where a shackle holds a perimeter ring.
+        let rod = LinkRingLaw::rod_loss(&p.ring, p.shackle.rod_radius_m);
+        let wrap = |row, col, side| {
+            let held = shackle_side(&p.net, row, col) == Some(side);
+            if held {
+                rod
+            } else {
+                0.0
+            }
+        };
+        let law = &super::link_ring::CALIBRATED;
+        add_link_net(world, origin, &ax, &p.net, &p.ring, law, steel, 0, wrap)?
+    } else {
+        add_net(world, origin, &ax, &p.net, &p.ring, steel, 0)?
+    };
 
     // Shackles, in rope order: bottom row left to right, right side upwards, top row right to
     // left, left side downwards; corner hoops between the sides.
@@ -426,7 +476,22 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
                        outward: Vec3|
      -> Result<()> {
         let id = net.ring_id(row, col);
-        let at = ring::point(net.center(row, col), &ax, &p.ring, radians(phi_deg));
+        let at = if p.ring.is_link() {
+            // The shackle's inner rod sits in the wedge the ring's two capsules make at its
+            // edge node: as far in as clears both (a bead ring's round wire needs only the
+            // rod's and the wire's radii and the clearance).
+            let side = (phi_deg / 90.0) as u32;
+            let node = world.position(net.side_node(id, side) as usize);
+            let need = p.ring.capsule_radius() + p.shackle.rod_radius_m + super::rope::CLEARANCE_M;
+            let sin_min = [1, 3]
+                .map(|k| world.position(net.side_node(id, side + k) as usize) - node)
+                .iter()
+                .map(|d| d.normalize().cross(outward).length())
+                .fold(1.0, Real::min);
+            node - outward * (need / sin_min - need)
+        } else {
+            ring::point(net.center(row, col), &ax, &p.ring, radians(phi_deg))
+        };
         let (idx, rope_point) = add_shackle(
             world,
             at,

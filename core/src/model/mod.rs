@@ -12,6 +12,8 @@
 pub mod coarse;
 pub mod flume;
 pub mod granular_flume;
+pub mod link_net;
+pub mod link_ring;
 pub mod membrane;
 pub mod mesh;
 pub mod mesh_rigs;

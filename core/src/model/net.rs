@@ -33,6 +33,13 @@ pub struct NetIndex {
     pub column_pitch: Real,
     /// Row pitch, m.
     pub row_pitch: Real,
+    /// Nodes of the net (from `first_node`).
+    pub node_count: u32,
+    /// Bonds of the net (from `first_bond`): ring bonds, or a link net's capsules.
+    pub bond_count: u32,
+    /// The first ring loop of a link net ([`super::link_net`]: ring `id`'s wire is loop
+    /// `first_loop + 3·id`, its E–W and N–S diameters the next two); `None` for bead rings.
+    pub first_loop: Option<u32>,
 }
 
 impl NetIndex {
@@ -40,7 +47,8 @@ impl NetIndex {
     pub fn ring_id(&self, row: u32, column: u32) -> u32 {
         row * self.columns + column
     }
-    /// Node and bond ranges of ring `id`.
+    /// Node and bond ranges of bead ring `id` (fine or coarse; a link net's rings share
+    /// their nodes: [`NetIndex::side_node`]).
     pub fn ring(&self, id: u32) -> RingIndex {
         RingIndex {
             first_node: self.first_node + id * self.nodes_per_ring,
@@ -54,11 +62,22 @@ impl NetIndex {
     }
     /// All net nodes.
     pub fn nodes(&self) -> core::ops::Range<u32> {
-        self.first_node..self.first_node + self.rings() * self.nodes_per_ring
+        self.first_node..self.first_node + self.node_count
     }
     /// Bond range of all rings (each ring's bonds follow its nodes).
     pub fn bonds(&self) -> core::ops::Range<u32> {
-        self.first_bond..self.first_bond + self.rings() * self.nodes_per_ring
+        self.first_bond..self.first_bond + self.bond_count
+    }
+    /// The node of ring `id` on side `side` (0 E, 1 N, 2 W, 3 S, along the net's axes): a
+    /// link ring's node there, or a bead ring's node at φ = side·90°.
+    pub fn side_node(&self, id: u32, side: u32) -> u32 {
+        match self.first_loop {
+            Some(_) => super::link_net::side_node(self, id, side),
+            None => {
+                let r = self.ring(id);
+                r.first_node + (side % 4) * r.count / 4
+            }
+        }
     }
     /// Centre of ring (row, column) as built, m.
     pub fn center(&self, row: u32, column: u32) -> Vec3 {
@@ -194,6 +213,9 @@ pub fn add_net(
         axes: *axes,
         column_pitch: column_pitch(p, ring),
         row_pitch: ring.diameter_m * (1.0 - p.slack),
+        node_count: p.rows * p.columns * ring.node_count(),
+        bond_count: p.rows * p.columns * ring.node_count(),
+        first_loop: None,
     };
     for row in 0..p.rows {
         for column in 0..p.columns {

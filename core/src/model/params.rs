@@ -127,7 +127,8 @@ pub struct RingParams {
     /// Contact capsule radius of the wire bundle, m; 0 = `r_w·√n_w` (the radius of a circle of
     /// the bundle's wire area: 3.97 mm for 7 × 3 mm).
     pub capsule_radius_m: Real,
-    /// `"fine"` (the default: `nodes` nodes) or `"coarse"` (the calibrated ring of `coarse`).
+    /// `"fine"` (the default: `nodes` nodes), `"coarse"` (the octagon of `coarse`) or
+    /// `"link"` (the calibrated link ring: four link nodes and three ring loops).
     pub model: super::RingModel,
     /// The coarse ring's node count and calibration (used when `model = "coarse"`).
     pub coarse: super::CoarseRing,
@@ -175,12 +176,17 @@ impl RingParams {
             0.0
         }
     }
-    /// Nodes per ring of the model in use.
+    /// True for the link ring tier.
+    pub fn is_link(&self) -> bool {
+        self.model == super::RingModel::Link
+    }
+    /// Nodes per ring of the model in use (a link ring's four are shared with its
+    /// neighbours).
     pub fn node_count(&self) -> u32 {
-        if self.is_coarse() {
-            self.coarse.nodes
-        } else {
-            self.nodes
+        match self.model {
+            super::RingModel::Fine => self.nodes,
+            super::RingModel::Coarse => self.coarse.nodes,
+            super::RingModel::Link => 4,
         }
     }
     /// Radius of the circle the ring's nodes sit on, m.

@@ -7,7 +7,6 @@ use crate::RIGS;
 use anyhow::Result;
 use ringnet_core::model::RingParams;
 use ringnet_core::Real;
-use std::f64::consts::PI;
 
 /// Loading bar radius of the rig, m, and its clearance from the wire at the start.
 pub const BAR_RADIUS_M: Real = 0.01;
@@ -15,66 +14,27 @@ pub const BAR_GAP_M: Real = 0.001;
 /// Pieces of the piecewise-linear law: over the bending domain (up to 10 % of the fine
 /// single ring's peak, on the diameters) and over the tensile domain (10–80 %, on the
 /// quarter chords or the loop, knots evenly spaced in force).
-pub const BEND_PIECES: usize = 8;
-pub const TENSILE_PIECES: usize = 6;
+pub use ringnet_core::model::link_ring::{BEND_PIECES, TENSILE_PIECES};
 /// The search range of the link stretch, and its golden-section iterations (the bracket
 /// shrinks to 0.618^n of the range).
 const STRETCH_MAX: Real = 1.0;
 const STRETCH_ITERATIONS: usize = 14;
 
-/// A piece of the link ring's law: a tension-only wire slack until the distance to straight
-/// (of the diameter, or of the quarter chord's path across the ring) falls to `engage`, then
-/// adding `slope` (N/m, of the rig ring pulled across), up to `cap` (N).
-#[derive(Clone, Copy, Debug)]
-pub struct Piece {
-    pub engage: Real,
-    pub slope: Real,
-    pub cap: Real,
-}
-
-/// The link ring's calibrated law.
-#[derive(Clone, Debug)]
-pub struct LinkLaw {
-    /// Straight length between the rig's two bars (bar centre to bar centre), m: where the
-    /// fine single ring's tensile line meets zero force, the reference of `engage`.
-    pub straight_rig: Real,
-    /// The bending law, on each diameter.
-    pub bend: Vec<Piece>,
-    /// The tensile law, on each quarter chord (the ring pulled across is two paths of two
-    /// chords, so a chord's stiffness is the ring's).
-    pub tension: Vec<Piece>,
-    /// What the wire's straight length loses where it wraps a bar (its centre line 14 mm
-    /// from the bar's, half a turn: geometry) and where it wraps another ring at a link
-    /// (calibrated on the chain of three), m.
-    pub bar_loss: Real,
-    pub link_loss: Real,
-    /// How much longer the bending domain's stroke is for each end of a diameter at a link
-    /// instead of a bar (a ring hooked on a wire bends round a tighter, yielding support),
-    /// calibrated on the chain of three's bending points: the law's distances times
-    /// `1 + link_stretch·(links among the two ends)/2`, its slopes over that.
-    pub link_stretch: Real,
-}
-
-impl LinkLaw {
-    /// The half perimeter less no wrap, m: a link point's straight length to the opposite
-    /// one is this less the two points' wraps (the rig's straight length is it less two
-    /// bar wraps).
-    pub fn free_half(&self) -> Real {
-        self.straight_rig + 2.0 * self.bar_loss
-    }
-}
+/// The link ring's law and its pieces: the core's (`ring.model = "link"` uses
+/// [`ringnet_core::model::link_ring::CALIBRATED`], which this study prints).
+pub use ringnet_core::model::link_ring::{LawPiece as Piece, LinkRingLaw as LinkLaw};
 
 /// The convex piecewise-linear interpolant of `curve` through the displacements `at`, as
 /// pieces (engaging at `reference − d`), after the force `base` the earlier
 /// pieces carry; each capped at its share `cap_total·slope/Σslope`, or, if `cap_total` is
 /// 0, at its force at the last knot.
-pub fn pieces(
+pub fn pieces<const N: usize>(
     curve: &Curve,
     at: &[Real],
     reference: Real,
     base: Real,
     cap_total: Real,
-) -> Vec<Piece> {
+) -> [Piece; N] {
     let mut out: Vec<Piece> = Vec::new();
     let mut last_slope = 0.0;
     let end = *at.last().unwrap_or(&0.0);
@@ -98,7 +58,11 @@ pub fn pieces(
             p.cap = cap_total * p.slope / total;
         }
     }
-    out
+    // The core's law holds N pieces, unused ones of slope 0 (at most N knot intervals give
+    // at most N pieces).
+    let mut table = [Piece::NONE; N];
+    table[..out.len()].copy_from_slice(&out);
+    table
 }
 
 /// Where the rig's bars sit from the ring centre at the start (fine rig: 1 mm clear).
@@ -147,7 +111,7 @@ pub fn calibrate(ring: &RingParams, single: &Curve, chain3: &Curve) -> Result<Li
     let tension = pieces(single, &tension_at, reference, single.at(d10), chord_cap);
     // The chain straightens at its tensile onset: three rings' free half perimeters less
     // two bar wraps and four link wraps (each link shortens both its rings).
-    let bar_loss = 0.5 * PI * (BAR_RADIUS_M + ring.capsule_radius());
+    let bar_loss = LinkLaw::rod_loss(ring, BAR_RADIUS_M);
     let free_half = straight_rig + 2.0 * bar_loss;
     let (link_start, slack) = rig_geometry(ring, 3);
     let (_, chain_onset) = chain3.tensile_line();

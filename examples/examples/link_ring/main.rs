@@ -92,11 +92,13 @@ fn main() -> Result<()> {
         law.bar_loss,
         law.link_loss,
         law.link_stretch,
-        law.bend.len(),
-        law.tension.len()
+        law.bend.iter().filter(|pc| pc.slope > 0.0).count(),
+        law.tension.iter().filter(|pc| pc.slope > 0.0).count()
     );
-    for (name, set) in [("bending", &law.bend), ("tensile", &law.tension)] {
-        for pc in set {
+    // Full precision, as Rust: the core's `model::link_ring::CALIBRATED` is this.
+    println!("  as the core's constant: {law:?}");
+    for (name, set) in [("bending", &law.bend[..]), ("tensile", &law.tension[..])] {
+        for pc in set.iter().filter(|pc| pc.slope > 0.0) {
             println!(
                 "  {name} piece: engages {:.4} m from straight, slope {:.3e} N/m, cap {:.1} kN",
                 pc.engage,

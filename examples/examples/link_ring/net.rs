@@ -269,7 +269,7 @@ fn build_link_net(
             for &(id, _, _) in &round {
                 *mass.entry(id).or_insert(0.0) += ring_mass / round.len() as Real;
             }
-            loops.push(ring_loop(law, &round));
+            loops.push(ring_loop(law, &round)?);
             bending.extend(diameters);
             if capsules {
                 for k in 0..round.len() {

@@ -2,7 +2,7 @@
 
 use crate::curve::Curve;
 use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, TENSILE_PIECES};
-use crate::ring_loop::{add_loops, core_law, ring_loop, set_time_step, LoopPieces, Tension};
+use crate::ring_loop::{add_loops, ring_loop, set_time_step, LoopPieces, Tension};
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
@@ -18,8 +18,6 @@ use std::f64::consts::PI;
 const COLUMN_PITCH_OVER_D: Real = 0.25 / 0.3;
 /// Global damping of the rig, 1/s (the fine rig's).
 const DAMPING_PER_S: Real = 20.0;
-/// Hardening ratio of the bending law: it loads with slope kᵢ, unloads with kᵢ/h.
-const BEND_HARDENING: Real = 0.05;
 
 /// What a pull of a link-node group gave.
 pub struct LinkRun {
@@ -219,7 +217,7 @@ pub fn add_link_chords(
     let mut diameters = Vec::new();
     for round in rounds {
         if tension == Tension::Loop {
-            loops.push(ring_loop(law, round));
+            loops.push(ring_loop(law, round)?);
         }
         // Quarter chords: half the path across the ring through the chord's far end, so a
         // chord's rest shortens by half of each piece's distance to straight; elastic.
@@ -227,7 +225,7 @@ pub fn add_link_chords(
             for k in 0..4 {
                 let ((a, la, _), (b, lb, _)) = (round[k], round[(k + 1) % 4]);
                 let half_path = 0.5 * free_half - la - lb;
-                for pc in &law.tension {
+                for pc in law.tension.iter().filter(|pc| pc.slope > 0.0) {
                     let rest = half_path - 0.5 * pc.engage;
                     let k_chord = pc.slope * (0.5 * law.straight_rig) / half_path;
                     pieces.push((a, b, rest, k_chord, piece_wire(pc.cap)));
@@ -262,31 +260,16 @@ fn piece_wire(cap: Real) -> MeshWireParams {
     }
 }
 
-/// Adds the bending law on each diameter (its two link points) as a plastic two-node ring
-/// loop (two strands: perimeter `2d`, node force `2T`): loading with the pieces' slopes,
-/// unloading `1/BEND_HARDENING` times stiffer (a bent ring stays bent), its stroke stretched
-/// at link ends.
+/// Adds the bending law on each diameter (its two link points) as the core's plastic
+/// two-node ring loop ([`LinkLaw::diameter`]: its stroke stretched at link ends).
 pub fn add_bending(
     w: &mut World<'_>,
     law: &LinkLaw,
     diameters: &[(LinkPoint, LinkPoint)],
 ) -> ringnet_core::Result<()> {
     for &((a, la, link_a), (b, lb, link_b)) in diameters {
-        let straight = law.free_half() - la - lb;
-        let f = 1.0 + 0.5 * law.link_stretch * (link_a as u8 + link_b as u8) as Real;
-        let pieces: Vec<(Real, Real, Real)> = law
-            .bend
-            .iter()
-            .map(|pc| {
-                (
-                    2.0 * (straight - f * pc.engage),
-                    0.25 * pc.slope / f,
-                    0.5 * pc.cap,
-                )
-            })
-            .collect();
-        let (rest, loop_law) = core_law(&pieces, false)?;
-        w.add_ring_loop(&[a, b], rest, loop_law.plastic(1.0 / BEND_HARDENING)?)?;
+        let (rest, loop_law) = law.diameter((la, lb), (link_a, link_b))?;
+        w.add_ring_loop(&[a, b], rest, loop_law)?;
     }
     Ok(())
 }

@@ -17,55 +17,23 @@ pub enum Tension {
     Loop,
 }
 
-/// A ring's wire as a loop through its link nodes (E, N, W, S): pieces of (rest perimeter,
-/// m; stiffness on the perimeter, N/m; cap on the tension, N), summed by [`core_law`].
+/// A ring's wire as a loop through its link nodes (E, N, W, S), with its rest perimeter
+/// and law: the core's link ring ([`LinkLaw::wire_loop`]).
 pub struct LoopPieces {
     pub nodes: Vec<u32>,
-    pub pieces: Vec<(Real, Real, Real)>,
+    pub rest: Real,
+    pub law: LoopLaw,
 }
 
-/// The loop of one ring: straight, its perimeter is twice the straight length across it,
-/// less twice each link point's wrap; a ring pulled straight is two strands, so the ring's
-/// slope is four times the perimeter's and its force twice the tension.
-pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> LoopPieces {
-    let perimeter = 2.0 * law.free_half() - 2.0 * round.iter().map(|r| r.1).sum::<Real>();
-    let rig_perimeter = 2.0 * law.straight_rig;
-    LoopPieces {
+/// The loop of one ring through `round`'s nodes (id, what the wire loses there, m).
+pub fn ring_loop(law: &LinkLaw, round: &[(u32, Real, bool)]) -> ringnet_core::Result<LoopPieces> {
+    let wraps: Vec<Real> = round.iter().map(|r| r.1).collect();
+    let (rest, loop_law) = law.wire_loop(&wraps)?;
+    Ok(LoopPieces {
         nodes: round.iter().map(|r| r.0).collect(),
-        pieces: law
-            .tension
-            .iter()
-            .map(|pc| {
-                let k = 0.25 * pc.slope * rig_perimeter / perimeter;
-                (perimeter - 2.0 * pc.engage, k, pc.cap)
-            })
-            .collect(),
-    }
-}
-
-/// The core law of a loop's pieces: the rest perimeter where the first piece engages, and
-/// the tension `Σ clamp(kᵢ·(L − restᵢ), 0, capᵢ)` as knots at every piece's engagement and
-/// cap (piecewise linear between them: exact), breaking past the last knot if `breaks`.
-pub fn core_law(
-    pieces: &[(Real, Real, Real)],
-    breaks: bool,
-) -> ringnet_core::Result<(Real, LoopLaw)> {
-    let rest = pieces.iter().map(|p| p.0).fold(Real::INFINITY, Real::min);
-    let tension = |l: Real| -> Real {
-        pieces
-            .iter()
-            .map(|&(r, k, cap)| (k * (l - r)).clamp(0.0, cap))
-            .sum()
-    };
-    let mut at: Vec<Real> = pieces
-        .iter()
-        .flat_map(|&(r, k, cap)| [r, r + cap / k])
-        .filter(|&l| l > rest)
-        .collect();
-    at.sort_by(Real::total_cmp);
-    at.dedup_by(|a, b| *a - *b < 1e-12);
-    let knots: Vec<(Real, Real)> = at.iter().map(|&l| (l - rest, tension(l))).collect();
-    Ok((rest, LoopLaw::new(&knots, breaks)?))
+        rest,
+        law: loop_law,
+    })
 }
 
 /// Adds `loops` to `w` as core ring loops (its loop buffers attached). A loop breaks past
@@ -73,8 +41,7 @@ pub fn core_law(
 /// pulled straight at the fine ring's break load ([`crate::law::calibrate`]).
 pub fn add_loops(w: &mut World<'_>, loops: &[LoopPieces]) -> ringnet_core::Result<()> {
     for lp in loops {
-        let (rest, law) = core_law(&lp.pieces, true)?;
-        w.add_ring_loop(&lp.nodes, rest, law)?;
+        w.add_ring_loop(&lp.nodes, lp.rest, lp.law)?;
     }
     Ok(())
 }

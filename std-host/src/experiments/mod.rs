@@ -16,6 +16,7 @@ use ringnet_core::model::granular_flume::SmallFlumeParams;
 use ringnet_core::model::mesh_rigs::{MeshRig, MeshRigParams, MeshShearParams};
 use ringnet_core::model::punch::PunchParams;
 use ringnet_core::model::tensile::{RingTensileParams, RopeTensileParams};
+use ringnet_core::ring_loop::LoopBuffers;
 use ringnet_core::{Params, Vec3, VecStorage, World};
 use serde::{Deserialize, Serialize};
 
@@ -197,7 +198,19 @@ pub fn build_world<'a, L>(
     run: &RunSettings,
     build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<L>,
 ) -> crate::Result<(World<'a>, L, f64)> {
+    build_world_with_loops(storage, LoopBuffers::empty(), params, run, build)
+}
+
+/// [`build_world`] for a model with ring loops (a link net): `loops` is their memory.
+pub fn build_world_with_loops<'a, L>(
+    storage: &'a mut VecStorage,
+    loops: LoopBuffers<'a>,
+    params: Params,
+    run: &RunSettings,
+    build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<L>,
+) -> crate::Result<(World<'a>, L, f64)> {
     let mut world = World::new(storage.buffers(), params)?;
+    world.attach_ring_loops(loops)?;
     let built = build(&mut world)?;
     let dt = set_time_step(&mut world, params, run)?;
     Ok((world, built, dt))

@@ -109,9 +109,9 @@ fn tracked_nodes(l: &RockfallLayout, p: &RockfallParams) -> Vec<usize> {
         (1, mid.saturating_sub(1)),
         (1, (mid + 1).min(p.net.columns - 1)),
     ] {
-        let ring = l.net.ring(l.net.ring_id(row.min(p.net.rows - 1), col));
-        // Node at φ = 270° (the ring's lowest point, where the boulder arrives first).
-        out.push((ring.first_node + 3 * ring.count / 4) as usize);
+        let ring = l.net.ring_id(row.min(p.net.rows - 1), col);
+        // The ring's S node (its lowest point, where the boulder arrives first).
+        out.push(l.net.side_node(ring, 3) as usize);
     }
     out
 }

@@ -78,8 +78,7 @@ fn hardware(w: &World<'_>, l: &RockfallLayout) -> PolyBody {
 /// time base of every rockfall output).
 pub(super) fn frame(w: &World<'_>, l: &RockfallLayout, time_s: f64) -> Frame {
     let net_nodes = l.net.nodes();
-    let net_bonds = l.net.first_bond as usize
-        ..(l.net.first_bond + l.net.rings() * l.net.nodes_per_ring) as usize;
+    let net_bonds = l.net.bonds().start as usize..l.net.bonds().end as usize;
     let rope_nodes = l.rope.first_node as usize..(l.rope.first_node + l.rope.nodes) as usize;
     let rope_bonds = l.rope.first_bond as usize..(l.rope.first_bond + l.rope.bonds) as usize;
     let b = w.node(l.boulder as usize);

@@ -35,7 +35,7 @@ mod report;
 mod series;
 mod settle;
 
-use super::{build_world, RunSettings, Ticker};
+use super::{build_world_with_loops, RunSettings, Ticker};
 use crate::instruments::InstrumentSettings;
 use crate::record::{Control, RunOutput};
 use anyhow::Result;
@@ -45,7 +45,10 @@ use impact::{impact, Schedule};
 use probe::Probe;
 use report::{Phases, WallClock};
 use ringnet_core::contact::PairKind;
-use ringnet_core::model::flume::{self, capacity, tags, RockfallLayout, RockfallParams};
+use ringnet_core::model::flume::{
+    self, capacity, loop_capacity, tags, RockfallLayout, RockfallParams,
+};
+use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::VecStorage;
 use ringnet_core::{Params, World};
 use settle::settle;
@@ -62,8 +65,12 @@ fn params(damping: f64) -> Params {
 /// `prepare` computes, to see that no parts were built into each other.
 pub fn check(p: &RockfallParams, run: &RunSettings) -> Result<()> {
     let mut storage = VecStorage::new(capacity(p));
+    let mut loops = RingLoopStorage::new(loop_capacity(p));
     let damping = p.procedure.settle_damping_per_s;
-    let (world, _, _) = build_world(&mut storage, params(damping), run, |w| flume::build(w, p))?;
+    let (world, _, _) =
+        build_world_with_loops(&mut storage, loops.buffers(), params(damping), run, |w| {
+            flume::build(w, p)
+        })?;
     refuse_initial_overlap(&world)
 }
 
@@ -141,9 +148,11 @@ pub fn run(
 ) -> Result<RunOutput> {
     let wall_start = std::time::Instant::now();
     let mut storage = VecStorage::new(capacity(p));
+    let mut loops = RingLoopStorage::new(loop_capacity(p));
     let proc_ = p.procedure;
+    let damping = params(proc_.settle_damping_per_s);
     let (mut world, layout, dt) =
-        build_world(&mut storage, params(proc_.settle_damping_per_s), run, |w| {
+        build_world_with_loops(&mut storage, loops.buffers(), damping, run, |w| {
             flume::build(w, p)
         })?;
     log::info!(

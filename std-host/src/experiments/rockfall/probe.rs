@@ -1,10 +1,13 @@
 //! The impact's per-step measurements: the boulder's barrier force, each transducer's
-//! reading (the resultant of the normal contact forces between its two rings) and the force
-//! its link transmits, and the net's elongation.
+//! reading (the resultant of the normal contact forces between its two rings, or in a link
+//! net the force their shared node passes) and the force its link transmits, and the net's
+//! elongation.
 
 use super::super::contact_normal;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::flume::{tags, RockfallLayout};
+use ringnet_core::model::link_net;
+use ringnet_core::model::net::NetIndex;
 use ringnet_core::{Vec3, World};
 
 /// Per-step measurements of the impact.
@@ -15,6 +18,8 @@ pub(super) struct Probe {
     pub(super) net_nodes: std::ops::Range<usize>,
     pub(super) settled: Vec<Vec3>,
     pub(super) downslope: Vec3,
+    /// A link net (its links read from the rings' loops), or `None` for bead rings.
+    pub(super) links: Option<NetIndex>,
 }
 
 pub(super) struct Reading {
@@ -41,6 +46,7 @@ impl Probe {
             net_nodes: l.net.nodes().start as usize..l.net.nodes().end as usize,
             settled,
             downslope: l.frame.downslope,
+            links: l.net.first_loop.map(|_| l.net),
         }
     }
 
@@ -83,8 +89,20 @@ impl Probe {
                 }
             }
         }
-        let tf = link.iter().map(|f| f.length()).collect();
-        let transmitted = full.iter().map(|f| f.length()).collect();
+        let (tf, transmitted) = match self.links {
+            // Link rings share a node instead of touching: a link's force is the one its
+            // rings' loops exchange through that node, normal and transmitted alike.
+            Some(net) => {
+                let f: Vec<f64> = (self.transducers.iter())
+                    .map(|&(_, a, b)| link_net::link_force(w, &net, a, b))
+                    .collect();
+                (f.clone(), f)
+            }
+            None => (
+                link.iter().map(|f| f.length()).collect(),
+                full.iter().map(|f| f.length()).collect(),
+            ),
+        };
         let mut elongation: f64 = 0.0;
         for (k, i) in self.net_nodes.clone().enumerate() {
             elongation = elongation.max((w.position(i) - self.settled[k]).dot(self.downslope));

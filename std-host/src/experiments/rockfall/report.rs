@@ -112,6 +112,10 @@ impl Finished<'_> {
         s.insert("peak_rope_tension_n".into(), json!(self.impact.peak_rope_n));
         s.insert("rope_slack_m".into(), json!(self.layout.rope_slack_m));
         s.insert("bonds_broken".into(), json!(self.world.bonds_broken()));
+        // A link net's rings are ring loops (their wires and diameters), not bonds.
+        let loops = self.world.ring_loops().iter();
+        let loops_broken = loops.filter(|l| l.is_broken()).count();
+        s.insert("ring_loops_broken".into(), json!(loops_broken));
         // How near the intact ring bonds came to SPEC's strength criterion (1 breaks a bond): the
         // margin behind "no broken bonds".
         let (use_max, use_bond, use_t) = self.impact.peak_use;
