@@ -173,7 +173,7 @@ pub(crate) enum Command {
         threads: usize,
         /// Run only this scenario (repeatable): ring_chain_bonds, ring_chain_contacts,
         /// sphere_pack, peer_n12, peer_n24, peer_n36, rockfall_test2, rockfall_test2_coarse,
-        /// large_net.
+        /// rockfall_test2_link, large_net.
         #[arg(long = "scenario", value_name = "NAME",
               value_parser = clap::builder::PossibleValuesParser::new(ringnet::bench::SCENARIOS))]
         scenarios: Vec<String>,

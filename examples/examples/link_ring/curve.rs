@@ -10,6 +10,9 @@ use std::sync::atomic::AtomicBool;
 pub struct Curve {
     pub disp: Vec<Real>,
     pub force: Vec<Real>,
+    /// The run's largest force over every step (its summary's `peak_force_n`), N: the
+    /// group's break load; 0 if not known.
+    pub step_peak: Real,
 }
 
 impl Curve {
@@ -81,6 +84,7 @@ pub fn fine_curve(group: &str, speed: Real) -> Result<Curve> {
         c.disp.push(row[0]);
         c.force.push(row[1]);
     }
+    c.step_peak = out.summary["peak_force_n"].as_f64().unwrap_or(0.0);
     Ok(cut_at_peak(c))
 }
 
@@ -98,6 +102,12 @@ pub fn read_curve(path: &str) -> Result<Curve> {
             _ => return Err(anyhow!("{path}: not a displacement,force row: {line}")),
         }
     }
+    // The run's summary beside it, if there is one.
+    let summary = std::path::Path::new(path).with_file_name("summary.json");
+    if let Ok(text) = std::fs::read_to_string(&summary) {
+        let v: serde_json::Value = serde_json::from_str(&text)?;
+        c.step_peak = v["peak_force_n"].as_f64().unwrap_or(0.0);
+    }
     Ok(cut_at_peak(c))
 }
 
@@ -113,4 +123,26 @@ pub fn cut_at_peak(mut c: Curve) -> Curve {
     c.disp.truncate(i_peak + 1);
     c.force.truncate(i_peak + 1);
     c
+}
+
+/// Writes the fine rigs' comparison points and break loads (the test data of
+/// `tests/tests/link_ring_calibration.rs`) to `path`: `rig,point,displacement_m,force_n`,
+/// points 1–10, then `peak` (the run's largest force over every step, no displacement).
+pub fn write_points(path: &str, rigs: &[(&str, &Curve)]) -> Result<()> {
+    let mut text = String::from(
+        "# The fine rigs (the shipped ring, N = 36 hinged) at the 10 comparison points, and each\n\
+         # rig's break load (its largest force over every step). Written by\n\
+         # `cargo run --release -p ringnet-examples --example link_ring -- DIR FILE`.\n\
+         rig,point,displacement_m,force_n\n",
+    );
+    for (name, c) in rigs {
+        for (k, d) in c.points().iter().enumerate() {
+            text += &format!("{name},{},{d:?},{:?}\n", k + 1, c.at(*d));
+        }
+        text += &format!("{name},peak,,{:?}\n", c.step_peak);
+    }
+    let tmp = format!("{path}.tmp");
+    std::fs::write(&tmp, text).map_err(|e| anyhow!("{tmp}: {e}"))?;
+    std::fs::rename(&tmp, path).map_err(|e| anyhow!("{path}: {e}"))?;
+    Ok(())
 }

@@ -5,16 +5,17 @@ use crate::rig::link_curve;
 use crate::ring_loop::Tension;
 use crate::RIGS;
 use anyhow::Result;
+use ringnet_core::model::tensile::link;
 use ringnet_core::model::RingParams;
 use ringnet_core::Real;
 
 /// Loading bar radius of the rig, m, and its clearance from the wire at the start.
 pub const BAR_RADIUS_M: Real = 0.01;
-pub const BAR_GAP_M: Real = 0.001;
 /// Pieces of the piecewise-linear law: over the bending domain (up to 10 % of the fine
 /// single ring's peak, on the diameters) and over the tensile domain (10–80 %, on the
 /// quarter chords or the loop, knots evenly spaced in force).
 pub use ringnet_core::model::link_ring::{BEND_PIECES, TENSILE_PIECES};
+pub use ringnet_core::model::tensile::link::BAR_GAP_M;
 /// The search range of the link stretch, and its golden-section iterations (the bracket
 /// shrinks to 0.618^n of the range).
 const STRETCH_MAX: Real = 1.0;
@@ -65,25 +66,16 @@ pub fn pieces<const N: usize>(
     table
 }
 
-/// Where the rig's bars sit from the ring centre at the start (fine rig: 1 mm clear).
+/// Where the rig's bars sit from the ring centre at the start (fine rig: `gap` clear).
 pub fn bar_offset(ring: &RingParams, gap: Real) -> Real {
-    0.5 * ring.diameter_m - ring.capsule_radius() - BAR_RADIUS_M - gap
+    link::bar_offset(ring, BAR_RADIUS_M) - gap
 }
 
-/// The rig's geometry for `rows` of link rings: the bar-to-bar length the link group starts
-/// at (built taut, bars touching), and the fine group's slack on it (1 mm at each bar, and
-/// each link in a column built at the fine net's row pitch, linked neighbours overlapping
-/// by 0.1·d, instead of taut).
+/// The bar-to-bar length a taut link group of `rows` starts at (bars touching), and the
+/// fine group's slack on it ([`link::slack`]).
 pub fn rig_geometry(ring: &RingParams, rows: i32) -> (Real, Real) {
-    let pitch = taut_pitch(ring);
-    let start = 2.0 * bar_offset(ring, 0.0) + (rows - 1) as Real * pitch;
-    let slack = 2.0 * BAR_GAP_M + (rows - 1) as Real * (pitch - 0.9 * ring.diameter_m);
-    (start, slack)
-}
-
-/// Centre distance of two linked rings pulled taut (their wires touching), m.
-pub fn taut_pitch(ring: &RingParams) -> Real {
-    ring.diameter_m - 2.0 * ring.capsule_radius()
+    let start = 2.0 * bar_offset(ring, 0.0) + (rows - 1) as Real * link::taut_pitch(ring);
+    (start, link::slack(ring, rows as u32))
 }
 
 /// Calibrates the link law: the bending law, chord stiffness and straight length on the

@@ -39,8 +39,11 @@
 //! net and sphere, about 10 s).
 //!
 //! ```sh
-//! cargo run --release -p ringnet-examples --example link_ring [DIR]
+//! cargo run --release -p ringnet-examples --example link_ring [DIR [FILE]]
 //! ```
+//!
+//! With FILE, it also writes the fine rigs' points and break loads there (the data of
+//! `tests/tests/link_ring_calibration.rs`, `tests/data/fine_rig_points.csv`).
 
 mod curve;
 mod law;
@@ -82,6 +85,12 @@ fn main() -> Result<()> {
             t.elapsed().as_secs_f64()
         );
         fine.push(c);
+    }
+    // `link_ring DIR FILE` also writes the fine points (the calibration test's data).
+    if let Some(file) = std::env::args().nth(2) {
+        let named: Vec<(&str, &curve::Curve)> = RIGS.iter().map(|r| r.0).zip(&fine).collect();
+        curve::write_points(&file, &named)?;
+        println!("fine points written to {file}");
     }
     let law = calibrate(&ring, &fine[0], &fine[1])?;
     println!(

@@ -1,21 +1,17 @@
 //! The link-node groups in the tensile rig: nodes, chords and diameters, and the pull.
 
 use crate::curve::Curve;
-use crate::law::{bar_offset, rig_geometry, taut_pitch, LinkLaw, TENSILE_PIECES};
+use crate::law::{LinkLaw, BAR_RADIUS_M, TENSILE_PIECES};
 use crate::ring_loop::{add_loops, ring_loop, set_time_step, LoopPieces, Tension};
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
+use ringnet_core::model::tensile::link::{self, add_link_group, LinkPoint};
 use ringnet_core::model::RingParams;
 use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::storage::Capacity;
-use ringnet_core::{BondSpec, Motion, Node, Params, Real, Vec3, VecStorage, World};
-use std::collections::BTreeMap;
-use std::f64::consts::PI;
+use ringnet_core::{BondSpec, Params, Real, Vec3, VecStorage, World};
 
-/// Column pitch of the rings over their diameter (the fine rig's net: rings across overlap
-/// by a sixth of d).
-const COLUMN_PITCH_OVER_D: Real = 0.25 / 0.3;
 /// Global damping of the rig, 1/s (the fine rig's).
 const DAMPING_PER_S: Real = 20.0;
 
@@ -65,11 +61,19 @@ pub fn link_curve(
     let mut w = World::new(storage.buffers(), p)?;
     w.attach_ring_loops(loop_storage.buffers())?;
     w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))?;
-    let (rounds, top) = add_link_nodes(&mut w, ring, law, rows, cols, speed)?;
-    let loops = add_link_chords(&mut w, law, &rounds, tension)?;
+    let group = add_link_group(
+        &mut w,
+        ring,
+        law,
+        (rows as u32, cols as u32),
+        BAR_RADIUS_M,
+        speed,
+    )?;
+    let (rounds, top) = (&group.rounds[..], &group.top[..]);
+    let loops = add_link_chords(&mut w, law, rounds, tension)?;
     add_loops(&mut w, &loops)?;
     p.dt = set_time_step(&mut w, p)?;
-    let (_, slack) = rig_geometry(ring, rows);
+    let slack = link::slack(ring, rows as u32);
     let y0 = w.position(top[0] as usize).y;
     let d_end = fine.disp.last().copied().unwrap_or(0.0) + 0.02;
     let mut curve = Curve::default();
@@ -108,103 +112,12 @@ pub fn link_curve(
     })
 }
 
-/// Each ring's link nodes in order E, N, W, S, with what its wire loses in straight length
-/// at each and whether it is a link (not a bar or a free edge).
-pub type Rounds = Vec<[LinkPoint; 4]>;
-
-/// Adds the link nodes of `rows` × `cols` rings at the taut pitch, the bottom row's S
-/// nodes fixed (the bottom bars) and the top row's N nodes pulled at `speed` (the top bars,
-/// returned), each node with a quarter of each of its rings' wire mass.
-pub fn add_link_nodes(
-    w: &mut World<'_>,
-    ring: &RingParams,
-    law: &LinkLaw,
-    rows: i32,
-    cols: i32,
-    speed: Real,
-) -> Result<(Rounds, Vec<u32>)> {
-    let (c, pitch, bar) = (
-        ring.capsule_radius(),
-        taut_pitch(ring),
-        bar_offset(ring, 0.0),
-    );
-    // Ring (i, j) is centred on the half-pitch lattice point (2j, 2i); its E/N/W/S nodes
-    // are the lattice neighbours, except the bar nodes, at the bar's offset instead. Rows
-    // are taut (the fine rows' slack is the displacement offset); columns at the fine net's
-    // pitch, so an across link sits where the fine rings' wires cross (with fixed chords,
-    // at a taut 0.292 m pitch the 2 × 2 group turned tensile 55 mm early and half as stiff,
-    // at 0.20 m 8 mm late: docs/barrier-model.md).
-    let across = COLUMN_PITCH_OVER_D * ring.diameter_m;
-    let mut ids: BTreeMap<(i32, i32), u32> = BTreeMap::new();
-    let mut mass: BTreeMap<u32, Real> = BTreeMap::new();
-    let mut top = Vec::new();
-    let ring_mass = ring.linear_density() * PI * ring.diameter_m;
-    let mut rounds = Vec::new();
-    for i in 0..rows {
-        for j in 0..cols {
-            let (cx, cy) = (2 * j, 2 * i);
-            let mut round = [(0, 0.0, false); 4];
-            for (k, (dx, dy)) in [(1, 0), (0, 1), (-1, 0), (0, -1)].into_iter().enumerate() {
-                let key = (cx + dx, cy + dy);
-                let (bottom_bar, top_bar) = (dy == -1 && i == 0, dy == 1 && i == rows - 1);
-                let id = match ids.get(&key) {
-                    Some(&id) => id,
-                    None => {
-                        let centre =
-                            Vec3::new(cx as Real * 0.5 * across, cy as Real * 0.5 * pitch, 0.0);
-                        let reach = if bottom_bar || top_bar {
-                            bar
-                        } else {
-                            0.5 * pitch
-                        };
-                        let pos =
-                            centre + Vec3::new(dx as Real * 0.5 * across, dy as Real * reach, 0.0);
-                        let mut n = Node::new(pos, c, 1.0, 1.0);
-                        if bottom_bar {
-                            n.motion = Motion::Fixed;
-                        }
-                        if top_bar {
-                            n.motion = Motion::Prescribed {
-                                velocity: [0.0, speed, 0.0],
-                                angular_velocity: [0.0; 3],
-                            };
-                        }
-                        let id = w.add_node(n)?;
-                        if top_bar {
-                            top.push(id);
-                        }
-                        ids.insert(key, id);
-                        id
-                    }
-                };
-                // An edge node (no ring beside it, no bar) holds nothing: no wrap.
-                let edge = dy == 0 && !(0..cols).contains(&(j + dx));
-                let loss = match (edge, bottom_bar || top_bar) {
-                    (true, _) => 0.0,
-                    (false, true) => law.bar_loss,
-                    (false, false) => law.link_loss,
-                };
-                round[k] = (id, loss, !(edge || bottom_bar || top_bar));
-                *mass.entry(id).or_insert(0.0) += 0.25 * ring_mass;
-            }
-            rounds.push(round);
-        }
-    }
-    for (&id, &m) in &mass {
-        w.edit_node(id as usize, |n| {
-            n.mass = m;
-            n.inertia = m * 0.01;
-        })?;
-    }
-    Ok((rounds, top))
-}
-
 /// Adds each ring's pieces: the tensile law on its quarter chords (or returns it as one
 /// loop per ring), the bending law on its diameters.
 pub fn add_link_chords(
     w: &mut World<'_>,
     law: &LinkLaw,
-    rounds: &Rounds,
+    rounds: &[[LinkPoint; 4]],
     tension: Tension,
 ) -> Result<Vec<LoopPieces>> {
     // The straight length between two link points is the rig's, corrected by the
@@ -241,10 +154,6 @@ pub fn add_link_chords(
 
 /// A piece as a bond: its ends, rest length (m), stiffness (N/m) and wire.
 type PieceBond = (u32, u32, Real, Real, MeshWireParams);
-
-/// A link node of a ring: its id, what the wire loses in straight length there, m, and
-/// whether it is a link to another ring.
-pub type LinkPoint = (u32, Real, bool);
 
 /// A chord piece's wire: elastic up to `cap`.
 fn piece_wire(cap: Real) -> MeshWireParams {

@@ -11,7 +11,7 @@
 //!   (4 × 7 net, corners held, 0.6 m granite sphere at 8 m/s), 20,000 steps from the start.
 //! * `rockfall_test2`: the full barrier model of test 2 (net, rope, shackles, hoops) in its
 //!   settle phase; `rockfall_test2_coarse` the same in the coarse ring tier (octagons, not
-//!   calibrated: docs/barrier-model.md).
+//!   calibrated: docs/barrier-model.md); `rockfall_test2_link` in the link ring tier.
 //!
 //! Every scenario first runs a warm-up (0.15 s simulated for the chains, so that every link
 //! has engaged; 0.01 s for the barrier); then `repeats` timed runs of `steps` steps each, from the same warmed-up state
@@ -25,6 +25,7 @@ use crate::parallel::Pool;
 use anyhow::Result;
 use models::{large_net, large_net_capacity, peer_model, peer_net, ring_chain, sphere_pack};
 use ringnet_core::model::flume::{self, capacity, RockfallParams};
+use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::VecStorage;
 use ringnet_core::{Capacity, Params, World};
 use serde::Serialize;
@@ -94,6 +95,18 @@ fn time_world(
     steps: u32,
     opts: &BenchOptions,
 ) -> Result<BenchResult> {
+    time_world_with_loops(name, (cap, 0), build, warmup_s, steps, opts)
+}
+
+/// [`time_world`] for a model with `cap.1` ring loops.
+fn time_world_with_loops(
+    name: &str,
+    (cap, loops): (Capacity, usize),
+    build: &dyn Fn(&mut World<'_>) -> Result<()>,
+    warmup_s: f64,
+    steps: u32,
+    opts: &BenchOptions,
+) -> Result<BenchResult> {
     let (repeats, pool) = (opts.repeats, &opts.pool);
     let mut secs = Vec::new();
     let mut contacts = Vec::new();
@@ -102,8 +115,10 @@ fn time_world(
     let (mut rebuilds, mut candidate_pairs) = (0, 0);
     for _ in 0..repeats {
         let mut storage = VecStorage::new(cap);
+        let mut loop_storage = RingLoopStorage::new(loops);
         let mut w = World::new(storage.buffers(), Params::new(1.0))
             .map_err(super::experiments::core_err)?;
+        (w.attach_ring_loops(loop_storage.buffers())).map_err(super::experiments::core_err)?;
         build(&mut w)?;
         let mut p = *w.params();
         // The critical step, or the builder's own if it set a smaller one.
@@ -163,7 +178,7 @@ pub struct BenchOptions {
 }
 
 /// Names of the benchmark scenarios, in the order they run.
-pub const SCENARIOS: [&str; 13] = [
+pub const SCENARIOS: [&str; 14] = [
     "ring_chain_bonds",
     "ring_chain_contacts",
     "sphere_pack",
@@ -172,6 +187,7 @@ pub const SCENARIOS: [&str; 13] = [
     "peer_n36",
     "rockfall_test2",
     "rockfall_test2_coarse",
+    "rockfall_test2_link",
     "large_net",
     "granular_chute_5000",
     "granular_chute_20000",
@@ -297,28 +313,32 @@ fn peers(
     Ok(())
 }
 
-/// `rockfall_test2` and `rockfall_test2_coarse`, those of them `wanted`.
+/// `rockfall_test2` in the fine, coarse and link tiers, those of them `wanted`.
 fn rockfalls(
     opts: &BenchOptions,
     wanted: &dyn Fn(&str) -> bool,
     out: &mut Vec<BenchResult>,
 ) -> Result<()> {
-    for (name, coarse) in [("rockfall_test2", false), ("rockfall_test2_coarse", true)] {
+    use ringnet_core::model::RingModel;
+    for (name, model) in [
+        ("rockfall_test2", RingModel::Fine),
+        ("rockfall_test2_coarse", RingModel::Coarse),
+        ("rockfall_test2_link", RingModel::Link),
+    ] {
         if !wanted(name) {
             continue;
         }
         let mut p = RockfallParams::default();
-        if coarse {
-            p.ring.model = ringnet_core::model::RingModel::Coarse;
-        } else {
+        p.ring.model = model;
+        if model == RingModel::Fine {
             // Rings of 24 nodes (the scenario's default is 36), so that this bench's figures
             // stay comparable with those recorded in docs/performance.md.
             p.ring.nodes = 24;
         }
         let rs = if opts.quick { 500 } else { 4000 };
-        out.push(time_world(
+        out.push(time_world_with_loops(
             name,
-            capacity(&p),
+            (capacity(&p), flume::loop_capacity(&p)),
             &|w| {
                 flume::build(w, &p).map_err(super::experiments::core_err)?;
                 let mut prm = *w.params();

@@ -1,13 +1,14 @@
 //! The quasi-static calibration tests: a ring (or a group of rings) pulled between two bars,
 //! and a rope pulled at one end (SPEC §4). Writes the force–displacement curve.
 
-use super::{build_world, contact_normal, core_err, RunSettings, Ticker};
+use super::{build_world, build_world_with_loops, contact_normal, core_err, RunSettings, Ticker};
 use crate::record::{Control, Curve, PlotSpec, RunOutput, Table};
 use anyhow::Result;
 use ringnet_core::contact::PairKind;
 use ringnet_core::model::net::NetIndex;
 use ringnet_core::model::tensile::ring::{self, contact_speed_bound, RingTensileParams};
 use ringnet_core::model::tensile::rope::{self, RopeTensileParams};
+use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::VecStorage;
 use ringnet_core::{BondLaw, Energy, Params, Vec3, World};
 use serde_json::{json, Map, Value};
@@ -53,9 +54,14 @@ fn rig_run(p: &RingTensileParams, run: &RunSettings) -> RunSettings {
 /// Builds the ring test in scratch storage and checks it (parameters, time step).
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(ring::capacity(p));
-    let (_, _, dt) = build_world(&mut storage, ring_params(p), &rig_run(p, run), |w| {
-        ring::build(w, p)
-    })?;
+    let mut loops = RingLoopStorage::new(ring::loop_capacity(p));
+    let (_, _, dt) = build_world_with_loops(
+        &mut storage,
+        loops.buffers(),
+        ring_params(p),
+        &rig_run(p, run),
+        |w| ring::build(w, p),
+    )?;
     Ok(dt)
 }
 
@@ -85,17 +91,17 @@ pub fn run_ring(
     ctl: &mut Control<'_>,
 ) -> Result<RunOutput> {
     let mut storage = VecStorage::new(ring::capacity(p));
-    let (mut world, layout, dt) =
-        build_world(&mut storage, ring_params(p), &rig_run(p, run), |w| {
-            ring::build(w, p)
-        })?;
-    let top: Vec<usize> = layout
-        .top_bars
-        .iter()
-        .flatten()
-        .map(|&i| i as usize)
-        .collect();
-    let y0 = world.position(top[0]).y;
+    let mut loops = RingLoopStorage::new(ring::loop_capacity(p));
+    let (mut world, layout, dt) = build_world_with_loops(
+        &mut storage,
+        loops.buffers(),
+        ring_params(p),
+        &rig_run(p, run),
+        |w| ring::build(w, p),
+    )?;
+    let top: Vec<usize> = layout.top_bars.iter().map(|&i| i as usize).collect();
+    // The link tier's taut group starts at the fine rig's displacement of its slack.
+    let y0 = world.position(top[0]).y - layout.displacement_offset;
     let mut curve = Table::new("force_displacement", &["displacement_m", "force_n"]);
     let mut series = Table::new(
         "timeseries",
@@ -118,7 +124,7 @@ pub fn run_ring(
         let disp = world.position(top[0]).y - y0;
         let force = -top.iter().map(|&i| world.node(i).force.y).sum::<f64>();
         let e = world.energy();
-        pull.observe(&world, &layout.net, disp, force, &e);
+        pull.observe(&world, layout.net.as_ref(), disp, force, &e);
         if step % every == 0 {
             curve.push(vec![disp, force]);
             series.push(vec![
@@ -126,7 +132,7 @@ pub fn run_ring(
                 disp,
                 force,
                 e.kinetic,
-                e.bond_strain,
+                e.bond_strain + e.loop_strain,
                 world.bonds_broken() as f64,
             ]);
         }
@@ -176,21 +182,35 @@ struct Pull {
     /// The links at the highest bar force before any bond broke, and that force.
     links_at_peak: Vec<LinkForces>,
     link_peak: f64,
+    /// The last step's (displacement, force).
+    last: (f64, f64),
 }
 
 impl Pull {
     /// Tracks one step: the bar `force` at displacement `disp`, the energies `e`.
-    fn observe(&mut self, world: &World<'_>, net: &NetIndex, disp: f64, force: f64, e: &Energy) {
+    fn observe(
+        &mut self,
+        world: &World<'_>,
+        net: Option<&NetIndex>,
+        disp: f64,
+        force: f64,
+        e: &Energy,
+    ) {
         if force > self.peak {
             self.peak = force;
             self.peak_disp = disp;
-            if self.broke.is_none() && net.rings() > 1 {
+            if let Some(net) = net.filter(|n| self.broke.is_none() && n.rings() > 1) {
                 self.links_at_peak = link_forces(world, net);
                 self.link_peak = force;
             }
         }
-        if world.stats().bonds_broken > 0 && self.broke.is_none() {
-            self.broke = Some((world.time(), disp, force));
+        // A bond (bead rings) or a ring loop (the link tier's wires) broke.
+        let loop_broke = world.ring_loops().iter().any(|l| l.is_broken());
+        if (world.stats().bonds_broken > 0 || loop_broke) && self.broke.is_none() {
+            // A loop lets go within its step (the step's force is already without it): its
+            // break is at the step before.
+            let (d, f) = if loop_broke { self.last } else { (disp, force) };
+            self.broke = Some((world.time(), d, f));
             for (k, b) in world.bonds().iter().enumerate() {
                 if b.broken {
                     if let BondLaw::Beam(beam) = b.law {
@@ -211,9 +231,12 @@ impl Pull {
         // Quasi-static check once the ring carries load (strain energy above 10 mJ: before
         // that the ring only swings into place and kinetic energy of its carried motion
         // dominates any ratio).
-        if self.broke.is_none() && e.bond_strain > 1e-2 {
-            self.max_ratio = self.max_ratio.max(e.kinetic / e.bond_strain);
+        // (A link ring's strain is its loops'.)
+        let strain = e.bond_strain + e.loop_strain;
+        if self.broke.is_none() && strain > 1e-2 {
+            self.max_ratio = self.max_ratio.max(e.kinetic / strain);
         }
+        self.last = (disp, force);
     }
 }
 
@@ -247,6 +270,8 @@ fn ring_summary(
     s.insert("peak_force_n".into(), json!(pull.peak));
     s.insert("displacement_at_peak_m".into(), json!(pull.peak_disp));
     s.insert("bonds_broken".into(), json!(world.bonds_broken()));
+    let loops_broken = world.ring_loops().iter().filter(|l| l.is_broken()).count();
+    s.insert("ring_loops_broken".into(), json!(loops_broken));
     s.insert(
         "breaking_force_n".into(),
         broke.map(|b| json!(b.2)).unwrap_or(Value::Null),

@@ -13,6 +13,7 @@
 //! Each test is a model of its own, with the builder names of every model module:
 //! [`ring::capacity`] and [`ring::build`], [`rope::capacity`] and [`rope::build`].
 
+pub mod link;
 pub mod ring;
 pub mod rope;
 

@@ -68,22 +68,39 @@ impl Default for RingTensileParams {
 /// Where the parts of a tensile test are.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TensileLayout {
-    /// The rings.
-    pub net: NetIndex,
-    /// The two nodes of each top (moving) bar, one per column.
-    pub top_bars: heapless::Vec<[u32; 2], 2>,
-    /// The two nodes of each bottom (fixed) bar.
-    pub bottom_bars: heapless::Vec<[u32; 2], 2>,
+    /// The rings (bead rings; `None` in the link tier, whose rig is [`super::link`]).
+    pub net: Option<NetIndex>,
+    /// The nodes of the top (moving) bars: two a column (a bar's ends), or a link ring's N
+    /// node.
+    pub top_bars: heapless::Vec<u32, 4>,
+    /// The displacement the rig adds to the bars' travel, m: 0, or in the link tier the
+    /// fine rig's slack on its taut group ([`super::link::slack`]).
+    pub displacement_offset: Real,
+}
+
+/// Rows and columns of a group.
+pub fn rows_and_columns(group: RingGroup) -> (u32, u32) {
+    match group {
+        RingGroup::Single => (1, 1),
+        RingGroup::Chain3 => (3, 1),
+        RingGroup::Square2x2 => (2, 2),
+    }
+}
+
+/// Ring loops a tensile test needs (the link tier's three a ring; else 0).
+pub fn loop_capacity(p: &RingTensileParams) -> usize {
+    let (rows, cols) = rows_and_columns(p.group);
+    if p.ring.is_link() {
+        3 * (rows * cols) as usize
+    } else {
+        0
+    }
 }
 
 /// Capacity that fits a ring tensile test.
 pub fn capacity(p: &RingTensileParams) -> Capacity {
-    let rings = match p.group {
-        RingGroup::Single => 1,
-        RingGroup::Chain3 => 3,
-        RingGroup::Square2x2 => 4,
-    };
-    let nodes = rings * p.ring.node_count() as usize + 8;
+    let (rows, cols) = rows_and_columns(p.group);
+    let nodes = (rows * cols) as usize * p.ring.node_count() as usize + 8;
     Capacity {
         nodes,
         bonds: nodes,
@@ -132,11 +149,19 @@ pub fn build(world: &mut World<'_>, p: &RingTensileParams) -> Result<TensileLayo
         }
     }
     let steel = world.add_material(Material::hertz(p.young_pa, 0.3, p.friction, p.restitution))?;
-    let (rows, cols) = match p.group {
-        RingGroup::Single => (1, 1),
-        RingGroup::Chain3 => (3, 1),
-        RingGroup::Square2x2 => (2, 2),
-    };
+    let (rows, cols) = rows_and_columns(p.group);
+    if p.ring.is_link() {
+        let group = super::link::build(world, p, rows, cols)?;
+        let mut top_bars = heapless::Vec::new();
+        for &n in &group.top {
+            let _ = top_bars.push(n);
+        }
+        return Ok(TensileLayout {
+            net: None,
+            top_bars,
+            displacement_offset: super::link::slack(&p.ring, rows),
+        });
+    }
     // Linked neighbours overlap by 0.1·d, rings one pitch apart across.
     let net_p = NetParams {
         rows,
@@ -179,15 +204,17 @@ pub fn build(world: &mut World<'_>, p: &RingTensileParams) -> Result<TensileLayo
         angular_velocity: [0.0; 3],
     };
     let mut top_bars = heapless::Vec::new();
-    let mut bottom_bars = heapless::Vec::new();
     for c in 0..cols {
         let x = c as Real * net_p.column_pitch_m;
-        let _ = top_bars.push(bar(world, x, top_y, pull)?);
-        let _ = bottom_bars.push(bar(world, x, -r + gap, Motion::Fixed)?);
+        for end in bar(world, x, top_y, pull)? {
+            // Two columns at most: four ends.
+            let _ = top_bars.push(end);
+        }
+        bar(world, x, -r + gap, Motion::Fixed)?;
     }
     Ok(TensileLayout {
-        net,
+        net: Some(net),
         top_bars,
-        bottom_bars,
+        displacement_offset: 0.0,
     })
 }
