@@ -1,5 +1,6 @@
-//! Determinism: run twice, golden digests per precision, energy balance of the reference
-//! model and of the coarse twin. (The firmware reproduces the host f32 digest: see firmware_qemu.rs.)
+//! Determinism: run twice, golden digests per precision (the reference model, the coarse
+//! twin, the link tier's barrier), energy balance of the reference model and of the coarse
+//! twin. (The firmware reproduces the host f32 digest: see firmware_qemu.rs.)
 
 // The cases are compiled once per precision: their `as f64` casts convert in the f32 module
 // and are no-ops in the f64 one.
@@ -10,6 +11,7 @@ mod double {
     const IS_F32: bool = false;
     const GOLDEN: u64 = 0xe95a_4c66_df5d_6afc;
     const COARSE_GOLDEN: u64 = 0x30e5_e4f5_adf3_51ab;
+    const LINK_GOLDEN: u64 = 0xfd59_c683_c4d3_0de4;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }
@@ -19,6 +21,7 @@ mod single {
     const IS_F32: bool = true;
     const GOLDEN: u64 = 0xbc48_468f_d57b_8a3e;
     const COARSE_GOLDEN: u64 = 0x7255_ecee_e4b3_b001;
+    const LINK_GOLDEN: u64 = 0x1bc9_694e_5808_4427;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }

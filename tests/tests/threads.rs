@@ -134,3 +134,41 @@ fn ring_loops_give_the_same_digest_on_1_2_and_3_threads() {
         assert_eq!(serial, par, "{threads} threads changed the bits");
     }
 }
+
+/// The link tier's barrier (`ring.model = "link"`: shared link nodes, ring loops, capsules
+/// in one group, shackles, rope, hoops) hanging in its settle phase: the digests after each
+/// of three blocks of 1000 steps are the same on 1, 2 and 3 threads (its 350 nodes and 394
+/// bonds are cut into blocks; its 84 loops are one).
+#[test]
+fn the_link_tier_barrier_gives_the_same_digest_on_1_2_and_3_threads() {
+    use ringnet_core::model::flume::{self, capacity, loop_capacity, RockfallParams};
+    use ringnet_core::model::RingModel;
+    use ringnet_core::ring_loop::RingLoopStorage;
+    let run = |ex: &dyn Fn(&mut World<'_>)| -> Vec<u64> {
+        let mut p = RockfallParams::default();
+        p.ring.model = RingModel::Link;
+        let mut st = VecStorage::new(capacity(&p));
+        let mut loops = RingLoopStorage::new(loop_capacity(&p));
+        let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+        w.attach_ring_loops(loops.buffers()).unwrap();
+        flume::build(&mut w, &p).unwrap();
+        let mut prm = *w.params();
+        prm.max_contact_speed = 12.0;
+        prm.global_damping = p.procedure.settle_damping_per_s;
+        w.set_params(prm);
+        prm.dt = w.critical_dt();
+        w.set_params(prm);
+        (0..3)
+            .map(|_| {
+                ex(&mut w);
+                w.digest()
+            })
+            .collect()
+    };
+    let serial = run(&|w| w.run(1000).unwrap());
+    for threads in [1, 2, 3] {
+        let pool = Pool::new(threads).unwrap();
+        let par = run(&|w| w.run_with(1000, &pool).unwrap());
+        assert_eq!(serial, par, "{threads} threads changed the bits");
+    }
+}

@@ -103,3 +103,33 @@ fn coarse_twin_catches_and_throws_back_the_ball() {
     assert_eq!(w.bonds_broken(), 0);
     assert!(worst < 0.005 * impact, "balance error {worst:e} J against {impact:e} J");
 }
+
+/// The link tier's rockfall barrier (`ring.model = "link"`), hanging: its digest after
+/// `steps` settle steps at the stability estimate.
+fn link_barrier_digest(steps: u32) -> u64 {
+    use rc::model::flume::{self, capacity, loop_capacity, RockfallParams};
+    let mut p = RockfallParams::default();
+    p.ring.model = rc::model::RingModel::Link;
+    let mut st = rc::VecStorage::new(capacity(&p));
+    let mut loops = rc::ring_loop::RingLoopStorage::new(loop_capacity(&p));
+    let mut w = World::new(st.buffers(), Params::new(1.0)).unwrap();
+    w.attach_ring_loops(loops.buffers()).unwrap();
+    flume::build(&mut w, &p).unwrap();
+    let mut prm = *w.params();
+    prm.max_contact_speed = 12.0;
+    prm.global_damping = p.procedure.settle_damping_per_s;
+    w.set_params(prm);
+    prm.dt = w.critical_dt();
+    w.set_params(prm);
+    w.run(steps).unwrap();
+    w.digest()
+}
+
+/// Golden digest of the link tier's barrier after 2000 settle steps (what a mismatch means:
+/// [`golden_digest`]).
+#[test]
+fn link_barrier_golden_digest() {
+    let got = link_barrier_digest(2000);
+    assert_eq!(got, LINK_GOLDEN, "link barrier digest changed: {got:#018x}");
+    assert_eq!(got, link_barrier_digest(2000), "the same model, the same bits");
+}
