@@ -180,7 +180,7 @@ fn rockfall_quick() {
                 ("streams/transducer_7.csv", 0x8dd42ca2),
                 ("streams/transducer_8.csv", 0x5ece297a),
                 ("streams/transducer_9.csv", 0xe7cfccb0),
-                ("summary.json", 0x5c886e6d),
+                ("summary.json", 0x90170214),
                 ("timeseries.csv", 0x17de72bb),
             ],
         },
@@ -196,7 +196,7 @@ fn ring_tensile() {
             digest: "0x05e393809eb4b8db",
             files: &[
                 ("force_displacement.csv", 0xe120395e),
-                ("summary.json", 0x9ab76d6b),
+                ("summary.json", 0x9d73430c),
                 ("timeseries.csv", 0x7a73551a),
             ],
         },

@@ -467,6 +467,17 @@ fn core_checks_are_reported_at_the_scenario_key() {
             "model.shear_speed_mps",
             &["must be > 0", "got -0.5"],
         ),
+        // The link tier's law is the default ring's: in a barrier and in the rig.
+        (
+            "kind = \"rockfall\"\n[model.ring]\nmodel = \"link\"\ndiameter_m = 0.35\n",
+            "model.ring.diameter_m",
+            &["calibrated on that ring", "got 0.35"],
+        ),
+        (
+            "kind = \"ring_tensile\"\n[model.ring]\nmodel = \"link\"\nwindings = 5\n",
+            "model.ring.windings",
+            &["calibrated on that ring", "got 5"],
+        ),
     ];
     for &(model, key, words) in cases {
         let src = format!("{head}{model}");

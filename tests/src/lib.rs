@@ -28,6 +28,19 @@ pub fn run_experiment_on(
     run(model, settings, None, &mut ctl).expect("run")
 }
 
+/// The run settings of a rig run for `duration_s`: the automatic step at 0.8 of the
+/// estimate, a row every 2 ms.
+pub fn rig_settings(duration_s: f64) -> RunSettings {
+    RunSettings {
+        dt_s: None,
+        dt_safety: 0.8,
+        duration_s,
+        output_interval_s: 0.002,
+        frame_interval_s: None,
+        checkpoint: None,
+    }
+}
+
 /// The `[model]` and `[run]` sections of a shipped scenario `examples/scenarios/<name>.toml`.
 pub fn shipped_scenario(name: &str) -> (ModelSection, RunSettings) {
     let path = format!(

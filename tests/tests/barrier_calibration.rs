@@ -1,21 +1,13 @@
 //! Calibration tests of SPEC §4 as scenarios that run: a single ring, a chain of three rings
 //! and a 2 × 2 group pulled between bars, and the rope tensile test.
 
-use ringnet::experiments::{ModelSection, RunSettings};
+use ringnet::experiments::ModelSection;
 use ringnet::record::RunOutput;
 use ringnet_core::model::tensile::{RingGroup, RingTensileParams, RopeTensileParams};
-use ringnet_tests::{run_experiment, shipped_scenario};
+use ringnet_tests::{rig_settings, run_experiment, shipped_scenario};
 
 fn run_model(model: ModelSection, duration_s: f64) -> RunOutput {
-    let settings = RunSettings {
-        dt_s: None,
-        dt_safety: 0.8,
-        duration_s,
-        output_interval_s: 0.002,
-        frame_interval_s: None,
-        checkpoint: None,
-    };
-    run_experiment(&model, &settings)
+    run_experiment(&model, &rig_settings(duration_s))
 }
 
 fn num(out: &RunOutput, key: &str) -> f64 {

@@ -11,11 +11,11 @@
 //! The link law was calibrated on the single ring and the chain of three; the 2 × 2 group
 //! is a prediction.
 
-use ringnet::experiments::{ModelSection, RunSettings};
+use ringnet::experiments::ModelSection;
 use ringnet::record::RunOutput;
 use ringnet_core::model::tensile::{RingGroup, RingTensileParams};
 use ringnet_core::model::RingModel;
-use ringnet_tests::run_experiment;
+use ringnet_tests::{rig_settings, run_experiment};
 use std::collections::BTreeMap;
 
 /// The fine reference: per rig, its 10 points (displacement, force) and its break load.
@@ -51,15 +51,7 @@ fn pull(group: RingGroup, model: RingModel, duration_s: f64) -> RunOutput {
         ..RingTensileParams::default()
     };
     p.ring.model = model;
-    let settings = RunSettings {
-        dt_s: None,
-        dt_safety: 0.8,
-        duration_s,
-        output_interval_s: 0.002,
-        frame_interval_s: None,
-        checkpoint: None,
-    };
-    run_experiment(&ModelSection::RingTensile(p), &settings)
+    run_experiment(&ModelSection::RingTensile(p), &rig_settings(duration_s))
 }
 
 /// The rig's force–displacement rows and its largest force over every step.

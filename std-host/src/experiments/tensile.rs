@@ -55,14 +55,21 @@ fn rig_run(p: &RingTensileParams, run: &RunSettings) -> RunSettings {
 pub fn prepare_ring(p: &RingTensileParams, run: &RunSettings) -> Result<f64> {
     let mut storage = VecStorage::new(ring::capacity(p));
     let mut loops = RingLoopStorage::new(ring::loop_capacity(p));
-    let (_, _, dt) = build_world_with_loops(
-        &mut storage,
-        loops.buffers(),
-        ring_params(p),
-        &rig_run(p, run),
-        |w| ring::build(w, p),
-    )?;
+    let (_, _, dt) = build_rig(&mut storage, &mut loops, p, run)?;
     Ok(dt)
+}
+
+/// Builds the ring rig of `p` into `storage` and `loops` (the link tier's ring loops).
+fn build_rig<'a>(
+    storage: &'a mut VecStorage,
+    loops: &'a mut RingLoopStorage,
+    p: &RingTensileParams,
+    run: &RunSettings,
+) -> crate::Result<(World<'a>, ring::TensileLayout, f64)> {
+    let params = ring_params(p);
+    build_world_with_loops(storage, loops.buffers(), params, &rig_run(p, run), |w| {
+        ring::build(w, p)
+    })
 }
 
 /// Slope of `y` against `x` by least squares over the rows with `lo ≤ x ≤ hi`.
@@ -92,13 +99,7 @@ pub fn run_ring(
 ) -> Result<RunOutput> {
     let mut storage = VecStorage::new(ring::capacity(p));
     let mut loops = RingLoopStorage::new(ring::loop_capacity(p));
-    let (mut world, layout, dt) = build_world_with_loops(
-        &mut storage,
-        loops.buffers(),
-        ring_params(p),
-        &rig_run(p, run),
-        |w| ring::build(w, p),
-    )?;
+    let (mut world, layout, dt) = build_rig(&mut storage, &mut loops, p, run)?;
     let top: Vec<usize> = layout.top_bars.iter().map(|&i| i as usize).collect();
     // The link tier's taut group starts at the fine rig's displacement of its slack.
     let y0 = world.position(top[0]).y - layout.displacement_offset;
