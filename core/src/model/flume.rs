@@ -31,7 +31,7 @@ use super::net::{add_net, NetIndex};
 pub use super::procedure::Procedure;
 use super::ring;
 use super::rope::{
-    add_corner_hoop, add_rope, add_shackle, rope_offset, LoopIndex, RopeIndex, MAX_WAYPOINTS,
+    add_corner_hoops, add_rope, add_shackle, rope_offset, LoopIndex, RopeIndex, MAX_WAYPOINTS,
 };
 use super::{
     default_transducers, radians, Axes, BoulderParams, FlumeParams, Materials, NetParams,
@@ -526,72 +526,14 @@ pub fn build(world: &mut World<'_>, p: &RockfallParams) -> Result<RockfallLayout
     for row in (1..rows - 1).rev() {
         shackle(world, &mut waypoints, row, 0, 180.0, -ax.x)?;
     }
-    // Corner hoops. At a corner where the rope turns by 90° (the straight layout) the hoop's
-    // axis is along the rope's mean direction and the rope crosses it obliquely. On a wide
-    // post frame the rope makes a hairpin in the top (and bottom) hoops: its two legs meet at
-    // a sharp angle, and the rope's own segments next to the corner would start inside each
-    // other. There it runs through the hoop along the hoop's axis, across the hairpin, for
-    // two segments and turns down into its legs at both ends; pulled towards the net it bears
-    // on the hoop's inner side, as a rope in a ring at a post does.
-    let mut hoops = [LoopIndex {
-        first_node: 0,
-        count: 0,
-    }; 4];
-    let n = waypoints.len();
-    let mut path = heapless::Vec::<Vec3, MAX_WAYPOINTS>::new();
-    let mut corner_slot = 0;
-    let free = 0.5 * p.rope.diameter_m + p.shackle.rod_radius_m + super::rope::CLEARANCE_M + 0.005;
-    for k in 0..n {
-        if corner_slot < 4 && waypoints[k] == corners[corner_slot] {
-            let prev = waypoints[(k + n - 1) % n];
-            let next = waypoints[(k + 1) % n];
-            let (d_in, d_out) = (
-                (waypoints[k] - prev).normalize(),
-                (next - waypoints[k]).normalize(),
-            );
-            // Half the angle between the two legs; a node a (short, ≥ half nominal) segment
-            // down each leg must stay two rope radii plus clearance from the other leg.
-            let half_open = 0.5 * m::acos((-d_in.dot(d_out)).clamp(-1.0, 1.0));
-            let hairpin = p.rope.segment_m * m::sin(half_open)
-                < p.rope.diameter_m + 2.0 * super::rope::CLEARANCE_M;
-            // Across the hairpin, or the rope's mean direction through the corner.
-            let axis = (d_in + d_out).normalize();
-            let cos_beta = if hairpin {
-                // Half the run along the axis: a full rope segment, so that the hairpin's
-                // segments are no shorter (and stiffer, for dt) than the rest of the rope,
-                // and at least `free`, so that the legs leave the hoop clear of its rod.
-                let half = free.max(p.rope.segment_m);
-                for q in [
-                    waypoints[k] - axis * half,
-                    waypoints[k],
-                    waypoints[k] + axis * half,
-                ] {
-                    path.push(q).map_err(full)?;
-                }
-                1.0
-            } else {
-                path.push(waypoints[k]).map_err(full)?;
-                // The rope crosses the hoop's plane at its centre at angle β to its axis;
-                // its closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon),
-                // which must leave the rope and rod radii plus 5 mm free.
-                d_in.dot(axis).max(0.2)
-            };
-            let hoop_r = free / (cos_beta * m::cos(crate::real::PI / 8.0));
-            hoops[corner_slot] = add_corner_hoop(
-                world,
-                waypoints[k],
-                axis,
-                hoop_r,
-                p.shackle.rod_radius_m,
-                steel,
-                tags::HOOP + corner_slot as u32,
-            )?;
-            corner_slot += 1;
-        } else {
-            path.push(waypoints[k]).map_err(full)?;
-        }
-    }
-    let waypoints = path;
+    let (waypoints, hoops) = add_corner_hoops(
+        world,
+        &waypoints,
+        &corners,
+        (&p.rope, &p.shackle),
+        steel,
+        tags::HOOP,
+    )?;
     let rope = add_rope(world, &waypoints, true, &p.rope, steel, tags::ROPE)?;
     let rope_slack_m = rope_slack(&waypoints, &corners);
     let boulder =

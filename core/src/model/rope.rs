@@ -18,7 +18,7 @@
 
 use super::{RingParams, RopeParams, ShackleParams};
 use crate::bond::BeamParams;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, Store};
 use crate::node::{flags, Motion, Node};
 use crate::real::{m, Real, Vec3, PI};
 use crate::rotation::segment_frame;
@@ -157,6 +157,87 @@ pub fn add_shackle(
         tag,
     )?;
     Ok((idx, center + outward * rope_at))
+}
+
+/// Adds a fixed corner hoop at each of `corners` (in order round the rope's closed
+/// `waypoints`, where the rope turns at a post) and returns the rope's path through them and
+/// the hoops (tags `tag0 + k`). At a corner where the rope turns by 90° (the straight layout)
+/// the hoop's axis is along the rope's mean direction and the rope crosses it obliquely. On a
+/// wide post frame the rope makes a hairpin in the top (and bottom) hoops: its two legs meet
+/// at a sharp angle, and the rope's own segments next to the corner would start inside each
+/// other. There it runs through the hoop along the hoop's axis, across the hairpin, for two
+/// segments and turns down into its legs at both ends; pulled towards the net it bears on the
+/// hoop's inner side, as a rope in a ring at a post does.
+pub fn add_corner_hoops(
+    world: &mut World<'_>,
+    waypoints: &[Vec3],
+    corners: &[Vec3; 4],
+    (rope, shackle): (&RopeParams, &ShackleParams),
+    material: u8,
+    tag0: u32,
+) -> Result<(heapless::Vec<Vec3, MAX_WAYPOINTS>, [LoopIndex; 4])> {
+    let full = |_| Error::CapacityFull {
+        store: Store::Buffer,
+        capacity: MAX_WAYPOINTS as u32,
+    };
+    let mut hoops = [LoopIndex {
+        first_node: 0,
+        count: 0,
+    }; 4];
+    let n = waypoints.len();
+    let mut path = heapless::Vec::<Vec3, MAX_WAYPOINTS>::new();
+    let mut corner_slot = 0;
+    let free = 0.5 * rope.diameter_m + shackle.rod_radius_m + CLEARANCE_M + 0.005;
+    for k in 0..n {
+        if corner_slot < 4 && waypoints[k] == corners[corner_slot] {
+            let prev = waypoints[(k + n - 1) % n];
+            let next = waypoints[(k + 1) % n];
+            let (d_in, d_out) = (
+                (waypoints[k] - prev).normalize(),
+                (next - waypoints[k]).normalize(),
+            );
+            // Half the angle between the two legs; a node a (short, ≥ half nominal) segment
+            // down each leg must stay two rope radii plus clearance from the other leg.
+            let half_open = 0.5 * m::acos((-d_in.dot(d_out)).clamp(-1.0, 1.0));
+            let hairpin = rope.segment_m * m::sin(half_open) < rope.diameter_m + 2.0 * CLEARANCE_M;
+            // Across the hairpin, or the rope's mean direction through the corner.
+            let axis = (d_in + d_out).normalize();
+            let cos_beta = if hairpin {
+                // Half the run along the axis: a full rope segment, so that the hairpin's
+                // segments are no shorter (and stiffer, for dt) than the rest of the rope,
+                // and at least `free`, so that the legs leave the hoop clear of its rod.
+                let half = free.max(rope.segment_m);
+                for q in [
+                    waypoints[k] - axis * half,
+                    waypoints[k],
+                    waypoints[k] + axis * half,
+                ] {
+                    path.push(q).map_err(full)?;
+                }
+                1.0
+            } else {
+                path.push(waypoints[k]).map_err(full)?;
+                // The rope crosses the hoop's plane at its centre at angle β to its axis;
+                // its closest approach to the hoop's segments is R·cos β·cos(π/8) (8-gon),
+                // which must leave the rope and rod radii plus 5 mm free.
+                d_in.dot(axis).max(0.2)
+            };
+            let hoop_r = free / (cos_beta * m::cos(PI / 8.0));
+            hoops[corner_slot] = add_corner_hoop(
+                world,
+                waypoints[k],
+                axis,
+                hoop_r,
+                shackle.rod_radius_m,
+                material,
+                tag0 + corner_slot as u32,
+            )?;
+            corner_slot += 1;
+        } else {
+            path.push(waypoints[k]).map_err(full)?;
+        }
+    }
+    Ok((path, hoops))
 }
 
 /// Adds a fixed circular hoop of radius `radius` (centre line) and rod `rod_radius` around
