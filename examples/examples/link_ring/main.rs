@@ -1,14 +1,16 @@
-//! A calibration study for issue 19's link-node ring: each ring as four link nodes (E, N, W,
-//! S; a node where two rings hook is shared by both), calibrated in the tensile rig on the
-//! fine single ring and chain of three, then tried, unchanged, on the fine 2 × 2 group.
+//! The calibration study of the link ring tier (`ring.model = "link"`): each ring as four
+//! link nodes (E, N, W, S; a node where two rings hook is shared by both), calibrated in the
+//! tensile rig on the fine single ring and chain of three, then tried, unchanged, on the fine
+//! 2 × 2 group. It prints the law it fits as the core's constant
+//! (`ringnet_core::model::link_ring::CALIBRATED`, which the tier uses).
 //!
 //! The ring's two domains:
 //!
 //! * **bending**, on the two diameters (N–S, E–W): a convex piecewise-linear law sampled
-//!   from the fine single ring's curve up to 10 % of its peak, built as parallel
-//!   tension-only mesh wires that engage one after another (a wire of slope kᵢ − kᵢ₋₁
-//!   slack until knot i), each loading plastically (unloading 20 times stiffer: a bent ring
-//!   stays bent) and capped at its force with the ring straight;
+//!   from the fine single ring's curve up to 10 % of its peak, the pieces engaging one after
+//!   another (a piece of slope kᵢ − kᵢ₋₁ slack until knot i), as a plastic two-node ring loop
+//!   (unloading 20 times steeper: a bent ring stays bent), capped at its force with the ring
+//!   straight;
 //! * **tension**, the straightened wire, sampled the same way from 10 % to 80 % of the
 //!   peak and capped so that a ring pulled straight carries the fine ring's 2·F_b, carried
 //!   either ([`ring_loop::Tension`]) by four **quarter chords** between fixed link points,
