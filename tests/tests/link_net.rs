@@ -142,3 +142,27 @@ fn the_link_force_is_the_pull_the_rings_exchange() {
         assert_eq!(link_net::link_force(w, net, a, a), 0.0);
     });
 }
+
+/// The bead-ring builder refuses a link ring by name (a link net is `add_link_net`'s).
+#[test]
+fn the_bead_net_builder_refuses_a_link_ring() {
+    let mut st = VecStorage::new(Capacity {
+        nodes: 64,
+        bonds: 64,
+        walls: 0,
+        shapes: 64,
+        pairs: 64,
+    });
+    let mut w = World::new(st.buffers(), Params::new(1e-6)).unwrap();
+    let ring = RingParams {
+        model: ringnet_core::model::RingModel::Link,
+        ..RingParams::default()
+    };
+    let p = NetParams::default();
+    let e = ringnet_core::model::net::add_net(&mut w, Vec3::ZERO, &Axes::WORLD, &p, &ring, 0, 0);
+    match e {
+        Err(ringnet_core::Error::InvalidParameter { name, .. }) => assert_eq!(name, "ring.model"),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(w.node_count(), 0, "nothing was built");
+}

@@ -203,6 +203,16 @@ pub fn add_net(
     tag0: u32,
 ) -> Result<NetIndex> {
     check(p, ring)?;
+    if ring.is_link() {
+        // A link net is its own builder's (super::link_net), which only the rockfall barrier
+        // and the ring rig call.
+        return Err(Error::InvalidParameter {
+            name: "ring.model",
+            value: 2.0,
+            constraint: "must be \"fine\" or \"coarse\" for this model: \"link\" builds the \
+                         rockfall barrier and the ring tensile rig only",
+        });
+    }
     let index = NetIndex {
         first_node: world.node_count() as u32,
         first_bond: world.bonds().len() as u32,
