@@ -180,7 +180,7 @@ fn rockfall_quick() {
                 ("streams/transducer_7.csv", 0x8dd42ca2),
                 ("streams/transducer_8.csv", 0x5ece297a),
                 ("streams/transducer_9.csv", 0xe7cfccb0),
-                ("summary.json", 0x90170214),
+                ("summary.json", 0x63a7e861),
                 ("timeseries.csv", 0x17de72bb),
             ],
         },

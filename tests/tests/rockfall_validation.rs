@@ -361,11 +361,14 @@ mod link_tier {
         }
     }
 
-    /// The tier keeps the model's own checks: no ring loop breaks, the balance closes.
+    /// The tier keeps the model's own checks: no ring loop breaks (the most loaded wire
+    /// carries a fraction of its break tension: 0.27 in test 2), the balance closes.
     #[test]
     fn no_loop_breaks_and_the_energy_balance_closes() {
         for test in [1, 2] {
             assert_eq!(num(link(test), "ring_loops_broken"), 0.0, "test {test}");
+            let u = num(link(test), "peak_loop_utilisation");
+            assert!(u > 0.0 && u < 1.0, "test {test}: wire utilisation {u}");
             assert_energy_closes(&format!("test {test} link"), link(test));
         }
     }

@@ -45,6 +45,9 @@ pub(super) struct Impact {
     pub(super) peak_rope_n: f64,
     /// The ring bond nearest to breaking after first contact: (utilisation, bond, time).
     pub(super) peak_use: (f64, usize, f64),
+    /// The breaking ring loop (a link ring's wire) nearest to breaking after first contact:
+    /// (its tension over its break tension, loop, time).
+    pub(super) peak_loop_use: (f64, usize, f64),
     pub(super) energy: EnergyWatch,
     pub(super) series: Table,
     pub(super) frames: Vec<Frame>,
@@ -104,6 +107,14 @@ impl Impact {
                 }
             }
         }
+        for (i, l) in world.ring_loops().iter().enumerate() {
+            if l.law.breaks() && !l.is_broken() {
+                let u = l.tension() / l.law.max_tension();
+                if u > self.peak_loop_use.0 {
+                    self.peak_loop_use = (u, i, since_contact);
+                }
+            }
+        }
         if r.elongation > self.max_elongation.0 {
             self.max_elongation = (r.elongation, since_contact, boulder.vel.z);
         }
@@ -140,6 +151,7 @@ pub(super) fn impact(
         max_elongation: (0.0, 0.0, 0.0),
         peak_rope_n: 0.0,
         peak_use: (0.0, 0, 0.0),
+        peak_loop_use: (0.0, 0, 0.0),
         energy: EnergyWatch::default(),
         series: Table::default(),
         frames: Vec::new(),

@@ -130,6 +130,11 @@ impl Finished<'_> {
         );
         s.insert("peak_bond_utilisation_bond".into(), json!(use_bond));
         s.insert("peak_bond_utilisation_time_s".into(), json!(use_t));
+        // The link tier's margin: its wires are ring loops, not bonds.
+        let (loop_max, loop_i, loop_t) = self.impact.peak_loop_use;
+        s.insert("peak_loop_utilisation".into(), json!(loop_max));
+        s.insert("peak_loop_utilisation_loop".into(), json!(loop_i));
+        s.insert("peak_loop_utilisation_time_s".into(), json!(loop_t));
     }
 
     /// The energy balance's drift and the energy the contacts created, against the boulder's
