@@ -29,15 +29,13 @@ pub const BAR_GAP_M: Real = 0.001;
 /// whether it is a link to another ring (not a bar or a free edge).
 pub type LinkPoint = (u32, Real, bool);
 
-/// A rig group's link nodes: each ring's E, N, W and S points, and the bar nodes.
+/// A rig group's link nodes: each ring's E, N, W and S points, and the moving bar's nodes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LinkGroup {
     /// Per ring (row-major), its four points in order round it.
     pub rounds: heapless::Vec<[LinkPoint; 4], MAX_RINGS>,
     /// The moving bar's nodes (top row's N).
     pub top: heapless::Vec<u32, 2>,
-    /// The fixed bar's nodes (bottom row's S).
-    pub bottom: heapless::Vec<u32, 2>,
 }
 
 /// Centre distance of two linked rings pulled taut (their wires touching), m.
@@ -78,7 +76,6 @@ pub fn add_link_group(
     let mut group = LinkGroup {
         rounds: heapless::Vec::new(),
         top: heapless::Vec::new(),
-        bottom: heapless::Vec::new(),
     };
     // Lattice points (2j + dx, 2i + dy) of ring (i, j)'s sides, and their node ids.
     let mut ids = heapless::Vec::<((i32, i32), u32), { 4 * MAX_RINGS }>::new();
@@ -124,9 +121,6 @@ pub fn add_link_group(
                         let id = world.add_node(n)?;
                         if top_bar {
                             group.top.push(id).map_err(|_| full())?;
-                        }
-                        if bottom_bar {
-                            group.bottom.push(id).map_err(|_| full())?;
                         }
                         ids.push((key, id)).map_err(|_| full())?;
                         id
