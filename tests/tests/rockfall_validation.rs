@@ -1,6 +1,6 @@
 //! Validation against the large-scale rockfall tests of SPEC §4 (runs the shipped scenarios
-//! `examples/scenarios/rockfall_test{1,2}.toml` and test 2 with elastic rings, each once, about
-//! a minute each on two threads, and `rockfall_test{1,2}_link.toml`, the link ring tier, about
+//! `examples/scenarios/rockfall_test{1,2}.toml` and test 2 with elastic rings, each once, one to two
+//! minutes each on one thread, and `rockfall_test{1,2}_link.toml`, the link ring tier, about
 //! 10 s each).
 //!
 //! Criteria of the issue: largest transducer peak within ±30 % of the measured one (7.86 kN,
@@ -11,9 +11,10 @@
 //! gives, so that `cargo test -- --ignored` shows them and CI stays honest about them.
 
 use ringnet::experiments::{ModelSection, RunSettings};
-use ringnet::parallel::Pool;
 use ringnet::record::RunOutput;
-use ringnet_tests::{run_experiment_on, shipped_scenario};
+use ringnet_tests::{run_experiment, shipped_scenario};
+use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::Mutex;
 use std::sync::OnceLock;
 
 /// The binary's simulations: tests 1 and 2 as shipped, test 2 with the seed's elastic ring
@@ -26,23 +27,47 @@ struct Runs {
     test2_link: RunOutput,
 }
 
-/// Runs the simulations once, one after the other on a two-thread pool (same bits as on
-/// one thread), for all the tests of this binary. With one lock per run on the calling thread,
-/// both of libtest's threads waited on test 1 with one core idle: the binary took 231–237 s on
-/// the 2-core CI machine, 187 s this way (test 2 alone: 104 s on one thread, 66 s on two).
+/// Runs the simulations once, for all the tests of this binary, on two worker threads that
+/// each take the next run, the longest first, and step it on one thread (the bits are the same
+/// on any number). Both of libtest's threads wait for them. On a two-thread pool one run after
+/// the other, the binary took 230 s on the 2-core CI machine: test 2 gains 1.6× on two
+/// threads (104 s against 66 s) and the link tier nothing.
 fn runs() -> &'static Runs {
     static RUNS: OnceLock<Runs> = OnceLock::new();
     RUNS.get_or_init(|| {
-        let pool = Pool::new(2).expect("a two-thread pool");
-        let run = |(model, settings): (ModelSection, RunSettings)| {
-            run_experiment_on(&model, &settings, &pool)
-        };
+        let jobs = [
+            shipped_scenario("rockfall_test2"),
+            shipped_scenario("rockfall_test1"),
+            test2_elastic(),
+            shipped_scenario("rockfall_test2_link"),
+            shipped_scenario("rockfall_test1_link"),
+        ];
+        let next = AtomicUsize::new(0);
+        let done: Mutex<Vec<Option<RunOutput>>> = Mutex::new(jobs.iter().map(|_| None).collect());
+        std::thread::scope(|s| {
+            for _ in 0..2 {
+                s.spawn(|| loop {
+                    let i = next.fetch_add(1, Ordering::Relaxed);
+                    let Some((model, settings)) = jobs.get(i) else {
+                        break;
+                    };
+                    let out = run_experiment(model, settings);
+                    done.lock().expect("no worker panicked")[i] = Some(out);
+                });
+            }
+        });
+        let mut done = done
+            .into_inner()
+            .expect("no worker panicked")
+            .into_iter()
+            .map(|o| o.expect("every run finished"));
+        let mut take = || done.next().expect("five runs");
         Runs {
-            test1: run(shipped_scenario("rockfall_test1")),
-            test2: run(shipped_scenario("rockfall_test2")),
-            test2_elastic: run(test2_elastic()),
-            test1_link: run(shipped_scenario("rockfall_test1_link")),
-            test2_link: run(shipped_scenario("rockfall_test2_link")),
+            test2: take(),
+            test1: take(),
+            test2_elastic: take(),
+            test2_link: take(),
+            test1_link: take(),
         }
     })
 }
