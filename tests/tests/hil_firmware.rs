@@ -3,12 +3,12 @@
 //! firmware's `Event` report checked against the simulation's ground truth and the host's
 //! samples; then the same through the fault injector, and 1 MB of random bytes.
 //!
-//! Rockfall test 2 runs once (about a minute, on two threads) and is shared by the tests of
-//! this binary; each test starts its own QEMU with `hil-sim/qemu-uart.sh ELF PORT`. Needs
+//! Rockfall test 2 runs once, in the link ring tier (`rockfall_test2_link`, about 12 s on one
+//! thread; the transport and the firmware see the same instruments in every tier), and is
+//! shared by the tests of this binary; each test starts its own QEMU with `hil-sim/qemu-uart.sh ELF PORT`. Needs
 //! `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target (`.ci/run`
 //! installs them): a missing tool is a failure, not a skip.
 
-use ringnet::parallel::Pool;
 use ringnet_core::monitor::Config as MonitorConfig;
 use ringnet_core::sensors::Rng;
 use ringnet_core::wire::{self, EndOfStream, EventReport, Frame, RxCounts};
@@ -16,7 +16,7 @@ use ringnet_hil::{
     account, link, pacer, FaultConfig, Injector, LinkSpec, OpenOptions, PlayOptions, PlayReport,
     Received, Replies, Schedule, SensorFilter, Speed, WallClock,
 };
-use ringnet_tests::{run_experiment_on, shipped_scenario};
+use ringnet_tests::{run_experiment, shipped_scenario};
 use std::collections::BTreeMap;
 use std::io::{BufRead, BufReader, ErrorKind, Write};
 use std::net::TcpListener;
@@ -110,7 +110,7 @@ fn firmware() -> &'static Path {
     })
 }
 
-/// Rockfall test 2, simulated once: its transducer stream and ground truth.
+/// Rockfall test 2 in the link tier, simulated once: its transducer stream and ground truth.
 struct Test2 {
     /// The transducer frames as a timetable (header, 10 links, samples, trigger, end).
     schedule: Schedule,
@@ -124,10 +124,10 @@ struct Test2 {
 fn test2() -> &'static Test2 {
     static T: OnceLock<Test2> = OnceLock::new();
     T.get_or_init(|| {
-        // On two threads: every test of this binary waits for this run (same bits as on one).
-        let (model, settings) = shipped_scenario("rockfall_test2");
-        let pool = Pool::new(2).expect("a two-thread pool");
-        let out = run_experiment_on(&model, &settings, &pool);
+        // One thread: the link tier gains nothing on two (docs/barrier-model.md), and the noise
+        // test's QEMU runs beside it.
+        let (model, settings) = shipped_scenario("rockfall_test2_link");
+        let out = run_experiment(&model, &settings);
         let rec = out
             .recording
             .expect("rockfall test 2 records its instruments");
