@@ -22,8 +22,8 @@ pub(super) struct Settled {
 }
 
 /// Steps the built model until its kinetic energy has stayed below
-/// `procedure.settle_kinetic_j` for five checks 10 ms apart, or until `settle_max_s`; `None`
-/// if interrupted.
+/// `procedure.settle_kinetic_j` for five checks 10 ms apart, or until `settle_max_s` (with a
+/// warning); `None` if interrupted.
 pub(super) fn settle(
     world: &mut World<'_>,
     layout: &RockfallLayout,
@@ -54,6 +54,16 @@ pub(super) fn settle(
         if ticker.tick(ctl, world.time(), end_guess) {
             return Ok(None);
         }
+    }
+    if calm < 5 {
+        log::warn!(
+            "the net did not settle within procedure.settle_max_s = {} s: its kinetic energy \
+             is {:.3e} J, above procedure.settle_kinetic_j = {:.1e} J, so elongation and the \
+             transducers' zero are taken from a net still moving (raise settle_max_s)",
+            proc_.settle_max_s,
+            world.kinetic_energy(),
+            proc_.settle_kinetic_j
+        );
     }
     let net_nodes = layout.net.nodes().start as usize..layout.net.nodes().end as usize;
     Ok(Some(Settled {
