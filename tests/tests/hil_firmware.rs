@@ -5,9 +5,10 @@
 //!
 //! Rockfall test 2 runs once, in the link ring tier (`rockfall_test2_link`, about 12 s on one
 //! thread; the transport and the firmware see the same instruments in every tier), and is
-//! shared by the tests of this binary; each test starts its own QEMU with `hil-sim/qemu-uart.sh ELF PORT`. Needs
-//! `qemu-system-arm`, `defmt-print` and the `thumbv7em-none-eabihf` target (`.ci/run`
-//! installs them): a missing tool is a failure, not a skip.
+//! shared by the tests of this binary; each test starts its own QEMU with
+//! `hil-sim/qemu-uart.sh ELF PORT`. Needs `qemu-system-arm`, `defmt-print` and the
+//! `thumbv7em-none-eabihf` target (`.ci/run` installs them): a missing tool is a failure, not
+//! a skip.
 
 use ringnet_core::monitor::Config as MonitorConfig;
 use ringnet_core::sensors::Rng;

@@ -1,7 +1,7 @@
 //! Validation against the large-scale rockfall tests of SPEC §4 (runs the shipped scenarios
-//! `examples/scenarios/rockfall_test{1,2}.toml` and test 2 with elastic rings, each once, one to two
-//! minutes each on one thread, and `rockfall_test{1,2}_link.toml`, the link ring tier, about
-//! 10 s each).
+//! `examples/scenarios/rockfall_test{1,2}.toml` and test 2 with elastic rings, each once,
+//! one to two minutes each on one thread, and `rockfall_test{1,2}_link.toml`, the link ring
+//! tier, about 10 s each).
 //!
 //! Criteria of the issue: largest transducer peak within ±30 % of the measured one (7.86 kN,
 //! 28.05 kN); time from first contact to maximum elongation within ±25 % of 0.134 s and
@@ -43,7 +43,7 @@ fn runs() -> &'static Runs {
             shipped_scenario("rockfall_test1_link"),
         ];
         let next = AtomicUsize::new(0);
-        let done: Mutex<Vec<Option<RunOutput>>> = Mutex::new(jobs.iter().map(|_| None).collect());
+        let done: Mutex<[Option<RunOutput>; 5]> = Mutex::new([const { None }; 5]);
         std::thread::scope(|s| {
             for _ in 0..2 {
                 s.spawn(|| loop {
@@ -56,18 +56,16 @@ fn runs() -> &'static Runs {
                 });
             }
         });
-        let mut done = done
+        let [test2, test1, test2_elastic, test2_link, test1_link] = done
             .into_inner()
             .expect("no worker panicked")
-            .into_iter()
             .map(|o| o.expect("every run finished"));
-        let mut take = || done.next().expect("five runs");
         Runs {
-            test2: take(),
-            test1: take(),
-            test2_elastic: take(),
-            test2_link: take(),
-            test1_link: take(),
+            test1,
+            test2,
+            test2_elastic,
+            test1_link,
+            test2_link,
         }
     })
 }

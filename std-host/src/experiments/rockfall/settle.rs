@@ -21,9 +21,13 @@ pub(super) struct Settled {
     pub(super) net_positions: Vec<Vec3>,
 }
 
+/// Checks in a row, 10 ms apart, that the kinetic energy must pass for the net to count as
+/// settled.
+const CALM_CHECKS: u32 = 5;
+
 /// Steps the built model until its kinetic energy has stayed below
-/// `procedure.settle_kinetic_j` for five checks 10 ms apart, or until `settle_max_s` (with a
-/// warning); `None` if interrupted.
+/// `procedure.settle_kinetic_j` for [`CALM_CHECKS`] checks 10 ms apart, or until
+/// `settle_max_s` (with a warning); `None` if interrupted.
 pub(super) fn settle(
     world: &mut World<'_>,
     layout: &RockfallLayout,
@@ -47,7 +51,7 @@ pub(super) fn settle(
             } else {
                 0
             };
-            if calm >= 5 {
+            if calm >= CALM_CHECKS {
                 break;
             }
         }
@@ -55,7 +59,7 @@ pub(super) fn settle(
             return Ok(None);
         }
     }
-    if calm < 5 {
+    if calm < CALM_CHECKS {
         log::warn!(
             "the net did not settle within procedure.settle_max_s = {} s: its kinetic energy \
              is {:.3e} J, above procedure.settle_kinetic_j = {:.1e} J, so elongation and the \
