@@ -44,6 +44,7 @@ pub mod node;
 pub mod num;
 pub mod real;
 pub mod ring_loop;
+pub mod ring_shape;
 pub mod rotation;
 mod simd;
 pub mod storage;

@@ -16,17 +16,19 @@
 //! * [`LoopBuffers`]: the caller's memory, handed to a world with
 //!   [`crate::World::attach_ring_loops`] (`RingLoopStorage` on the host, feature `alloc`).
 //!
-//! The coarse link-node ring of the calibration study (`examples/examples/link_ring`) is its
-//! user: four link nodes shared where rings hook, tension carried by a loop through them,
-//! bending by a plastic two-node loop on each diameter. Each loop writes its nodal forces into its own record and each node
-//! gathers them in loop order through its *loop incidence list*, as nodes gather bond loads:
-//! the sums do not depend on how the work is cut into threads. Loops are undamped. An elastic
-//! loop's potential is the law's integral; a plastic one keeps the work done on it
-//! (trapezoidal over each step's change of perimeter), its elastic part `T²/2k_u` and the
-//! rest as plastic dissipation.
+//! The coarse link-node ring of the calibration study (`examples/examples/link_ring`) is its user:
+//! four link nodes shared where rings hook, tension carried by a loop through them, bending by a
+//! plastic two-node loop on each diameter. Each loop writes its nodal forces into its own record
+//! and each node gathers them in loop order through its *loop incidence list*, as nodes gather bond
+//! loads: the sums do not depend on how the work is cut into threads. Loops are undamped. An
+//! elastic loop's potential is the law's integral; a plastic one keeps the work done on it
+//! (trapezoidal over each step's change of perimeter), its elastic part `T²/2k_u` and the rest as
+//! plastic dissipation. A record may instead hold a ring shape element ([`crate::ring_shape`]):
+//! it shares the store, the incidence list and the loop stage.
 
 use crate::error::{Error, Result};
 use crate::real::{m, Real, Vec3};
+use crate::ring_shape::ShapeLaw;
 
 /// Most nodes a loop passes through.
 pub const MAX_LOOP_NODES: usize = 8;
@@ -146,7 +148,7 @@ impl LoopLaw {
 
     /// The extension past which a breaking loop breaks, m.
     pub fn break_extension(&self) -> Real {
-        self.knots()[self.count as usize - 1].0
+        self.knots().last().map_or(0.0, |k| k.0)
     }
 
     /// The tension at extension `e`, N, and the potential `∫₀ᵉ T`, J.
@@ -173,7 +175,7 @@ impl LoopLaw {
 
     /// The largest tension, N.
     pub fn max_tension(&self) -> Real {
-        self.knots()[self.count as usize - 1].1
+        self.knots().last().map_or(0.0, |k| k.1)
     }
 }
 
@@ -198,6 +200,8 @@ pub struct RingLoop {
     pub(crate) reach: Real,
     pub(crate) work: Real,
     pub(crate) dissipated: Real,
+    /// A shape element's law ([`crate::ring_shape`]): then `law` and `rest` are unused.
+    pub(crate) shape: Option<ShapeLaw>,
 }
 
 impl RingLoop {
@@ -221,6 +225,7 @@ impl RingLoop {
         reach: 0.0,
         work: 0.0,
         dissipated: 0.0,
+        shape: None,
     };
 
     /// A loop through `nodes` (in order round the ring) of rest perimeter `rest` and law
@@ -237,12 +242,27 @@ impl RingLoop {
         }
     }
 
+    /// A ring shape element on four nodes (the two diameters 0–2 and 1–3) with `law` (its
+    /// rest diameters set); the world checks the nodes when it is added.
+    pub(crate) fn shape(nodes: &[u32; 4], law: ShapeLaw) -> RingLoop {
+        RingLoop {
+            shape: Some(law),
+            ..RingLoop::new(nodes, 0.0, RingLoop::EMPTY.law)
+        }
+    }
+
+    /// The shape law, if this is a ring shape element ([`crate::ring_shape`]).
+    pub fn shape_law(&self) -> Option<&ShapeLaw> {
+        self.shape.as_ref()
+    }
+
     /// The nodes it passes through, in order.
     pub fn nodes(&self) -> &[u32] {
         &self.nodes[..self.count as usize]
     }
 
-    /// The tension at the last update, N (0 once broken).
+    /// The tension at the last update, N (0 once broken); a shape element's coupling force
+    /// `k·h`.
     pub fn tension(&self) -> Real {
         self.tension
     }
@@ -276,6 +296,12 @@ impl RingLoop {
     /// Its perimeter, tension, potential and nodal forces at positions `x` (of its nodes, in
     /// order); a breaking law past its last knot breaks it, and what it held is released.
     pub(crate) fn update(&mut self, x: &[Vec3]) {
+        if let Some(law) = &self.shape {
+            let (f, energy, kh) = law.forces(x);
+            self.force[..4].copy_from_slice(&f);
+            (self.energy, self.tension) = (energy, kh);
+            return;
+        }
         let n = self.count as usize;
         let mut dir = [Vec3::ZERO; MAX_LOOP_NODES];
         let mut length = 0.0;

@@ -1,5 +1,6 @@
 //! The world's ring loops ([`crate::ring_loop`]): attaching their memory, adding loops, their
-//! incidence list, the loop stage of a step, their energy and their stiffness bound.
+//! incidence list, the loop stage of a step, their energy and their stiffness bound; ring shape
+//! elements ([`crate::ring_shape`]) live in the same buffer.
 
 use super::build::check_positive;
 use super::{full, World};
@@ -9,6 +10,7 @@ use crate::executor::Executor;
 use crate::node::col;
 use crate::real::{m, Real, Vec3};
 use crate::ring_loop::{entry, LoopBuffers, LoopLaw, RingLoop, MAX_LOOP_NODES};
+use crate::ring_shape::ShapeLaw;
 
 impl<'a> World<'a> {
     /// Gives the world memory for ring loops (before any is added).
@@ -44,6 +46,38 @@ impl World<'_> {
                 constraint: "must be 2 to 8 nodes",
             });
         }
+        self.check_loop_nodes(nodes)?;
+        self.push_loop(RingLoop::new(nodes, rest, law))
+    }
+
+    /// Adds a ring shape element ([`crate::ring_shape`]) on a ring's four link nodes in
+    /// order round it (its diameters `nodes[0]`–`nodes[2]` and `nodes[1]`–`nodes[3]`, at
+    /// rest as they are now) with `law`, in the loop buffer; returns its index. Errors as
+    /// [`World::add_ring_loop`]'s.
+    pub fn add_ring_shape(&mut self, nodes: [u32; 4], mut law: ShapeLaw) -> Result<u32> {
+        self.check_loop_nodes(&nodes)?;
+        let pos = |v: u32| self.position(v as usize);
+        let diameter = |i: usize| m::sqrt((pos(nodes[i]) - pos(nodes[i + 2])).length_squared());
+        law.rest = (diameter(0), diameter(1));
+        self.push_loop(RingLoop::shape(&nodes, law))
+    }
+
+    /// Puts `lp` in the next free slot of the loop buffer.
+    fn push_loop(&mut self, lp: RingLoop) -> Result<u32> {
+        let st = &mut self.loops;
+        let cap = st.loops.len();
+        let slot = st
+            .loops
+            .get_mut(st.n_loops)
+            .ok_or(full(Store::Buffer, cap))?;
+        *slot = lp;
+        st.n_loops += 1;
+        self.prepared = false;
+        Ok(st.n_loops as u32 - 1)
+    }
+
+    /// Checks a loop's nodes: present and distinct.
+    fn check_loop_nodes(&self, nodes: &[u32]) -> Result<()> {
         for (k, &v) in nodes.iter().enumerate() {
             if v as usize >= self.n_nodes {
                 return Err(Error::InvalidIndex {
@@ -59,16 +93,7 @@ impl World<'_> {
                 });
             }
         }
-        let st = &mut self.loops;
-        let cap = st.loops.len();
-        let slot = st
-            .loops
-            .get_mut(st.n_loops)
-            .ok_or(full(Store::Buffer, cap))?;
-        *slot = RingLoop::new(nodes, rest, law);
-        st.n_loops += 1;
-        self.prepared = false;
-        Ok(st.n_loops as u32 - 1)
+        Ok(())
     }
 
     /// The ring loops.
@@ -138,6 +163,20 @@ impl World<'_> {
         let pos = |v: u32| Vec3::from_array(c.get3(col::POS, v as usize));
         for lp in st.loops[..st.n_loops].iter() {
             let ids = lp.nodes();
+            if let Some(shape) = lp.shape_law() {
+                let k = shape.stiffness_bound(
+                    &ids.iter()
+                        .map(|&v| pos(v))
+                        .collect::<heapless::Vec<Vec3, 4>>(),
+                );
+                for &v in ids {
+                    let node = &mut self.info[v as usize];
+                    if node.is_free() {
+                        node.stiffness[0] += k / node.mass;
+                    }
+                }
+                continue;
+            }
             let n = ids.len();
             let k = lp.law.max_slope();
             let t = lp.law.max_tension();
