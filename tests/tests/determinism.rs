@@ -11,7 +11,7 @@ mod double {
     const IS_F32: bool = false;
     const GOLDEN: u64 = 0xe95a_4c66_df5d_6afc;
     const COARSE_GOLDEN: u64 = 0x30e5_e4f5_adf3_51ab;
-    const LINK_GOLDEN: u64 = 0xfd59_c683_c4d3_0de4;
+    const LINK_GOLDEN: u64 = 0x9e48_2e87_de68_5264;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }
@@ -21,7 +21,7 @@ mod single {
     const IS_F32: bool = true;
     const GOLDEN: u64 = 0xbc48_468f_d57b_8a3e;
     const COARSE_GOLDEN: u64 = 0x7255_ecee_e4b3_b001;
-    const LINK_GOLDEN: u64 = 0x1bc9_694e_5808_4427;
+    const LINK_GOLDEN: u64 = 0xd09e_88c5_3a2e_c9a7;
     include!("support/common.rs");
     include!("cases/determinism.rs");
 }

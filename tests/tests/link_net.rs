@@ -21,7 +21,7 @@ fn with_net(rows: u32, columns: u32, check: impl FnOnce(&mut World<'_>, &NetInde
         shapes: 4 * rings,
         pairs: 64 * nodes,
     });
-    let mut loops = RingLoopStorage::new(3 * rings);
+    let mut loops = RingLoopStorage::new(link_net::LOOPS_PER_RING as usize * rings);
     let mut w = World::new(st.buffers(), Params::new(1e-6)).unwrap();
     w.attach_ring_loops(loops.buffers()).unwrap();
     w.add_material(Material::hertz(2.1e11, 0.3, 0.2, 0.6))
@@ -49,8 +49,8 @@ fn with_net(rows: u32, columns: u32, check: impl FnOnce(&mut World<'_>, &NetInde
 
 /// Neighbours share their node on the side between them and nothing else; the perimeter
 /// nodes are each one ring's; every node is some ring's; the rings' wire mass is all there;
-/// each ring has its three loops, and an inner ring's wire is slack as built (the net's
-/// slack).
+/// each ring has its four loops (wire, two diameters, shape element), and an inner ring's
+/// wire is slack as built (the net's slack).
 #[test]
 fn neighbours_share_one_node_and_the_mass_is_the_rings() {
     with_net(4, 7, |w, net| {
@@ -88,8 +88,13 @@ fn neighbours_share_one_node_and_the_mass_is_the_rings() {
         let ring_mass = ring.linear_density() * PI * ring.diameter_m;
         let mass: f64 = net.nodes().map(|i| w.node(i as usize).mass).sum();
         assert!((mass / (28.0 * ring_mass) - 1.0).abs() < 1e-12, "{mass} kg");
-        assert_eq!(w.ring_loops().len(), 3 * 28);
-        let wire = &w.ring_loops()[3 * id(1, 2) as usize];
+        let per = link_net::LOOPS_PER_RING;
+        assert_eq!(w.ring_loops().len() as u32, per * 28);
+        let wire = &w.ring_loops()[(per * id(1, 2)) as usize];
+        // The fourth of a ring's loops is its shape element.
+        assert!(w.ring_loops()[(per * id(1, 2) + 3) as usize]
+            .shape_law()
+            .is_some());
         assert!(
             wire.length() < wire.rest,
             "{} ≥ {}",

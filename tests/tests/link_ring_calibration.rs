@@ -111,7 +111,8 @@ fn assert_within_10_percent(name: &str, group: RingGroup) {
     );
 }
 
-/// Calibrated on it: measured worst point 2.4 %, break load +0.0 %.
+/// Calibrated on it: measured worst point 2.4 %, break load +0.0 % (the shape coupling, free
+/// here, moves nothing by more than 0.1 point).
 #[test]
 fn single_link_ring_within_10_percent_of_the_fine_ring() {
     assert_within_10_percent("single", RingGroup::Single);
@@ -123,7 +124,7 @@ fn chain_of_three_within_10_percent_of_the_fine_chain() {
     assert_within_10_percent("chain3", RingGroup::Chain3);
 }
 
-/// The prediction: its break load is within 10 % (+8.9 %), its points are not (next test).
+/// Its break load is within 10 % (+9.7 %), its points are not (next test).
 #[test]
 fn square_group_breaks_within_10_percent_of_the_fine_group() {
     let (_, peak) = errors("square2x2", RingGroup::Square2x2);
@@ -134,10 +135,11 @@ fn square_group_breaks_within_10_percent_of_the_fine_group() {
     );
 }
 
-/// Bending points +6.5 … −18.2 %, tensile points +5.6 … −17.2 %: the group is soft at the
-/// top of both domains (docs/barrier-model.md, "The coarse tier").
+/// The shape coupling is calibrated on it: bending points +8.5 … +13.6 %, tensile points
+/// +9.6 … −13.4 % (without the coupling −18.2 and −17.2 % at worst; docs/barrier-model.md,
+/// "The shape coupling").
 #[test]
-#[ignore = "not met: worst point −18.2 % (the 2 × 2 is a prediction)"]
+#[ignore = "not met: worst point +13.6 % (bending point 2)"]
 fn square_group_points_within_10_percent_of_the_fine_group() {
     assert_within_10_percent("square2x2", RingGroup::Square2x2);
 }

@@ -344,9 +344,9 @@ mod link_tier {
         );
     }
 
-    /// Gives 4.65 kN (−41 %; the fine model gives 5.95 kN, −24 %).
+    /// Gives 3.89 kN (−50 %; the fine model gives 5.95 kN, −24 %).
     #[test]
-    #[ignore = "not met: 4.65 kN against 7.86 kN ± 30 %"]
+    #[ignore = "not met: 3.89 kN against 7.86 kN ± 30 %"]
     fn test1_largest_transducer_peak_within_30_percent_of_published() {
         let f = num(link(1), "peak_transducer_force_n");
         assert!(
@@ -368,24 +368,28 @@ mod link_tier {
         against_fine(2, "peak_transducer_force_n", 0.15);
     }
 
-    /// Gives 4.65 kN against the fine model's 5.95 kN (−22 %).
+    /// Gives 3.89 kN against the fine model's 5.95 kN (−35 %).
     #[test]
-    #[ignore = "not met: −22 % of the fine model"]
+    #[ignore = "not met: −35 % of the fine model"]
     fn test1_largest_transducer_peak_within_15_percent_of_fine() {
         against_fine(1, "peak_transducer_force_n", 0.15);
     }
 
-    /// Gives 21.2 and 116.9 kN against the fine model's 17.4 and 84.8 kN (+22 %, +38 %).
+    /// Gives 16.7 kN against the fine model's 17.4 kN (−4 %).
     #[test]
-    #[ignore = "not met: +22 % and +38 % of the fine model"]
-    fn peak_impact_force_within_15_percent_of_fine() {
-        for test in [1, 2] {
-            against_fine(test, "peak_impact_force_n", 0.15);
-        }
+    fn test1_peak_impact_force_within_15_percent_of_fine() {
+        against_fine(1, "peak_impact_force_n", 0.15);
+    }
+
+    /// Gives 107.7 kN against the fine model's 84.8 kN (+27 %).
+    #[test]
+    #[ignore = "not met: +27 % of the fine model"]
+    fn test2_peak_impact_force_within_15_percent_of_fine() {
+        against_fine(2, "peak_impact_force_n", 0.15);
     }
 
     /// The tier keeps the model's own checks: no ring loop breaks (the most loaded wire
-    /// carries a fraction of its break tension: 0.27 in test 2), the balance closes.
+    /// carries a fraction of its break tension: 0.24 in test 2), the balance closes.
     #[test]
     fn no_loop_breaks_and_the_energy_balance_closes() {
         for test in [1, 2] {

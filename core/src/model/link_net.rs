@@ -2,14 +2,14 @@
 //! ([`super::link_ring`]) on a lattice of link nodes, each node shared by the two rings that
 //! hook there.
 //!
-//! Ring (row, col) has four nodes, E, N, W and S. Where it has a neighbour the node is the
-//! one it shares with it, half way between their centres: a ring's wire and its neighbour's
-//! pass through one point and exchange their force there, so the net has no ring–ring
-//! contact. Where it has none (the perimeter) the node is its own, on the ring's circle,
-//! where a shackle holds it or the wire hangs free. Each ring carries its wire as a sliding
-//! loop and its two diameters as plastic loops (three ring loops), its wire mass shared over
-//! its four nodes, and four contact capsules round it, all of the net's in one contact group:
-//! the boulder, shackles and rope touch them, the net's own do not touch each other.
+//! Ring (row, col) has four nodes, E, N, W and S. Where it has a neighbour the node is the one it
+//! shares with it, half way between their centres: a ring's wire and its neighbour's pass through
+//! one point and exchange their force there, so the net has no ring–ring contact. Where it has none
+//! (the perimeter) the node is its own, on the ring's circle, where a shackle holds it or the wire
+//! hangs free. Each ring carries its wire as a sliding loop, its two diameters as plastic loops and
+//! its shape element ([`super::link_shape`]; four ring loops), its wire mass shared over its four
+//! nodes, and four contact capsules round it, all of the net's in one contact group: the boulder,
+//! shackles and rope touch them, the net's own do not touch each other.
 //!
 //! The lattice: H nodes (between rings of one row, and the E/W edges), `(C + 1)` a row, then
 //! V nodes (between rings of one column, and the N/S edges), `C` a lattice row, `R + 1` of
@@ -17,6 +17,7 @@
 //! the loops' slack.
 
 use super::link_ring::LinkRingLaw;
+use super::link_shape::CALIBRATED_SHAPE;
 use super::net::{column_pitch, NetIndex};
 use super::{ring, Axes, NetParams, RingParams};
 use crate::bond::MeshWireParams;
@@ -27,8 +28,8 @@ use crate::world::{BondSpec, World};
 
 /// Contact group of a link net's capsules.
 pub const LINK_GROUP: u32 = 1;
-/// Ring loops a link ring uses (its wire, its two diameters).
-pub const LOOPS_PER_RING: u32 = 3;
+/// Ring loops a link ring uses (its wire, its two diameters, its shape element).
+pub const LOOPS_PER_RING: u32 = 4;
 /// Sides of a ring, in order round it.
 pub const EAST: u32 = 0;
 /// North (up the net).
@@ -82,7 +83,7 @@ pub fn shared_node(net: &NetIndex, a: u32, b: u32) -> Option<u32> {
         .filter(|_| a != b)
 }
 
-/// The force ring `id`'s three loops put on `node` (zero if it is not one of its nodes), N.
+/// The force ring `id`'s four loops put on `node` (zero if it is not one of its nodes), N.
 pub fn ring_force_on(world: &World<'_>, net: &NetIndex, id: u32, node: u32) -> Vec3 {
     let Some(first) = net.first_loop else {
         return Vec3::ZERO;
@@ -212,6 +213,7 @@ pub fn add_link_net(
                 let (rest, bend) = law.diameter((wraps[a], wraps[b]), (links[a], links[b]))?;
                 world.add_ring_loop(&[nodes[a], nodes[b]], rest, bend)?;
             }
+            super::link_shape::add_ring_shape(world, &CALIBRATED_SHAPE, nodes)?;
         }
     }
     Ok(net)

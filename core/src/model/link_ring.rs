@@ -1,6 +1,6 @@
 //! The link ring tier's law (`ring.model = "link"`): a ring as four link nodes (E, N, W, S;
 //! a node where two rings hook is shared by both) held by three ring loops
-//! ([`crate::ring_loop`]):
+//! ([`crate::ring_loop`]; a fourth, its shape coupling, is [`super::link_shape`]'s):
 //!
 //! * its **wire**, one loop through its link nodes that slides freely through them, whose
 //!   tension follows the ring's tensile domain and breaks where a ring pulled straight

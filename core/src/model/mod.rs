@@ -14,6 +14,7 @@ pub mod flume;
 pub mod granular_flume;
 pub mod link_net;
 pub mod link_ring;
+pub mod link_shape;
 pub mod membrane;
 pub mod mesh;
 pub mod mesh_rigs;

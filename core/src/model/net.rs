@@ -38,7 +38,8 @@ pub struct NetIndex {
     /// Bonds of the net (from `first_bond`): ring bonds, or a link net's capsules.
     pub bond_count: u32,
     /// The first ring loop of a link net ([`super::link_net`]: ring `id`'s wire is loop
-    /// `first_loop + 3·id`, its E–W and N–S diameters the next two); `None` for bead rings.
+    /// `first_loop + 4·id`, its E–W and N–S diameters and its shape element the next three);
+    /// `None` for bead rings.
     pub first_loop: Option<u32>,
 }
 

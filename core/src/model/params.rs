@@ -128,7 +128,7 @@ pub struct RingParams {
     /// the bundle's wire area: 3.97 mm for 7 × 3 mm).
     pub capsule_radius_m: Real,
     /// `"fine"` (the default: `nodes` nodes), `"coarse"` (the octagon of `coarse`) or
-    /// `"link"` (the calibrated link ring: four link nodes and three ring loops).
+    /// `"link"` (the calibrated link ring: four link nodes and four ring loops).
     pub model: super::RingModel,
     /// The coarse ring's node count and calibration (used when `model = "coarse"`).
     pub coarse: super::CoarseRing,

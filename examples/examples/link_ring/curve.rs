@@ -1,5 +1,5 @@
 //! Force–displacement curves: the fine rig's (run through the host, or read from an earlier
-//! run's CSV), sampled at the rig's comparison points.
+//! run's CSV), sampled at the rig's comparison points, with the group's width.
 
 use anyhow::{anyhow, Result};
 use ringnet_core::Real;
@@ -10,6 +10,9 @@ use std::sync::atomic::AtomicBool;
 pub struct Curve {
     pub disp: Vec<Real>,
     pub force: Vec<Real>,
+    /// The group's width across the pull at each row (the rig's `width_m`), m; empty if not
+    /// known.
+    pub width: Vec<Real>,
     /// The run's largest force over every step (its summary's `peak_force_n`), N: the
     /// group's break load; 0 if not known.
     pub step_peak: Real,
@@ -84,6 +87,12 @@ pub fn fine_curve(group: &str, speed: Real) -> Result<Curve> {
         c.disp.push(row[0]);
         c.force.push(row[1]);
     }
+    // The time series has a row for each of the curve's, in the same order.
+    let series = out.tables.iter().find(|t| t.name == "timeseries");
+    let col = series.and_then(|t| t.columns.iter().position(|n| n == "width_m"));
+    if let (Some(t), Some(i)) = (series, col) {
+        c.width = t.rows.iter().map(|r| r[i]).collect();
+    }
     c.step_peak = out.summary["peak_force_n"].as_f64().unwrap_or(0.0);
     Ok(cut_at_peak(c))
 }
@@ -102,7 +111,21 @@ pub fn read_curve(path: &str) -> Result<Curve> {
             _ => return Err(anyhow!("{path}: not a displacement,force row: {line}")),
         }
     }
-    // The run's summary beside it, if there is one.
+    // The run's time series and summary beside it, if there are.
+    let series = std::path::Path::new(path).with_file_name("timeseries.csv");
+    if let Ok(text) = std::fs::read_to_string(&series) {
+        let mut lines = text.lines();
+        let header = lines.next().unwrap_or("");
+        if let Some(i) = header.split(',').position(|n| n.trim() == "width_m") {
+            for line in lines {
+                let v = line.split(',').nth(i).map(|v| v.trim().parse::<Real>());
+                match v {
+                    Some(Ok(w)) => c.width.push(w),
+                    _ => return Err(anyhow!("{}: no width in row {line}", series.display())),
+                }
+            }
+        }
+    }
     let summary = std::path::Path::new(path).with_file_name("summary.json");
     if let Ok(text) = std::fs::read_to_string(&summary) {
         let v: serde_json::Value = serde_json::from_str(&text)?;
@@ -122,6 +145,7 @@ pub fn cut_at_peak(mut c: Curve) -> Curve {
         .unwrap_or(0);
     c.disp.truncate(i_peak + 1);
     c.force.truncate(i_peak + 1);
+    c.width.truncate(i_peak + 1);
     c
 }
 

@@ -124,7 +124,7 @@ pub fn calibrate(ring: &RingParams, single: &Curve, chain3: &Curve) -> Result<Li
     let points = chain3.points();
     let mut misfit = |stretch: Real| -> Result<Real> {
         law.link_stretch = stretch;
-        let link = link_curve(ring, &law, Tension::Loop, (3, 1, speed), chain3)?.curve;
+        let link = link_curve(ring, &law, Tension::Loop, (3, 1, speed), chain3, None)?.curve;
         Ok(points[..5]
             .iter()
             .map(|&d| ((link.at(d).max(1.0)) / chain3.at(d)).ln().powi(2))

@@ -37,8 +37,13 @@
 //! and 80 %) and the peak force. The fine rigs are run first (about a minute), or read
 //! from `DIR/fine_<rig>/force_displacement.csv` of earlier `ringnet run`s of the rigs.
 //!
-//! Last, the calibrated loop ring meets an impact beside the fine ring ([`net`]: the peer
-//! net and sphere, about 10 s).
+//! Then the shape coupling ([`shape`], `ringnet_core::model::link_shape::CALIBRATED_SHAPE`,
+//! printed): its path from the fine single ring's width (the rig's `width_m`), its two
+//! stiffnesses and cap by a grid on the three rigs' 30 points (about 20 s); each rig is then
+//! run with the wire as chords, as a loop, and as a loop with the coupling.
+//!
+//! Last, the calibrated loop ring, coupled, meets an impact beside the fine ring ([`net`]: the
+//! peer net and sphere, about 10 s).
 //!
 //! ```sh
 //! cargo run --release -p ringnet-examples --example link_ring [DIR [FILE]]
@@ -52,6 +57,7 @@ mod law;
 mod net;
 mod rig;
 mod ring_loop;
+mod shape;
 
 use anyhow::Result;
 use curve::{fine_curve, read_curve};
@@ -118,16 +124,38 @@ fn main() -> Result<()> {
             );
         }
     }
+    // The shape coupling: its path from the fine single ring, the rest on the three rigs.
+    let path = shape::path(&ring, &fine[0])?;
+    let (coupling, worst) = shape::calibrate(&ring, &law, path, &fine)?;
+    println!(
+        "shape coupling: stiffness {:.0e} N/m, centring {:.0e} N/m, cap {:.1} kN (worst error of \
+         the three rigs {:.1} %)\n  as the core's constant: {coupling:?}",
+        coupling.stiffness,
+        coupling.centring,
+        coupling.cap / 1e3,
+        100.0 * worst
+    );
     let runs = RIGS.iter().zip(&fine);
-    let runs = runs.flat_map(|r| [(r, Tension::Chords), (r, Tension::Loop)]);
-    for ((&(name, rows, cols, speed), f), tension) in runs {
+    let runs = runs.flat_map(|r| {
+        [
+            (r, Tension::Chords, None),
+            (r, Tension::Loop, None),
+            (r, Tension::Loop, Some(&coupling)),
+        ]
+    });
+    for ((&(name, rows, cols, speed), f), tension, with) in runs {
         let t = Instant::now();
-        let run = link_curve(&ring, &law, tension, (rows, cols, speed), f)?;
+        let run = link_curve(&ring, &law, tension, (rows, cols, speed), f, with)?;
         let wall = t.elapsed().as_secs_f64();
         let link = &run.curve;
         println!(
-            "\n{name}: link ring, tension as {tension:?}, {} nodes, dt {:.1} µs, \
+            "\n{name}: link ring, tension as {tension:?}{}, {} nodes, dt {:.1} µs, \
              {wall:.2} s wall; fine slack {:.4} m",
+            if with.is_some() {
+                ", shape coupled"
+            } else {
+                ""
+            },
             run.nodes,
             run.dt * 1e6,
             run.slack
@@ -163,5 +191,5 @@ fn main() -> Result<()> {
             run.broken_loops.1
         );
     }
-    net::compare(&ring, &law)
+    net::compare(&ring, &law, &coupling)
 }

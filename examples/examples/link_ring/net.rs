@@ -20,6 +20,7 @@ use crate::ring_loop::{add_loops, ring_loop, set_time_step, LoopPieces};
 use anyhow::Result;
 use ringnet_core::bond::MeshWireParams;
 use ringnet_core::demo::CornerHeldNet;
+use ringnet_core::model::link_shape::{self, LinkShape};
 use ringnet_core::model::RingParams;
 use ringnet_core::ring_loop::RingLoopStorage;
 use ringnet_core::storage::Capacity;
@@ -56,7 +57,7 @@ pub struct Impact {
 }
 
 /// Runs the peer impact on fine rings and on link rings; prints them.
-pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
+pub fn compare(ring: &RingParams, law: &LinkLaw, shape: &LinkShape) -> Result<()> {
     let peer = CornerHeldNet::peer(*ring);
     let fine = run(peer.capacity(), |w| {
         peer.build(w)?;
@@ -64,7 +65,7 @@ pub fn compare(ring: &RingParams, law: &LinkLaw) -> Result<()> {
     })?;
     let link = |contact| {
         run(link_capacity(), |w| {
-            build_link_net(w, ring, law, &peer, contact)
+            build_link_net(w, ring, (law, shape), &peer, contact)
         })
     };
     let runs = [
@@ -114,8 +115,8 @@ fn run(
     build: impl FnOnce(&mut World<'_>) -> ringnet_core::Result<Vec<LoopPieces>>,
 ) -> Result<Impact> {
     let mut storage = VecStorage::new(cap);
-    // A ring's loop and its two diameters.
-    let mut loop_storage = RingLoopStorage::new(3 * (ROWS * COLUMNS) as usize);
+    // A ring's loop, its two diameters and its shape element.
+    let mut loop_storage = RingLoopStorage::new(4 * (ROWS * COLUMNS) as usize);
     let mut p = Params::new(1e-6);
     p.max_contact_speed = CONTACT_SPEED_MPS;
     let mut w = World::new(storage.buffers(), p)?;
@@ -188,12 +189,13 @@ fn link_capacity() -> Capacity {
 /// Builds the link net of the peer model and its sphere into `w` (empty): link nodes on the
 /// half-pitch lattice (shared where two rings hook), a corner ring's fifth node held where
 /// the fine ring is held (its wire circle at 45° to the net's outer corner), each ring's
-/// loop through its nodes in order round it, its bending law on its two diameters, and the
+/// loop through its nodes in order round it, its bending law on its two diameters, its shape
+/// coupling ([`ringnet_core::model::link_shape`]), and the
 /// contact shapes `contact` says.
 fn build_link_net(
     w: &mut World<'_>,
     ring: &RingParams,
-    law: &LinkLaw,
+    (law, shape): (&LinkLaw, &LinkShape),
     peer: &CornerHeldNet,
     contact: LinkContact,
 ) -> ringnet_core::Result<Vec<LoopPieces>> {
@@ -216,6 +218,7 @@ fn build_link_net(
     let mut mass: BTreeMap<u32, Real> = BTreeMap::new();
     let mut loops = Vec::new();
     let mut bending = Vec::new();
+    let mut shapes = Vec::new();
     let node = |w: &mut World<'_>, pos: Vec3, held: bool| {
         let mut n = Node::new(pos, c, 1.0, 1.0).with_material(net_material);
         if !capsules {
@@ -248,6 +251,7 @@ fn build_link_net(
                 round.push((id, if linked { law.link_loss } else { 0.0 }, linked));
             }
             let diameters = [(round[0], round[2]), (round[1], round[3])];
+            shapes.push([round[0].0, round[1].0, round[2].0, round[3].0]);
             // A corner ring's held node, between the two edge nodes on its outer side; it
             // holds the wire as a link does.
             let corner = match (r, col) {
@@ -288,6 +292,9 @@ fn build_link_net(
         }
     }
     crate::rig::add_bending(w, law, &bending)?;
+    for nodes in shapes {
+        link_shape::add_ring_shape(w, shape, nodes)?;
+    }
     for (&id, &m) in &mass {
         w.edit_node(id as usize, |n| {
             n.mass = m;

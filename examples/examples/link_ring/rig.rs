@@ -6,6 +6,7 @@ use crate::ring_loop::{add_loops, ring_loop, set_time_step, LoopPieces, Tension}
 use anyhow::Result;
 use ringnet_core::bond::{BondLaw, MeshWireParams};
 use ringnet_core::contact::Material;
+use ringnet_core::model::link_shape::{self, LinkShape};
 use ringnet_core::model::tensile::link::{self, add_link_group, LinkPoint};
 use ringnet_core::model::RingParams;
 use ringnet_core::ring_loop::RingLoopStorage;
@@ -34,14 +35,16 @@ pub struct LinkRun {
 /// break, at most, m.
 const BREAK_REACH_M: Real = 0.1;
 
-/// Builds the link-node group in the rig and pulls it to 20 mm past the fine curve's end
-/// (its break), and a group of loops on to its first break.
+/// Builds the link-node group in the rig (with `shape`'s coupling on each ring, if given)
+/// and pulls it to 20 mm past the fine curve's end (its break), and a group of loops on to
+/// its first break.
 pub fn link_curve(
     ring: &RingParams,
     law: &LinkLaw,
     tension: Tension,
     (rows, cols, speed): (i32, i32, Real),
     fine: &Curve,
+    shape: Option<&LinkShape>,
 ) -> Result<LinkRun> {
     let bars = 2 * cols as usize;
     let rings = (rows * cols) as usize;
@@ -53,8 +56,8 @@ pub fn link_curve(
         pairs: 64 * (4 * rings + bars),
     };
     let mut storage = VecStorage::new(cap);
-    // A ring's loop and its two diameters.
-    let mut loop_storage = RingLoopStorage::new(3 * rings);
+    // A ring's loop, its two diameters and its shape element.
+    let mut loop_storage = RingLoopStorage::new(4 * rings);
     let mut p = Params::new(1e-6);
     p.gravity = Vec3::ZERO;
     p.global_damping = DAMPING_PER_S;
@@ -72,6 +75,11 @@ pub fn link_curve(
     let (rounds, top) = (&group.rounds[..], &group.top[..]);
     let loops = add_link_chords(&mut w, law, rounds, tension)?;
     add_loops(&mut w, &loops)?;
+    if let Some(shape) = shape {
+        for round in rounds {
+            link_shape::add_ring_shape(&mut w, shape, round.map(|pt| pt.0))?;
+        }
+    }
     p.dt = set_time_step(&mut w, p)?;
     let slack = link::slack(ring, rows as u32);
     let y0 = w.position(top[0] as usize).y;

@@ -113,6 +113,7 @@ pub fn run_ring(
             "kinetic_j",
             "strain_energy_j",
             "bonds_broken",
+            "width_m",
         ],
     );
     let every = (run.output_interval_s / dt).round().max(1.0) as u64;
@@ -135,6 +136,7 @@ pub fn run_ring(
                 e.kinetic,
                 e.bond_strain + e.loop_strain,
                 world.bonds_broken() as f64,
+                group_width(&world, layout.net.as_ref()),
             ]);
         }
         if let Some((t, _, _)) = pull.broke {
@@ -164,6 +166,20 @@ pub fn run_ring(
     out.tables.push(curve);
     out.tables.push(series);
     Ok(out)
+}
+
+/// The group's width across the pull (x), m: the extent of its ring nodes' centres (a bead
+/// net's nodes; in the link tier every node is a ring's).
+fn group_width(world: &World<'_>, net: Option<&NetIndex>) -> f64 {
+    let nodes = match net {
+        Some(n) => n.first_node as usize..(n.first_node + n.node_count) as usize,
+        None => 0..world.node_count(),
+    };
+    let (lo, hi) = nodes.fold((f64::MAX, f64::MIN), |(lo, hi), i| {
+        let x = world.position(i).x;
+        (lo.min(x), hi.max(x))
+    });
+    hi - lo
 }
 
 /// What a ring pull tracks from step to step.

@@ -15,6 +15,7 @@
 use super::ring::RingTensileParams;
 use crate::error::Result;
 use crate::model::link_ring::LinkRingLaw;
+use crate::model::link_shape::LinkShape;
 use crate::model::RingParams;
 use crate::node::{Motion, Node};
 use crate::real::{Real, Vec3, PI};
@@ -57,6 +58,8 @@ pub fn slack(ring: &RingParams, rows: u32) -> Real {
 /// Adds the link nodes of `rows` × `cols` rings (at most [`MAX_RINGS`]) for bars of radius
 /// `bar_radius` (the bottom ones fixed, the top ones pulled at `speed` up y), with what
 /// `law` says each node's wire loses.
+///
+/// A ring's E and W nodes are [`link_width`] apart, its N and S nodes a taut pitch.
 pub fn add_link_group(
     world: &mut World<'_>,
     ring: &RingParams,
@@ -70,7 +73,7 @@ pub fn add_link_group(
         taut_pitch(ring),
         bar_offset(ring, bar_radius),
     );
-    let across = 0.25 / 0.3 * ring.diameter_m;
+    let across = link_width(ring);
     let bar_loss = LinkRingLaw::rod_loss(ring, bar_radius);
     let quarter_mass = 0.25 * ring.linear_density() * PI * ring.diameter_m;
     let mut group = LinkGroup {
@@ -141,9 +144,21 @@ pub fn add_link_group(
     Ok(group)
 }
 
-/// Adds each ring's wire loop and its two diameters ([`LinkRingLaw::wire_loop`],
-/// [`LinkRingLaw::diameter`]).
-pub fn add_ring_loops(world: &mut World<'_>, law: &LinkRingLaw, group: &LinkGroup) -> Result<()> {
+/// The distance of a link ring's E and W nodes as built, m: the fine net's column pitch
+/// for the default ring (0.25 m for 0.3 m).
+pub fn link_width(ring: &RingParams) -> Real {
+    0.25 / 0.3 * ring.diameter_m
+}
+
+/// Adds each ring's wire loop, its two diameters and its shape element
+/// ([`LinkRingLaw::wire_loop`], [`LinkRingLaw::diameter`],
+/// [`crate::model::link_shape::add_ring_shape`]).
+pub fn add_ring_loops(
+    world: &mut World<'_>,
+    law: &LinkRingLaw,
+    shape: &LinkShape,
+    group: &LinkGroup,
+) -> Result<()> {
     for round in &group.rounds {
         let nodes = round.map(|p| p.0);
         let (rest, wire) = law.wire_loop(&round.map(|p| p.1))?;
@@ -153,6 +168,7 @@ pub fn add_ring_loops(world: &mut World<'_>, law: &LinkRingLaw, group: &LinkGrou
             let (rest, bend) = law.diameter((pa.1, pb.1), (pa.2, pb.2))?;
             world.add_ring_loop(&[pa.0, pb.0], rest, bend)?;
         }
+        crate::model::link_shape::add_ring_shape(world, shape, nodes)?;
     }
     Ok(())
 }
@@ -175,6 +191,11 @@ pub fn build(
         p.bar_radius_m,
         p.pull_speed_mps,
     )?;
-    add_ring_loops(world, law, &group)?;
+    add_ring_loops(
+        world,
+        law,
+        &crate::model::link_shape::CALIBRATED_SHAPE,
+        &group,
+    )?;
     Ok(group)
 }

@@ -87,11 +87,11 @@ pub fn rows_and_columns(group: RingGroup) -> (u32, u32) {
     }
 }
 
-/// Ring loops a tensile test needs (the link tier's three a ring; else 0).
+/// Ring loops a tensile test needs (the link tier's four a ring; else 0).
 pub fn loop_capacity(p: &RingTensileParams) -> usize {
     let (rows, cols) = rows_and_columns(p.group);
     if p.ring.is_link() {
-        3 * (rows * cols) as usize
+        crate::model::link_net::LOOPS_PER_RING as usize * (rows * cols) as usize
     } else {
         0
     }
