@@ -262,7 +262,7 @@ impl RingLoop {
     }
 
     /// The tension at the last update, N (0 once broken); a shape element's coupling force
-    /// `k·h`.
+    /// `s·k·h`.
     pub fn tension(&self) -> Real {
         self.tension
     }

@@ -164,11 +164,7 @@ impl World<'_> {
         for lp in st.loops[..st.n_loops].iter() {
             let ids = lp.nodes();
             if let Some(shape) = lp.shape_law() {
-                let k = shape.stiffness_bound(
-                    &ids.iter()
-                        .map(|&v| pos(v))
-                        .collect::<heapless::Vec<Vec3, 4>>(),
-                );
+                let k = shape.stiffness_bound(&[0, 1, 2, 3].map(|i| pos(ids[i])));
                 for &v in ids {
                     let node = &mut self.info[v as usize];
                     if node.is_free() {

@@ -190,8 +190,7 @@ fn link_capacity() -> Capacity {
 /// half-pitch lattice (shared where two rings hook), a corner ring's fifth node held where
 /// the fine ring is held (its wire circle at 45° to the net's outer corner), each ring's
 /// loop through its nodes in order round it, its bending law on its two diameters, its shape
-/// coupling ([`ringnet_core::model::link_shape`]), and the
-/// contact shapes `contact` says.
+/// coupling ([`ringnet_core::model::link_shape`]), and the contact shapes `contact` says.
 fn build_link_net(
     w: &mut World<'_>,
     ring: &RingParams,

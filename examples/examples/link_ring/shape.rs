@@ -15,9 +15,10 @@ use ringnet_core::ring_shape::MAX_SHAPE_KNOTS;
 use ringnet_core::Real;
 
 /// The path from the fine single ring's width against its pull: the stroke `Δa` (the pull
-/// past the rig's slack) and the change of width `Δw` scaled by `σ`, so that the ring
-/// pulled straight (the curve's end) has the link ring's width less its whole round width:
-/// `u = Δa − σ·Δw`, `S = Δa + σ·Δw`, sampled at 12 strokes evenly to the end.
+/// past the rig's slack) and the change of width `Δw` scaled by `σ` = the link ring's width
+/// over the fine ring's loss of width to straight (the curve's end), so that a straight ring
+/// has no width in either tier: `u = Δa − σ·Δw`, `S = Δa + σ·Δw`, sampled at 12 strokes
+/// evenly to the end.
 pub fn path(ring: &RingParams, single: &Curve) -> Result<[(Real, Real); MAX_SHAPE_KNOTS]> {
     if single.width.len() != single.disp.len() || single.width.is_empty() {
         return Err(anyhow!(
